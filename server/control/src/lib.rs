@@ -8,3 +8,12 @@
 //! after construction of its types. Quantities are SI (metres, radians, seconds,
 //! newtons) throughout; the unit of every field is written in its documentation.
 #![deny(missing_docs)]
+
+use nalgebra::{Isometry3, Vector6};
+
+/// A rigid pose (rotation and translation, metres) of a body in the frame of its parent.
+pub type Pose = Isometry3<f64>;
+
+/// Six leg or cable lengths, one per actuator, in metres (velocities in m/s and
+/// accelerations in m/s² use the same type where the documentation says so).
+pub type Legs = Vector6<f64>;
