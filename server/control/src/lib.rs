@@ -19,4 +19,6 @@ pub type Pose = Isometry3<f64>;
 pub type Legs = Vector6<f64>;
 
 pub mod frames;
+pub mod hexapod;
+pub mod stewart;
 pub mod trajectory;

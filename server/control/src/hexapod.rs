@@ -1,0 +1,211 @@
+//! Kinematics of a general 6-6 parallel manipulator: inverse kinematics, the analytic
+//! Jacobian and forward kinematics by warm-started Newton iteration (paper §4).
+//!
+//! The same code serves the Stewart platform under the cabin and the suppositional
+//! manipulator whose moving platform is the cabin (paper §3). A pose is the moving
+//! platform's frame expressed in the base frame.
+
+use nalgebra::{Matrix6, Point3, UnitQuaternion, Vector3, Vector6};
+
+use crate::{Legs, Pose};
+
+/// Why forward kinematics gave no pose.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum KinematicsError {
+    /// Newton's iteration hit its cap with the worst leg residual (m) still above
+    /// tolerance.
+    #[error(
+        "forward kinematics did not converge in {iterations} iterations (residual {residual_m:e} m)"
+    )]
+    NotConverged {
+        /// Iterations performed.
+        iterations: u32,
+        /// Largest |L_desired − L(P)| at the last iterate, m.
+        residual_m: f64,
+    },
+    /// The Jacobian's LU pivots were too small relative to each other: the pose is at
+    /// or near a singularity and the step would be meaningless.
+    #[error("Jacobian is near-singular (pivot ratio {pivot_ratio:e})")]
+    Singular {
+        /// Smallest over largest |pivot| of the LU factorisation.
+        pivot_ratio: f64,
+    },
+    /// A leg length or the starting pose was NaN or infinite.
+    #[error("non-finite input to forward kinematics")]
+    NonFinite,
+}
+
+/// Joint positions of a 6-6 manipulator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HexapodGeometry {
+    /// Base joint of each leg, m, in the base frame.
+    pub base: [Point3<f64>; 6],
+    /// Moving-platform joint of each leg, m, in the platform frame.
+    pub platform: [Point3<f64>; 6],
+}
+
+/// A point on a circle of `radius` m in the plane z = `z` m, at `angle` rad from +x.
+fn on_circle(radius: f64, angle: f64, z: f64) -> Point3<f64> {
+    Point3::new(radius * angle.cos(), radius * angle.sin(), z)
+}
+
+impl HexapodGeometry {
+    /// The classic crossed 6-6 layout (DESIGN.md §1): base joints in three pairs centred
+    /// at `base_pair_centre_rad + k·120°`, `base_pair_spread_rad` apart within a pair;
+    /// platform joints in three pairs centred 60° further on, `platform_pair_spread_rad`
+    /// apart. The two legs of a base pair cross: the joint at `c − spread/2` goes to the
+    /// nearer joint of the platform pair at `c + 60°`, the joint at `c + spread/2` to the
+    /// nearer joint of the pair at `c − 60°`. Leg 2k+1 is the base joint at
+    /// `c_k − spread/2`. Platform joints lie in the platform frame's z = 0 plane.
+    pub fn crossed_pairs(
+        base_radius_m: f64,
+        base_pair_centre_rad: f64,
+        base_pair_spread_rad: f64,
+        platform_radius_m: f64,
+        platform_pair_spread_rad: f64,
+    ) -> Self {
+        let third = std::f64::consts::TAU / 3.0;
+        let sixth = third / 2.0;
+        let mut base = [Point3::origin(); 6];
+        let mut platform = [Point3::origin(); 6];
+        for pair in 0..3 {
+            let c = base_pair_centre_rad + pair as f64 * third;
+            let (lo, hi) = (2 * pair, 2 * pair + 1);
+            base[lo] = on_circle(base_radius_m, c - base_pair_spread_rad / 2.0, 0.0);
+            base[hi] = on_circle(base_radius_m, c + base_pair_spread_rad / 2.0, 0.0);
+            platform[lo] = on_circle(
+                platform_radius_m,
+                c + sixth - platform_pair_spread_rad / 2.0,
+                0.0,
+            );
+            platform[hi] = on_circle(
+                platform_radius_m,
+                c - sixth + platform_pair_spread_rad / 2.0,
+                0.0,
+            );
+        }
+        HexapodGeometry { base, platform }
+    }
+
+    /// Leg lengths at `pose` (platform frame → base frame), m.
+    pub fn inverse(&self, pose: &Pose) -> Legs {
+        Legs::from_fn(|i, _| (pose * self.platform[i] - self.base[i]).norm())
+    }
+
+    /// Leg lengths and the analytic Jacobian at `pose`. Row i is
+    /// [n_iᵀ, (R·p_i × n_i)ᵀ] for the twist (v, ω) of the platform in the base frame,
+    /// n_i the unit vector along leg i (paper Eq. 10, L̇ = J·Ṗ).
+    pub fn inverse_with_jacobian(&self, pose: &Pose) -> (Legs, Matrix6<f64>) {
+        let mut lengths = Legs::zeros();
+        let mut jacobian = Matrix6::zeros();
+        for i in 0..6 {
+            let arm = pose.rotation * self.platform[i].coords;
+            let leg = pose.translation.vector + arm - self.base[i].coords;
+            let length = leg.norm();
+            let n = leg / length;
+            let m = arm.cross(&n);
+            lengths[i] = length;
+            jacobian
+                .fixed_view_mut::<1, 6>(i, 0)
+                .copy_from_slice(&[n.x, n.y, n.z, m.x, m.y, m.z]);
+        }
+        (lengths, jacobian)
+    }
+
+    /// Condition number of the Jacobian at `pose`, with the rotational columns scaled by
+    /// `length_scale_m` so that translations and rotations are comparable (dimensionless).
+    /// Uses an SVD: for design checks, not for the real-time tick.
+    pub fn condition_number(&self, pose: &Pose, length_scale_m: f64) -> f64 {
+        let (_, mut j) = self.inverse_with_jacobian(pose);
+        for col in 3..6 {
+            j.column_mut(col).scale_mut(1.0 / length_scale_m);
+        }
+        let sv = j.singular_values();
+        sv.max() / sv.min()
+    }
+}
+
+/// Settings of the forward-kinematics Newton iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonSettings {
+    /// Converged when every |L_desired − L(P)| is below this, m.
+    pub tolerance_m: f64,
+    /// Iteration cap; reaching it is reported as [`KinematicsError::NotConverged`].
+    pub max_iterations: u32,
+    /// Smallest acceptable ratio of smallest to largest LU pivot (dimensionless).
+    pub min_pivot_ratio: f64,
+}
+
+impl Default for NewtonSettings {
+    /// 1e-11 m (far below the 0.6 µm encoder count), 12 iterations (3 suffice warm),
+    /// pivot ratio 1e-6.
+    fn default() -> Self {
+        NewtonSettings {
+            tolerance_m: 1e-11,
+            max_iterations: 12,
+            min_pivot_ratio: 1e-6,
+        }
+    }
+}
+
+/// A successful forward solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForwardSolution {
+    /// The platform pose, base frame.
+    pub pose: Pose,
+    /// Newton iterations used (0 when the start was already a solution).
+    pub iterations: u32,
+}
+
+impl HexapodGeometry {
+    /// Forward kinematics: the pose whose leg lengths are `lengths`, by Newton's method
+    /// from `start` (paper §4 with its sign corrected: P ← P + J⁻¹·(L_desired − L(P))).
+    /// Orientation is updated multiplicatively, R ← exp(Δω)·R, so there is no
+    /// Euler-angle singularity and convergence stays quadratic.
+    pub fn forward(
+        &self,
+        lengths: &Legs,
+        start: &Pose,
+        settings: &NewtonSettings,
+    ) -> Result<ForwardSolution, KinematicsError> {
+        if !lengths.iter().all(|l| l.is_finite())
+            || !start.translation.vector.iter().all(|v| v.is_finite())
+            || !start.rotation.coords.iter().all(|v| v.is_finite())
+        {
+            return Err(KinematicsError::NonFinite);
+        }
+        let mut pose = *start;
+        let mut iterations = 0;
+        loop {
+            let (current, jacobian) = self.inverse_with_jacobian(&pose);
+            let residual = lengths - current;
+            let worst = residual.amax();
+            if worst < settings.tolerance_m {
+                return Ok(ForwardSolution { pose, iterations });
+            }
+            if iterations >= settings.max_iterations || !worst.is_finite() {
+                return Err(KinematicsError::NotConverged {
+                    iterations,
+                    residual_m: worst,
+                });
+            }
+            let lu = jacobian.lu();
+            let u = lu.u();
+            let pivots = u.diagonal().abs();
+            let pivot_ratio = pivots.min() / pivots.max();
+            if !(pivot_ratio >= settings.min_pivot_ratio) {
+                return Err(KinematicsError::Singular { pivot_ratio });
+            }
+            let step: Vector6<f64> = match lu.solve(&residual) {
+                Some(s) => s,
+                None => return Err(KinematicsError::Singular { pivot_ratio: 0.0 }),
+            };
+            pose.translation.vector += step.fixed_rows::<3>(0);
+            let spin = UnitQuaternion::from_scaled_axis(Vector3::from(step.fixed_rows::<3>(3)));
+            pose.rotation = spin * pose.rotation;
+            pose.rotation.renormalize_fast();
+            iterations += 1;
+        }
+    }
+}
