@@ -194,7 +194,8 @@ impl HexapodGeometry {
             let u = lu.u();
             let pivots = u.diagonal().abs();
             let pivot_ratio = pivots.min() / pivots.max();
-            if !(pivot_ratio >= settings.min_pivot_ratio) {
+            // A NaN ratio (a NaN in the Jacobian) must also stop the iteration.
+            if pivot_ratio.is_nan() || pivot_ratio < settings.min_pivot_ratio {
                 return Err(KinematicsError::Singular { pivot_ratio });
             }
             let step: Vector6<f64> = match lu.solve(&residual) {

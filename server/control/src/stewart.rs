@@ -131,7 +131,7 @@ impl Stewart {
     /// put the platform at `pose` (cabin frame), m.
     pub fn legs_for(&self, pose: &Pose) -> Result<Legs, StewartError> {
         let distance_m = self.distance_from_home_m(pose);
-        if !(distance_m <= self.workspace_radius_m) {
+        if distance_m.is_nan() || distance_m > self.workspace_radius_m {
             return Err(StewartError::OutsideWorkspace { distance_m });
         }
         let lengths = self.geometry.inverse(pose);
@@ -146,7 +146,7 @@ impl Stewart {
         self.check_stroke(lengths)?;
         let solution = self.geometry.forward(lengths, start, &self.newton)?;
         let distance_m = self.distance_from_home_m(&solution.pose);
-        if !(distance_m <= self.workspace_radius_m) {
+        if distance_m.is_nan() || distance_m > self.workspace_radius_m {
             return Err(StewartError::OutsideWorkspace { distance_m });
         }
         Ok(solution)
