@@ -17,3 +17,5 @@ pub type Pose = Isometry3<f64>;
 /// Six leg or cable lengths, one per actuator, in metres (velocities in m/s and
 /// accelerations in m/s² use the same type where the documentation says so).
 pub type Legs = Vector6<f64>;
+
+pub mod td;
