@@ -21,4 +21,5 @@ pub type Legs = Vector6<f64>;
 pub mod frames;
 pub mod hexapod;
 pub mod stewart;
+pub mod td;
 pub mod trajectory;
