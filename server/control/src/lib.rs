@@ -20,6 +20,8 @@ pub type Legs = Vector6<f64>;
 
 pub mod frames;
 pub mod hexapod;
+pub mod predictor;
 pub mod stewart;
 pub mod td;
+pub mod telemetry;
 pub mod trajectory;
