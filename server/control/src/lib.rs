@@ -20,3 +20,10 @@ pub type Legs = Vector6<f64>;
 
 pub mod cable_robot;
 pub mod catenary;
+pub mod frames;
+pub mod hexapod;
+pub mod predictor;
+pub mod stewart;
+pub mod td;
+pub mod telemetry;
+pub mod trajectory;
