@@ -1,4 +1,6 @@
 use super::*;
+use crate::stewart::{Stewart, StewartConfig};
+use crate::trajectory::Track;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use proptest::prelude::*;
 
@@ -7,9 +9,10 @@ const LATITUDE_DEG: f64 = 25.0;
 const DECLINATION_DEG: f64 = 30.0;
 const FEED_TO_CABIN_M: f64 = 0.630;
 
-/// The cabin pose on the paper's track at hour angle `hour_angle_deg`, built from
-/// DESIGN §2: the feed on the focal sphere looking at the source, the cabin 0.63 m
-/// further along the feed axis with the feed's orientation.
+/// The cabin pose on the paper's track at hour angle `hour_angle_deg`, built here
+/// from DESIGN §2 as a check on [`Track`]: the feed on the focal sphere looking at
+/// the source, the cabin 0.63 m further along the feed axis with the feed's
+/// orientation.
 fn cabin_on_track(hour_angle_deg: f64) -> Pose {
     let (phi, sigma, h) = (
         LATITUDE_DEG.to_radians(),
@@ -32,8 +35,14 @@ fn cabin_on_track(hour_angle_deg: f64) -> Pose {
     )
 }
 
+/// `n` cabin poses evenly in time along the paper's track (σ = 30°, H −8°…+8°).
 fn track(n: usize) -> impl Iterator<Item = Pose> {
-    (0..n).map(move |i| cabin_on_track(-8.0 + 16.0 * i as f64 / (n - 1) as f64))
+    let track = Track::paper();
+    let home = Stewart::new(&StewartConfig::default()).home;
+    (0..n).map(move |i| {
+        let t_s = track.duration_s() * i as f64 / (n - 1) as f64;
+        track.nominal_cabin_pose_at(t_s, &home)
+    })
 }
 
 /// Moment rows of the wrench matrix are compared as forces at the ring radius.
@@ -70,21 +79,28 @@ fn straight_figures(robot: &CableRobot, n: usize) -> TrackFigures {
 
 #[test]
 fn track_is_where_design_says() {
-    let start = cabin_on_track(-8.0);
-    let end = cabin_on_track(8.0);
-    let middle = cabin_on_track(0.0);
+    let track = Track::paper();
+    let home = Stewart::new(&StewartConfig::default()).home;
+    for i in 0..=20 {
+        let t_s = track.duration_s() * i as f64 / 20.0;
+        let theirs = track.nominal_cabin_pose_at(t_s, &home);
+        let ours = cabin_on_track(track.hour_angle_at(t_s).to_degrees());
+        assert!((theirs.translation.vector - ours.translation.vector).amax() < 1e-9);
+        assert!(theirs.rotation.angle_to(&ours.rotation) < 1e-9);
+    }
     // Mirror symmetry of the track about the meridian (Y = 0).
+    let (start, end) = (cabin_on_track(-8.0), cabin_on_track(8.0));
     assert!((start.translation.x - end.translation.x).abs() < 1e-12);
     assert!((start.translation.y + end.translation.y).abs() < 1e-12);
-    assert!(middle.translation.y.abs() < 1e-12);
     // The feed moves ≈4.56 m along the track.
     let feed = |p: &Pose| p * Point3::new(0.0, 0.0, -FEED_TO_CABIN_M);
-    let mut length = 0.0;
-    let poses: Vec<Pose> = track(1001).collect();
-    for w in poses.windows(2) {
-        length += (feed(&w[1]) - feed(&w[0])).norm();
-    }
+    let poses: Vec<Pose> = track_by_hour_angle(1001).collect();
+    let length: f64 = poses.windows(2).map(|w| (feed(&w[1]) - feed(&w[0])).norm()).sum();
     assert!((length - 4.56).abs() < 0.02, "{length}");
+}
+
+fn track_by_hour_angle(n: usize) -> impl Iterator<Item = Pose> {
+    (0..n).map(move |i| cabin_on_track(-8.0 + 16.0 * i as f64 / (n - 1) as f64))
 }
 
 #[test]
