@@ -453,7 +453,7 @@ impl CableRobot {
         let mut cats = [None; CABLES];
         for k in 0..CABLES {
             let d = self.geometry.anchors_m[k] - p[k];
-            let span = Span::new(d.x.hypot(d.y), d.z);
+            let span = Span::new((d.x * d.x + d.y * d.y).sqrt(), d.z);
             let cat = self
                 .cable
                 .solve(span, l0[k], &self.catenary_options, guess.map(|g| g[k]))

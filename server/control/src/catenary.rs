@@ -363,7 +363,7 @@ impl ElasticCable {
         guess: Option<EndTension>,
     ) -> Result<CableForce, CatenaryError> {
         let d = anchor - attachment;
-        let span = Span::new(d.x.hypot(d.y), d.z);
+        let span = Span::new((d.x * d.x + d.y * d.y).sqrt(), d.z);
         let cat = self.solve(span, unstretched_length_m, options, guess)?;
         let l = span.horizontal_m;
         let e = Vector3::new(d.x / l, d.y / l, 0.0);
@@ -411,8 +411,10 @@ impl ElasticCable {
         let a = va / h_n;
         let q = w * l0 / h_n;
         let b = a + q;
-        let ca = a.hypot(1.0);
-        let cb = b.hypot(1.0);
+        // √(1 + x²) directly: hypot's overflow guard costs more than the rest of the
+        // closure and |x| = |V/H| is nowhere near 1e150.
+        let ca = (1.0 + a * a).sqrt();
+        let cb = (1.0 + b * b).sqrt();
         // r = sinh(asinh b − asinh a)/q, formed without subtracting close numbers.
         let r = if a < 0.0 && b > 0.0 {
             (b * ca - a * cb) / q
@@ -439,10 +441,13 @@ impl ElasticCable {
 
 /// asinh(x)/x, continuous through zero.
 fn asinh_over_x(x: f64) -> f64 {
-    if x.abs() < 1e-8 {
+    let ax = x.abs();
+    if ax < 1e-8 {
         1.0 - x * x / 6.0
     } else {
-        x.asinh() / x
+        // asinh|x| = ln(1 + |x| + x²/(1 + √(1 + x²))), accurate near zero through
+        // ln_1p and without the hypot inside the library's asinh.
+        (ax + x * x / (1.0 + (1.0 + x * x).sqrt())).ln_1p() / ax
     }
 }
 

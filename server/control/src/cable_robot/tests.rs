@@ -95,7 +95,10 @@ fn track_is_where_design_says() {
     // The feed moves ≈4.56 m along the track.
     let feed = |p: &Pose| p * Point3::new(0.0, 0.0, -FEED_TO_CABIN_M);
     let poses: Vec<Pose> = track_by_hour_angle(1001).collect();
-    let length: f64 = poses.windows(2).map(|w| (feed(&w[1]) - feed(&w[0])).norm()).sum();
+    let length: f64 = poses
+        .windows(2)
+        .map(|w| (feed(&w[1]) - feed(&w[0])).norm())
+        .sum();
     assert!((length - 4.56).abs() < 0.02, "{length}");
 }
 
