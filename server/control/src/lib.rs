@@ -18,4 +18,5 @@ pub type Pose = Isometry3<f64>;
 /// accelerations in m/s² use the same type where the documentation says so).
 pub type Legs = Vector6<f64>;
 
+pub mod limits;
 pub mod td;
