@@ -18,6 +18,7 @@ pub type Pose = Isometry3<f64>;
 /// accelerations in m/s² use the same type where the documentation says so).
 pub type Legs = Vector6<f64>;
 
+pub mod aipid;
 pub mod executive;
 pub mod limits;
 pub mod td;
