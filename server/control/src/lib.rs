@@ -18,7 +18,6 @@ pub type Pose = Isometry3<f64>;
 /// accelerations in m/s² use the same type where the documentation says so).
 pub type Legs = Vector6<f64>;
 
-<<<<<<< HEAD
 pub mod aipid;
 pub mod executive;
 pub mod frames;
