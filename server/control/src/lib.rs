@@ -18,10 +18,13 @@ pub type Pose = Isometry3<f64>;
 /// accelerations in m/s² use the same type where the documentation says so).
 pub type Legs = Vector6<f64>;
 
+pub mod aipid;
 pub mod cable_robot;
 pub mod catenary;
+pub mod executive;
 pub mod frames;
 pub mod hexapod;
+pub mod limits;
 pub mod predictor;
 pub mod stewart;
 pub mod td;
