@@ -22,15 +22,25 @@ fn kinematics(c: &mut Criterion) {
         Translation3::from(target.translation.vector - Vector3::new(0.0003, 0.0, 0.0)),
         UnitQuaternion::from_scaled_axis(Vector3::new(0.0001, 0.0, 0.0)) * target.rotation,
     );
-    c.bench_function("stewart_ik", |b| b.iter(|| s.geometry.inverse(black_box(&target))));
+    c.bench_function("stewart_ik", |b| {
+        b.iter(|| s.geometry.inverse(black_box(&target)))
+    });
     c.bench_function("stewart_ik_jacobian", |b| {
         b.iter(|| s.geometry.inverse_with_jacobian(black_box(&target)))
     });
     c.bench_function("stewart_fk_warm", |b| {
-        b.iter(|| s.geometry.forward(black_box(&legs), black_box(&previous), &s.newton).unwrap())
+        b.iter(|| {
+            s.geometry
+                .forward(black_box(&legs), black_box(&previous), &s.newton)
+                .unwrap()
+        })
     });
     c.bench_function("stewart_fk_cold_from_home", |b| {
-        b.iter(|| s.geometry.forward(black_box(&legs), black_box(&s.home), &s.newton).unwrap())
+        b.iter(|| {
+            s.geometry
+                .forward(black_box(&legs), black_box(&s.home), &s.newton)
+                .unwrap()
+        })
     });
 
     let track = Track::paper();
@@ -38,14 +48,18 @@ fn kinematics(c: &mut Criterion) {
     let mut predictor = PaperPredictor::new(&PaperPredictorConfig::default());
     for k in 0..330 {
         let t = k as f64 / 330.0;
-        predictor.update(t, &track.nominal_cabin_pose_at(t, &home)).unwrap();
+        predictor
+            .update(t, &track.nominal_cabin_pose_at(t, &home))
+            .unwrap();
     }
     let mut k = 330;
     c.bench_function("paper_predictor_update_and_predict", |b| {
         b.iter(|| {
             let t = k as f64 / 330.0;
             k += 1;
-            predictor.update(t, &track.nominal_cabin_pose_at(t, &home)).unwrap();
+            predictor
+                .update(t, &track.nominal_cabin_pose_at(t, &home))
+                .unwrap();
             predictor.predict(black_box(t + 0.003)).unwrap()
         })
     });

@@ -21,6 +21,7 @@ pub type Legs = Vector6<f64>;
 pub mod aipid;
 pub mod cable_robot;
 pub mod catenary;
+pub mod controller;
 pub mod executive;
 pub mod frames;
 pub mod hexapod;

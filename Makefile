@@ -1,0 +1,14 @@
+# The two commands of the README: `make run` builds and starts feedtrack, `make test`
+# runs every check CI runs.
+.PHONY: run test bench
+
+run:
+	cargo run --release -p feedtrack
+
+test:
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets --locked -- -D warnings
+	cargo test --workspace --locked
+
+bench:
+	cargo bench -p feedtrack-control

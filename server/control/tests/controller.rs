@@ -1,0 +1,199 @@
+//! The controller tick closed-loop against a swaying cabin with ideal legs: the micro
+//! manipulator must cancel the cabin's sway, and each fault must be reported with the
+//! commands held.
+
+mod common;
+
+use common::run_closed_loop;
+use feedtrack_control::controller::{
+    Alarms, CabinSample, Controller, ControllerConfig, Fault, TickInput,
+};
+use feedtrack_control::predictor::PredictorKind;
+use feedtrack_control::telemetry::unknown_pose;
+use feedtrack_control::trajectory::Track;
+use feedtrack_control::{Legs, Pose};
+use nalgebra::Vector3;
+
+fn controller(config: ControllerConfig) -> Controller {
+    let legs = Legs::repeat(config.home_leg_length_m());
+    Controller::new(config, Track::paper(), &legs).unwrap()
+}
+
+/// RMS true feed position error (m) and RMS measured cabin error (m) over 20 s, after
+/// a 2 s start-up.
+fn feed_and_cabin_rms(config: ControllerConfig) -> (f64, f64) {
+    let mut c = controller(config);
+    let track = Track::paper();
+    let (mut feed, mut cabin, mut n) = (0.0, 0.0, 0);
+    run_closed_loop(&mut c, 22_000, Vector3::zeros(), 7, |k, out, feed_true| {
+        assert!(out.fault.is_none(), "tick {k}: {:?}", out.fault);
+        if k >= 2000 {
+            let t = k as f64 * 0.001;
+            let desired = track.nominal_feed_pose_at(t).translation.vector;
+            feed += (feed_true.translation.vector - desired).norm_squared();
+            cabin += out.telemetry.cabin_pos_err_m.powi(2);
+            n += 1;
+        }
+    });
+    ((feed / n as f64).sqrt(), (cabin / n as f64).sqrt())
+}
+
+#[test]
+fn the_platform_cancels_the_cabin_sway() {
+    let (paper_feed, cabin) = feed_and_cabin_rms(ControllerConfig::fifty_metre_model());
+    let none = ControllerConfig {
+        predictor: PredictorKind::None,
+        ..ControllerConfig::fifty_metre_model()
+    };
+    let (none_feed, _) = feed_and_cabin_rms(none);
+    println!(
+        "RMS cabin error {:.2} mm; RMS feed error with the paper's predictor {:.3} mm, without prediction {:.3} mm",
+        cabin * 1e3,
+        paper_feed * 1e3,
+        none_feed * 1e3
+    );
+    assert!(cabin > 4e-3, "the cabin sways by millimetres");
+    assert!(
+        paper_feed < 0.05 * cabin,
+        "feed {paper_feed:e} against cabin {cabin:e}"
+    );
+    assert!(
+        paper_feed < none_feed,
+        "prediction must help: {paper_feed:e} vs {none_feed:e}"
+    );
+}
+
+#[test]
+fn telemetry_is_consistent_with_the_track_and_the_commands() {
+    let mut c = controller(ControllerConfig::fifty_metre_model());
+    let track = Track::paper();
+    run_closed_loop(&mut c, 3000, Vector3::zeros(), 3, |k, out, _| {
+        let s = &out.telemetry;
+        let t = k as f64 * 0.001;
+        assert_eq!(s.t_s, t);
+        assert!((s.hour_angle_rad - track.hour_angle_at(t)).abs() < 1e-15);
+        assert_eq!(s.leg_cmd, out.leg_cmd);
+        assert_eq!(s.cable_cmd, out.cable_cmd);
+        let des = track.nominal_feed_pose_at(t).translation.vector;
+        assert!((s.feed_des.translation.vector - des).norm() < 1e-12);
+        // Unstretched cables are a little shorter than the straight distances: they
+        // stretch more than they sag at these tensions.
+        let straight = c_straight(&s.cabin_des);
+        for i in 0..6 {
+            let d = s.cable_cmd[i] - straight[i];
+            assert!(d.abs() < 0.05, "cable {i}: {d} m from straight");
+        }
+    });
+}
+
+fn c_straight(pose: &Pose) -> Legs {
+    ControllerConfig::fifty_metre_model()
+        .cables
+        .straight_lengths(pose)
+}
+
+#[test]
+fn a_cabin_off_by_a_little_more_than_the_task_space_is_clamped_with_an_alarm() {
+    let mut c = controller(ControllerConfig::fifty_metre_model());
+    let mut clamped = 0;
+    // 70 mm of bias along x plus up to 8 mm of sway along x crosses the 75 mm sphere
+    // now and then, but never the 5 mm margin beyond it.
+    run_closed_loop(
+        &mut c,
+        4000,
+        Vector3::new(0.070, 0.0, 0.0),
+        5,
+        |_, out, _| {
+            assert!(out.fault.is_none(), "{:?}", out.fault);
+            if out.alarms.contains(Alarms::WORKSPACE_CLAMPED) {
+                clamped += 1;
+            }
+        },
+    );
+    assert!(clamped > 0);
+}
+
+#[test]
+fn a_cabin_far_off_its_track_faults_and_holds_the_legs() {
+    let mut c = controller(ControllerConfig::fifty_metre_model());
+    let mut faults = 0;
+    run_closed_loop(&mut c, 100, Vector3::new(0.2, 0.0, 0.0), 5, |_, out, _| {
+        if let Some(Fault::Workspace { distance_m }) = out.fault {
+            assert!(distance_m > 0.15);
+            assert_eq!(
+                out.leg_cmd,
+                Legs::repeat(c_home()),
+                "legs held where they were"
+            );
+            faults += 1;
+        }
+    });
+    assert!(faults > 90, "faults {faults}");
+}
+
+fn c_home() -> f64 {
+    ControllerConfig::fifty_metre_model().home_leg_length_m()
+}
+
+#[test]
+fn missing_stale_and_non_finite_inputs_fault() {
+    let mut c = controller(ControllerConfig::fifty_metre_model());
+    let legs = Legs::repeat(c_home());
+    let input = |t_s, cabin, legs| TickInput {
+        t_s,
+        cabin,
+        legs,
+        feed_true: unknown_pose(),
+        cabin_true: unknown_pose(),
+    };
+    let out = c.tick(&input(0.0, None, legs));
+    assert_eq!(out.fault, Some(Fault::NoCabinMeasurement));
+    let pose = Track::paper().nominal_cabin_pose_at(0.0, &Pose::translation(0.0, 0.0, -0.63));
+    let sample = Some(CabinSample { t_s: 0.0, pose });
+    assert_eq!(c.tick(&input(0.0, sample, legs)).fault, None);
+    let out = c.tick(&input(0.05, None, legs));
+    assert!(
+        matches!(out.fault, Some(Fault::TrackerTimeout { age_s }) if (age_s - 0.05).abs() < 1e-12)
+    );
+    let mut bad = legs;
+    bad[2] = f64::NAN;
+    let sample = Some(CabinSample { t_s: 0.051, pose });
+    assert_eq!(
+        c.tick(&input(0.051, sample, bad)).fault,
+        Some(Fault::NonFiniteLegs)
+    );
+    // An out-of-order sample is refused with an alarm, not used.
+    let old = Some(CabinSample { t_s: 0.01, pose });
+    let out = c.tick(&input(0.052, old, legs));
+    assert!(out.alarms.contains(Alarms::BAD_CABIN_SAMPLE));
+    assert!(out.fault.is_none());
+}
+
+#[test]
+fn supervisor_off_passes_the_plan_through() {
+    let mut config = ControllerConfig::fifty_metre_model();
+    config.supervisor.enabled = false;
+    let mut c = controller(config);
+    let mut previous: Option<Legs> = None;
+    run_closed_loop(&mut c, 500, Vector3::zeros(), 2, |_, out, _| {
+        // Gains frozen at their initial values when the supervisor is off.
+        let initial = ControllerConfig::fifty_metre_model().supervisor.initial;
+        assert!(out.telemetry.kp.iter().all(|&k| k == initial.kp));
+        previous = Some(out.leg_cmd);
+    });
+    assert!(previous.is_some());
+}
+
+#[test]
+fn invalid_configurations_are_refused() {
+    let legs = Legs::repeat(c_home());
+    let mut config = ControllerConfig::fifty_metre_model();
+    config.period_s = 0.0;
+    assert!(Controller::new(config, Track::paper(), &legs).is_err());
+    let mut config = ControllerConfig::fifty_metre_model();
+    config.macro_gain_per_s = f64::NAN;
+    assert!(Controller::new(config, Track::paper(), &legs).is_err());
+    let mut config = ControllerConfig::fifty_metre_model();
+    config.supervisor.gamma = -1.0;
+    assert!(Controller::new(config, Track::paper(), &legs).is_err());
+}
