@@ -43,6 +43,10 @@ pub struct ControllerConfig {
     /// Command unstretched lengths from the elastic catenary (true) or straight-line
     /// distances (false).
     pub sag_compensation: bool,
+    /// The cable commands are recomputed every this many ticks (≥ 1) and held in
+    /// between: the winches are slow next to the platform, and the sag-aware statics is
+    /// the tick's most expensive part.
+    pub cable_decimation: u32,
     /// Integral gain of the slow macro feedback from the tracker, 1/s (0 = off).
     pub macro_gain_per_s: f64,
     /// Largest position correction the macro feedback may add, m.
@@ -55,7 +59,7 @@ impl ControllerConfig {
     /// The paper's field model at 1 kHz: the default Stewart platform and cables, the
     /// paper's predictor, the supervisor on with its default tuning, the paper's
     /// actuator limits with the stroke centred on the home leg length, sag
-    /// compensation on, a macro feedback of 0.05/s limited to 50 mm, and a 20 ms
+    /// compensation on and recomputed at 100 Hz, a macro feedback of 0.05/s limited to 50 mm, and a 20 ms
     /// tracker timeout (six missed 330 Hz samples).
     pub fn fifty_metre_model() -> Self {
         let stewart = StewartConfig::default();
@@ -72,6 +76,7 @@ impl ControllerConfig {
             workspace_margin_m: 0.005,
             cables: CableRobot::fifty_metre_model(),
             sag_compensation: true,
+            cable_decimation: 10,
             macro_gain_per_s: 0.05,
             macro_correction_limit_m: 0.05,
             tracker_timeout_s: 0.02,
@@ -195,6 +200,9 @@ pub enum ConfigError {
     /// A horizon, margin, gain, limit or timeout is negative or non-finite.
     #[error("{0} must be a non-negative finite number")]
     Negative(&'static str),
+    /// The cable decimation is zero.
+    #[error("cable_decimation must be at least 1")]
+    CableDecimation,
     /// The supervisor's settings are invalid.
     #[error("supervisor: {0}")]
     Supervisor(AipidError),
@@ -232,6 +240,8 @@ pub struct Controller {
     macro_correction_m: Vector3<f64>,
     sag_warm: Option<SagStatics>,
     last_cable_cmd: Legs,
+    /// Ticks since the cable commands were last recomputed.
+    ticks_since_cables: u32,
 }
 
 impl Controller {
@@ -252,6 +262,9 @@ impl Controller {
                 return Err(ConfigError::Negative(name));
             }
         }
+        if config.cable_decimation == 0 {
+            return Err(ConfigError::CableDecimation);
+        }
         let supervisor = Supervisor::new(config.supervisor).map_err(ConfigError::Supervisor)?;
         let stewart = Stewart::new(&config.stewart);
         let start = track.nominal_cabin_pose_at(0.0, &stewart.home);
@@ -266,6 +279,7 @@ impl Controller {
             macro_correction_m: Vector3::zeros(),
             sag_warm: None,
             last_cable_cmd,
+            ticks_since_cables: u32::MAX,
             config,
             track,
             stewart,
@@ -453,6 +467,7 @@ impl Controller {
     ) -> Result<Legs, Fault> {
         let dt = self.config.period_s;
         let error = cabin_des.translation.vector - cabin_meas.translation.vector;
+        // The feedback integrates every tick; only the (costly) lengths are decimated.
         self.macro_correction_m += error * (self.config.macro_gain_per_s * dt);
         let limit = self.config.macro_correction_limit_m;
         let size = self.macro_correction_m.norm();
@@ -460,6 +475,11 @@ impl Controller {
             self.macro_correction_m *= limit / size;
             alarms.raise(Alarms::MACRO_CORRECTION_LIMITED);
         }
+        self.ticks_since_cables = self.ticks_since_cables.saturating_add(1);
+        if self.ticks_since_cables < self.config.cable_decimation {
+            return Ok(self.last_cable_cmd);
+        }
+        self.ticks_since_cables = 0;
         let mut commanded = *cabin_des_next;
         commanded.translation.vector += self.macro_correction_m;
         let cables = &self.config.cables;
