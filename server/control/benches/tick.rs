@@ -35,7 +35,8 @@ fn setup(kind: PredictorKind) -> impl FnMut(u64) -> Legs {
     let mut legs = Legs::repeat(config.home_leg_length_m());
     let mut c = Controller::new(config, track, &legs).unwrap();
     move |k| {
-        let t = (k % 900_000) as f64 * 0.001;
+        // Monotonic time: the track holds its end pose after 911 s and the sway goes on.
+        let t = k as f64 * 0.001;
         // A tracker sample on every third tick (330 Hz against 1 kHz).
         let sample = (k % 3 == 0).then(|| CabinSample {
             t_s: t,
@@ -48,6 +49,8 @@ fn setup(kind: PredictorKind) -> impl FnMut(u64) -> Legs {
             feed_true: unknown_pose(),
             cabin_true: unknown_pose(),
         });
+        // A faulting tick skips most of the work: it would flatter the figures.
+        assert!(out.fault.is_none(), "tick {k}: {:?}", out.fault);
         legs = out.leg_cmd;
         legs
     }
