@@ -269,7 +269,11 @@ fn the_papers_printed_step_sign_walks_away_from_the_solution() {
     // Paper §4, Step 3 prints S = −J⁻¹·ΔL with ΔL = L_desired − L(P); Newton's step is
     // +J⁻¹·ΔL. Run both from home towards the same pose and compare.
     let s = stewart();
-    let target = pose_near_home(&s, Vector3::new(0.02, 0.01, -0.015), Vector3::new(0.01, 0.0, 0.005));
+    let target = pose_near_home(
+        &s,
+        Vector3::new(0.02, 0.01, -0.015),
+        Vector3::new(0.01, 0.0, 0.005),
+    );
     let legs = s.geometry.inverse(&target);
     let run = |sign: f64| {
         let mut pose = s.home;
@@ -277,13 +281,17 @@ fn the_papers_printed_step_sign_walks_away_from_the_solution() {
             let (current, j) = s.geometry.inverse_with_jacobian(&pose);
             let step = j.lu().solve(&(legs - current)).unwrap() * sign;
             pose.translation.vector += step.fixed_rows::<3>(0);
-            pose.rotation = UnitQuaternion::from_scaled_axis(Vector3::from(step.fixed_rows::<3>(3))) * pose.rotation;
+            pose.rotation =
+                UnitQuaternion::from_scaled_axis(Vector3::from(step.fixed_rows::<3>(3)))
+                    * pose.rotation;
         }
         (s.geometry.inverse(&pose) - legs).amax()
     };
     let newton = run(1.0);
     let printed = run(-1.0);
-    println!("worst leg residual after 5 steps: Newton {newton:.1e} m, paper's printed sign {printed:.1e} m");
+    println!(
+        "worst leg residual after 5 steps: Newton {newton:.1e} m, paper's printed sign {printed:.1e} m"
+    );
     assert!(newton < 1e-12);
     assert!(printed > 0.01, "the printed sign diverges: {printed}");
 }
