@@ -1,6 +1,29 @@
-//! The simulated hardware of feedtrack.
+//! The simulated hardware of feedtrack (DESIGN.md §4).
 //!
-//! The cabin on six elastic, sagging cables, the winches, the Stewart actuators and the
-//! laser tracker, as described in `DESIGN.md` §4. Not yet built: the crate exists so the
-//! workspace has its final shape.
+//! A [`Plant`] is the cabin as a rigid body on six elastic, sagging cables paid out by
+//! position-mode winches, the Stewart platform's six drives under the cabin, the wind,
+//! and a laser tracker, all built from a [`PlantConfig`] that holds the true physical
+//! parameters and the named calibration errors that separate them from the
+//! controller's model. The loop drives it one tick at a time:
+//!
+//! ```no_run
+//! # use feedtrack_plant::{Plant, PlantConfig};
+//! # use feedtrack_control::{Legs, Pose};
+//! # let (cables, legs, guess) = (Legs::repeat(28.0), Legs::repeat(0.737), Pose::identity());
+//! let mut plant = Plant::new(&PlantConfig::fifty_metre_model(), 7, &cables, &legs, &guess)?;
+//! plant.step(0.001);
+//! let sample = plant.take_tracker_sample();
+//! let legs_now = plant.leg_feedback();
+//! # Ok::<(), feedtrack_plant::PlantError>(())
+//! ```
+//!
+//! The same seed gives the same run, bit for bit. This crate knows nothing of the
+//! service, the recorder or the clock: time advances only in [`Plant::step`].
 #![deny(missing_docs)]
+
+pub mod config;
+mod plant;
+pub mod rng;
+
+pub use config::{PlantConfig, PlantError};
+pub use plant::Plant;

@@ -1,0 +1,685 @@
+//! Everything the plant is made of: the true physical parameters, the calibration
+//! errors that separate them from the controller's model, and the noise sources.
+//!
+//! [`PlantConfig::fifty_metre_model`] is the default; `docs/SIMULATOR.md` gives the
+//! reasoning behind every number.
+
+use feedtrack_control::cable_robot::{CABLES, CableRobot, CableRobotError};
+use feedtrack_control::catenary::{ElasticCable, SolverOptions};
+use feedtrack_control::executive::{ASSUMED_FRICTION, ASSUMED_MASS, ServoGains, ServoScaling};
+use feedtrack_control::hexapod::KinematicsError;
+use feedtrack_control::stewart::StewartConfig;
+use nalgebra::{Matrix3, Point3, Vector3};
+use thiserror::Error;
+
+/// What can go wrong building or running the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[non_exhaustive]
+pub enum PlantError {
+    /// A configuration value is out of its range; the name says which.
+    #[error("invalid plant parameter: {0}")]
+    InvalidParameter(&'static str),
+    /// The true cables cannot be solved at the starting pose.
+    #[error("cables at the start: {0}")]
+    Cables(CableRobotError),
+    /// The static equilibrium of the cabin was not found.
+    #[error("static equilibrium not found in {iterations} iterations (residual {residual} N)")]
+    NoEquilibrium {
+        /// Newton iterations done.
+        iterations: u32,
+        /// Largest wrench residual at the last iterate, N or N·m.
+        residual: f64,
+    },
+    /// The starting leg lengths have no platform pose.
+    #[error("starting legs: {0}")]
+    Legs(KinematicsError),
+}
+
+/// The cabin as a rigid body, without the Stewart platform.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CabinBody {
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Centre of mass, cabin frame, m.
+    pub centre_of_mass_m: Point3<f64>,
+    /// Inertia tensor about the centre of mass, cabin axes, kg·m².
+    pub inertia_kg_m2: Matrix3<f64>,
+}
+
+impl CabinBody {
+    /// A thin hemispherical shell of radius `radius_m` (m) on a uniform floor disc of
+    /// the same radius, together `mass_kg` (kg), split so that the centre of mass is
+    /// `com_height_m` (m) above the floor centre (the shell's own centre of mass is at
+    /// half its radius).
+    ///
+    /// The floor disc stands for the floor, the steel beam frame and the six drive
+    /// units, all near the floor plane.
+    pub fn shell_on_floor(mass_kg: f64, radius_m: f64, com_height_m: f64) -> Self {
+        let r2 = radius_m * radius_m;
+        let shell = mass_kg * com_height_m / (0.5 * radius_m);
+        let floor = mass_kg - shell;
+        // About the floor centre a hemispherical shell has 2/3·m·r² about every axis;
+        // a disc has m·r²/2 about its axis and m·r²/4 about a diameter.
+        let axial = 2.0 / 3.0 * shell * r2 + 0.5 * floor * r2;
+        let transverse =
+            2.0 / 3.0 * shell * r2 + 0.25 * floor * r2 - mass_kg * com_height_m.powi(2);
+        CabinBody {
+            mass_kg,
+            centre_of_mass_m: Point3::new(0.0, 0.0, com_height_m),
+            inertia_kg_m2: Matrix3::from_diagonal(&Vector3::new(transverse, transverse, axial)),
+        }
+    }
+
+    /// The field model: 120 kg, Ø 1.0 m, centre of mass 4.9 cm above the floor centre
+    /// (a 23.5 kg shell on a 96.5 kg floor; 9.7, 9.7, 16.0 kg·m²).
+    pub fn fifty_metre_model() -> Self {
+        Self::shell_on_floor(120.0, 0.5, 0.049)
+    }
+}
+
+/// The Stewart platform's masses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlatformBody {
+    /// Mass of each actuator, kg; half is carried at its base joint (with the cabin),
+    /// half at its platform joint (with the feed platform), which is exact for a
+    /// uniform leg's weight.
+    pub leg_mass_kg: f64,
+    /// Feed platform plate and feed, kg.
+    pub plate_mass_kg: f64,
+    /// Centre of mass of plate and feed, feed-platform frame, m.
+    pub plate_centre_of_mass_m: Point3<f64>,
+    /// Inertia of plate and feed about their centre of mass, platform axes, kg·m².
+    pub plate_inertia_kg_m2: Matrix3<f64>,
+}
+
+impl PlatformBody {
+    /// The field model: 37.3 kg gross = six 5.5 kg actuators plus 4.3 kg of plate and
+    /// feed, the latter 80 mm below the platform joint plane (the feed horn hangs
+    /// under the plate), inertia of a Ø 0.3 m disc.
+    pub fn fifty_metre_model() -> Self {
+        let plate = 4.3;
+        let r2 = 0.15f64 * 0.15;
+        PlatformBody {
+            leg_mass_kg: 5.5,
+            plate_mass_kg: plate,
+            plate_centre_of_mass_m: Point3::new(0.0, 0.0, -0.08),
+            plate_inertia_kg_m2: Matrix3::from_diagonal(&Vector3::new(
+                0.25 * plate * r2,
+                0.25 * plate * r2,
+                0.5 * plate * r2,
+            )),
+        }
+    }
+
+    /// Gross mass, kg.
+    pub fn gross_mass_kg(&self) -> f64 {
+        6.0 * self.leg_mass_kg + self.plate_mass_kg
+    }
+}
+
+/// Named differences between the true machine and the controller's model of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    /// True axial stiffness over the model's, dimensionless (rope modulus uncertainty).
+    pub cable_modulus_ratio: f64,
+    /// True weight per length over the model's, dimensionless (lubricant, rope class).
+    pub cable_weight_ratio: f64,
+    /// True drum pitch radius over the one the winch driver converts lengths with,
+    /// dimensionless: every commanded change of length is paid out this much larger.
+    pub drum_radius_ratio: f64,
+    /// True unstretched length minus the commanded one when the winches were homed,
+    /// per cable, m.
+    pub cable_zero_offset_m: [f64; CABLES],
+    /// True anchor (last pulley) position minus the surveyed one, global frame, m.
+    pub anchor_offset_m: [Vector3<f64>; CABLES],
+    /// True cable attachment point minus the designed one, cabin frame, m.
+    pub attachment_offset_m: [Vector3<f64>; CABLES],
+    /// Length of cable between the drum and the anchor pulley (down the tower), m.
+    /// It stretches with the anchor tension and so draws unstretched cable out of the
+    /// free span, which the controller's free-span model does not know; 0 disables it.
+    pub tower_lead_m: f64,
+    /// True Stewart base (universal) joint minus the model's, cabin frame, m. No
+    /// controller can see this: it shows only in the true feed pose.
+    pub stewart_base_offset_m: [Vector3<f64>; 6],
+    /// True Stewart platform (spherical) joint minus the model's, platform frame, m.
+    pub stewart_platform_offset_m: [Vector3<f64>; 6],
+}
+
+impl Calibration {
+    /// No error at all: the plant is the controller's model.
+    pub fn perfect() -> Self {
+        Calibration {
+            cable_modulus_ratio: 1.0,
+            cable_weight_ratio: 1.0,
+            drum_radius_ratio: 1.0,
+            cable_zero_offset_m: [0.0; CABLES],
+            anchor_offset_m: [Vector3::zeros(); CABLES],
+            attachment_offset_m: [Vector3::zeros(); CABLES],
+            tower_lead_m: 0.0,
+            stewart_base_offset_m: [Vector3::zeros(); 6],
+            stewart_platform_offset_m: [Vector3::zeros(); 6],
+        }
+    }
+
+    /// The default errors of the field model (see `docs/SIMULATOR.md`): rope modulus
+    /// 85 GPa against the model's 100 GPa, rope 7 % heavier, drum pitch radius 0.2 %
+    /// off, homing marks within ±4 mm, towers surveyed to 1–2 cm, attachments to
+    /// ±3 mm, a 21 m tower lead, Stewart joints within ±0.2 mm.
+    pub fn fifty_metre_model() -> Self {
+        let mm = |x: f64, y: f64, z: f64| Vector3::new(x, y, z) * 1e-3;
+        Calibration {
+            cable_modulus_ratio: 0.85,
+            cable_weight_ratio: 1.07,
+            drum_radius_ratio: 1.002,
+            cable_zero_offset_m: [3.0e-3, -2.0e-3, 4.0e-3, -1.0e-3, -3.0e-3, 2.0e-3],
+            anchor_offset_m: [
+                mm(12.0, -6.0, -15.0),
+                mm(-8.0, 10.0, 9.0),
+                mm(5.0, 14.0, -11.0),
+                mm(-15.0, -4.0, 18.0),
+                mm(9.0, -12.0, -7.0),
+                mm(-6.0, 7.0, 13.0),
+            ],
+            attachment_offset_m: [
+                mm(2.0, -1.0, 3.0),
+                mm(-3.0, 2.0, -1.0),
+                mm(1.0, 3.0, -2.0),
+                mm(-2.0, -2.0, 2.0),
+                mm(3.0, 1.0, -3.0),
+                mm(-1.0, -3.0, 1.0),
+            ],
+            tower_lead_m: 21.0,
+            stewart_base_offset_m: [
+                mm(0.2, -0.1, 0.0),
+                mm(-0.1, 0.2, 0.1),
+                mm(0.0, -0.2, -0.1),
+                mm(0.1, 0.1, 0.2),
+                mm(-0.2, 0.0, -0.1),
+                mm(0.1, -0.1, 0.0),
+            ],
+            stewart_platform_offset_m: [
+                mm(-0.1, 0.1, 0.1),
+                mm(0.2, 0.0, -0.1),
+                mm(0.0, 0.1, 0.0),
+                mm(-0.1, -0.2, 0.1),
+                mm(0.1, 0.1, -0.2),
+                mm(0.0, -0.1, 0.1),
+            ],
+        }
+    }
+}
+
+/// The six Stewart actuators and their drives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorConfig {
+    /// Mass moved by the drive per axis (motor and screw inertia reflected through the
+    /// lead plus the nut and rod), kg.
+    pub reflected_mass_kg: f64,
+    /// Viscous friction per axis, N·s/m.
+    pub viscous_friction_n_s_per_m: f64,
+    /// Coulomb (dry) friction per axis, N.
+    pub coulomb_friction_n: f64,
+    /// Stroke of each actuator, m, centred on the home leg length (hard end stops).
+    pub stroke_m: f64,
+    /// Largest speed the motor reaches, m/s.
+    pub max_speed_m_per_s: f64,
+    /// Encoder counts per metre of travel (on the motor).
+    pub counts_per_metre: f64,
+    /// Amplitude of the once-per-revolution lead error of the screw the motor encoder
+    /// cannot see, m (the ±0.013 mm repeatability).
+    pub lead_error_m: f64,
+    /// Screw lead, m per motor revolution.
+    pub lead_m: f64,
+    /// Units of the drive's filter (servo period, DAC scaling, thrust limit).
+    pub scaling: ServoScaling,
+    /// The drive's filter gains, per leg.
+    pub gains: [ServoGains; 6],
+}
+
+impl ActuatorConfig {
+    /// THOMSON TN-BK23 as the paper lists it, under the Table I gains with the drive's
+    /// feed-forward matched to the control crate's assumed 150 kg, 1000 N·s/m leg; the
+    /// true leg is 160 kg with 1100 N·s/m and 15 N of dry friction, so the feed-forward
+    /// is close but not exact.
+    pub fn fifty_metre_model() -> Self {
+        let scaling = ServoScaling::default();
+        ActuatorConfig {
+            reflected_mass_kg: ASSUMED_MASS + 10.0,
+            viscous_friction_n_s_per_m: ASSUMED_FRICTION + 100.0,
+            coulomb_friction_n: 15.0,
+            stroke_m: 0.254,
+            max_speed_m_per_s: 0.305,
+            counts_per_metre: 8192.0 / 0.005,
+            lead_error_m: 0.013e-3,
+            lead_m: 0.005,
+            scaling,
+            gains: std::array::from_fn(|i| ServoGains::table_i(i, &scaling)),
+        }
+    }
+}
+
+/// The six winches in position mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WinchConfig {
+    /// Drum (bobbin) radius the winch driver converts cable lengths with, m.
+    pub model_drum_radius_m: f64,
+    /// Reducer ratio, motor turns per drum turn.
+    pub gear_ratio: f64,
+    /// Encoder lines per motor revolution (before quadrature).
+    pub encoder_lines_per_rev: f64,
+    /// Quadrature multiplication of the encoder (4 for ×4 decoding).
+    pub quadrature: f64,
+    /// Largest motor speed, rev/min.
+    pub max_motor_rpm: f64,
+    /// Position loop gain of the drive, 1/s.
+    pub position_gain_per_s: f64,
+    /// Fraction of the command's velocity fed forward to the velocity loop.
+    pub velocity_feed_forward: f64,
+    /// Time constant of the velocity loop, s.
+    pub velocity_time_constant_s: f64,
+    /// Largest cable acceleration, m/s².
+    pub max_acceleration_m_per_s2: f64,
+}
+
+impl WinchConfig {
+    /// The paper's winch: Ø 0.4 m bobbin, 1:60, 2500-line encoder decoded ×4, 2000 rpm
+    /// (0.70 m/s of cable), a 50/s position loop with full velocity feed-forward over a
+    /// 5 ms velocity loop, 2 m/s² of cable acceleration.
+    pub fn fifty_metre_model() -> Self {
+        WinchConfig {
+            model_drum_radius_m: 0.2,
+            gear_ratio: 60.0,
+            encoder_lines_per_rev: 2500.0,
+            quadrature: 4.0,
+            max_motor_rpm: 2000.0,
+            position_gain_per_s: 50.0,
+            velocity_feed_forward: 1.0,
+            velocity_time_constant_s: 0.005,
+            max_acceleration_m_per_s2: 2.0,
+        }
+    }
+
+    /// Cable per encoder count on the model drum, m.
+    pub fn metres_per_count(&self) -> f64 {
+        std::f64::consts::TAU * self.model_drum_radius_m
+            / (self.gear_ratio * self.encoder_lines_per_rev * self.quadrature)
+    }
+
+    /// Largest cable speed on the model drum, m/s.
+    pub fn max_speed_m_per_s(&self) -> f64 {
+        self.max_motor_rpm / 60.0 / self.gear_ratio
+            * std::f64::consts::TAU
+            * self.model_drum_radius_m
+    }
+}
+
+/// A discrete gust: a 1 − cos pulse of extra wind speed along the mean direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gust {
+    /// When it begins, s.
+    pub start_s: f64,
+    /// How long it lasts, s.
+    pub duration_s: f64,
+    /// Extra speed at its peak, m/s.
+    pub peak_m_per_s: f64,
+}
+
+/// Wind: a mean plus turbulence, and the drag it makes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindConfig {
+    /// Mean horizontal speed, m/s.
+    pub mean_speed_m_per_s: f64,
+    /// Direction the wind blows towards, rad from +X (north) towards +Y (west).
+    pub direction_rad: f64,
+    /// Turbulence intensity: standard deviation of each horizontal component over the
+    /// mean speed (the vertical one gets half), dimensionless.
+    pub turbulence_intensity: f64,
+    /// Integral length scale of the turbulence, m.
+    pub length_scale_m: f64,
+    /// Optional discrete gust.
+    pub gust: Option<Gust>,
+    /// Air density, kg/m³.
+    pub air_density_kg_per_m3: f64,
+    /// Drag coefficient of the cabin in horizontal flow.
+    pub cabin_drag_horizontal: f64,
+    /// Area of the cabin seen from the side (the dome's half disc), m².
+    pub cabin_area_horizontal_m2: f64,
+    /// Drag coefficient of the cabin in vertical flow.
+    pub cabin_drag_vertical: f64,
+    /// Area of the cabin seen from above, m².
+    pub cabin_area_vertical_m2: f64,
+    /// Drag coefficient of a cable in cross flow.
+    pub cable_drag: f64,
+    /// Cable diameter, m.
+    pub cable_diameter_m: f64,
+}
+
+impl WindConfig {
+    /// The paper's 1.2 m/s towards +X with 20 % turbulence over a 20 m length scale;
+    /// cabin Cd 0.5 on 0.39 m² sideways, 0.4 on 0.79 m² vertically; cables Cd 1.2,
+    /// Ø 10.42 mm; sea-level air.
+    pub fn fifty_metre_model() -> Self {
+        WindConfig {
+            mean_speed_m_per_s: 1.2,
+            direction_rad: 0.0,
+            turbulence_intensity: 0.2,
+            length_scale_m: 20.0,
+            gust: None,
+            air_density_kg_per_m3: 1.225,
+            cabin_drag_horizontal: 0.5,
+            cabin_area_horizontal_m2: std::f64::consts::PI * 0.25 / 2.0,
+            cabin_drag_vertical: 0.4,
+            cabin_area_vertical_m2: std::f64::consts::PI * 0.25,
+            cable_drag: 1.2,
+            cable_diameter_m: 2.0 * 0.00521,
+        }
+    }
+
+    /// No wind at all.
+    pub fn calm() -> Self {
+        WindConfig {
+            mean_speed_m_per_s: 0.0,
+            turbulence_intensity: 0.0,
+            gust: None,
+            ..Self::fifty_metre_model()
+        }
+    }
+}
+
+/// The laser tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackerConfig {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Delay from measurement to delivery, s.
+    pub latency_s: f64,
+    /// Where the tracker stands, global frame, m.
+    pub station_m: Point3<f64>,
+    /// Standard deviation of the lateral position error per metre of range
+    /// (angular accuracy), m/m.
+    pub lateral_sigma_per_m: f64,
+    /// Standard deviation of the range error, m.
+    pub range_sigma_m: f64,
+    /// Standard deviation of each orientation error component, rad.
+    pub angle_sigma_rad: f64,
+    /// Probability that a sample is lost.
+    pub dropout_probability: f64,
+}
+
+impl TrackerConfig {
+    /// API Tracker 3: 330 Hz, 2 ms latency, standing at the bottom of the dish, the
+    /// 3.5 µm/m angular accuracy taken as one standard deviation (≈ 60 µm at the
+    /// cabin's 17–19 m range), 10 µm in range, 50 µrad per axis of orientation, no
+    /// drop-outs.
+    pub fn fifty_metre_model() -> Self {
+        TrackerConfig {
+            rate_hz: 330.0,
+            latency_s: 0.002,
+            station_m: Point3::origin(),
+            lateral_sigma_per_m: 3.5e-6,
+            range_sigma_m: 10e-6,
+            angle_sigma_rad: 50e-6,
+            dropout_probability: 0.0,
+        }
+    }
+
+    /// A perfect tracker: same rate and latency, no noise, no drop-outs.
+    pub fn noiseless(self) -> Self {
+        TrackerConfig {
+            lateral_sigma_per_m: 0.0,
+            range_sigma_m: 0.0,
+            angle_sigma_rad: 0.0,
+            dropout_probability: 0.0,
+            ..self
+        }
+    }
+}
+
+/// How the cabin integration is done and damped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicsConfig {
+    /// Stiffness-proportional damping of the cables, s: each cable adds a force
+    /// `β·K·v` opposing the velocity `v` of its attachment, `K` its stiffness.
+    pub cable_damping_s: f64,
+    /// Largest cabin integration step, s.
+    pub max_substep_s: f64,
+    /// Catenary solver controls for the true cables.
+    pub catenary: SolverOptions,
+}
+
+impl DynamicsConfig {
+    /// β = 2.5 ms (≈ 3–6 % of critical on the cabin's 3–6 Hz modes), 1 ms steps,
+    /// catenaries solved to 1 nm (1 nm on a ~60 kN/m cable is ~60 µN).
+    pub fn fifty_metre_model() -> Self {
+        DynamicsConfig {
+            cable_damping_s: 2.5e-3,
+            max_substep_s: 1e-3,
+            catenary: SolverOptions {
+                tolerance_m: 1e-9,
+                ..SolverOptions::default()
+            },
+        }
+    }
+}
+
+/// Everything the plant is made of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantConfig {
+    /// The controller's model of the cables (geometry, cable, load): what the winch
+    /// commands were computed with. The true cables are this plus `calibration`.
+    pub model: CableRobot,
+    /// Differences between the true machine and `model` (and the Stewart model).
+    pub calibration: Calibration,
+    /// The true cabin body.
+    pub cabin: CabinBody,
+    /// The Stewart platform's nominal dimensions (the controller's model).
+    pub stewart: StewartConfig,
+    /// The Stewart platform's masses.
+    pub platform: PlatformBody,
+    /// The actuators and their drives.
+    pub actuators: ActuatorConfig,
+    /// The winches.
+    pub winches: WinchConfig,
+    /// The wind.
+    pub wind: WindConfig,
+    /// The laser tracker.
+    pub tracker: TrackerConfig,
+    /// Integration and damping.
+    pub dynamics: DynamicsConfig,
+    /// Gravitational acceleration, m/s².
+    pub gravity_m_per_s2: f64,
+}
+
+impl PlantConfig {
+    /// The paper's field model with the default calibration errors, wind and tracker.
+    pub fn fifty_metre_model() -> Self {
+        let model = CableRobot::fifty_metre_model();
+        PlantConfig {
+            gravity_m_per_s2: model.load.gravity_m_per_s2,
+            model,
+            calibration: Calibration::fifty_metre_model(),
+            cabin: CabinBody::fifty_metre_model(),
+            stewart: StewartConfig::default(),
+            platform: PlatformBody::fifty_metre_model(),
+            actuators: ActuatorConfig::fifty_metre_model(),
+            winches: WinchConfig::fifty_metre_model(),
+            wind: WindConfig::fifty_metre_model(),
+            tracker: TrackerConfig::fifty_metre_model(),
+            dynamics: DynamicsConfig::fifty_metre_model(),
+        }
+    }
+
+    /// The same machine with the controller's model exact, no wind and a noiseless
+    /// tracker: for tests that need a plant with nothing unknown in it.
+    pub fn ideal() -> Self {
+        let mut c = Self::fifty_metre_model();
+        c.calibration = Calibration::perfect();
+        c.wind = WindConfig::calm();
+        c.tracker = c.tracker.noiseless();
+        c
+    }
+
+    /// The true cable: the model's with the modulus and weight errors.
+    pub fn true_cable(&self) -> ElasticCable {
+        let m = &self.model.cable;
+        ElasticCable::new(
+            m.axial_stiffness_n * self.calibration.cable_modulus_ratio,
+            m.weight_per_length_n_per_m * self.calibration.cable_weight_ratio,
+        )
+    }
+
+    /// The true anchors, global frame, m.
+    pub fn true_anchors(&self) -> [Point3<f64>; CABLES] {
+        std::array::from_fn(|k| {
+            self.model.geometry.anchors_m[k] + self.calibration.anchor_offset_m[k]
+        })
+    }
+
+    /// The true attachment points, cabin frame, m.
+    pub fn true_attachments(&self) -> [Point3<f64>; CABLES] {
+        std::array::from_fn(|k| {
+            self.model.geometry.attachments_m[k] + self.calibration.attachment_offset_m[k]
+        })
+    }
+
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        let finite3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        let c = &self.calibration;
+        let checks: [(&'static str, bool); 36] = [
+            ("gravity_m_per_s2", positive(self.gravity_m_per_s2)),
+            (
+                "model cable stiffness",
+                positive(self.model.cable.axial_stiffness_n),
+            ),
+            (
+                "model cable weight",
+                positive(self.model.cable.weight_per_length_n_per_m),
+            ),
+            ("cable_modulus_ratio", positive(c.cable_modulus_ratio)),
+            ("cable_weight_ratio", positive(c.cable_weight_ratio)),
+            ("drum_radius_ratio", positive(c.drum_radius_ratio)),
+            (
+                "cable_zero_offset_m",
+                c.cable_zero_offset_m.iter().all(|v| v.is_finite()),
+            ),
+            ("anchor_offset_m", c.anchor_offset_m.iter().all(finite3)),
+            (
+                "attachment_offset_m",
+                c.attachment_offset_m.iter().all(finite3),
+            ),
+            ("tower_lead_m", non_negative(c.tower_lead_m)),
+            (
+                "stewart_base_offset_m",
+                c.stewart_base_offset_m.iter().all(finite3),
+            ),
+            (
+                "stewart_platform_offset_m",
+                c.stewart_platform_offset_m.iter().all(finite3),
+            ),
+            ("cabin mass_kg", positive(self.cabin.mass_kg)),
+            (
+                "cabin inertia_kg_m2",
+                self.cabin.inertia_kg_m2.iter().all(|v| v.is_finite())
+                    && self.cabin.inertia_kg_m2.symmetric_eigenvalues().min() > 0.0,
+            ),
+            ("platform leg_mass_kg", positive(self.platform.leg_mass_kg)),
+            (
+                "platform plate_mass_kg",
+                positive(self.platform.plate_mass_kg),
+            ),
+            (
+                "reflected_mass_kg",
+                positive(self.actuators.reflected_mass_kg),
+            ),
+            (
+                "viscous_friction",
+                non_negative(self.actuators.viscous_friction_n_s_per_m),
+            ),
+            (
+                "coulomb_friction_n",
+                non_negative(self.actuators.coulomb_friction_n),
+            ),
+            ("stroke_m", positive(self.actuators.stroke_m)),
+            (
+                "actuator max_speed",
+                positive(self.actuators.max_speed_m_per_s),
+            ),
+            (
+                "actuator counts_per_metre",
+                positive(self.actuators.counts_per_metre),
+            ),
+            ("lead_error_m", non_negative(self.actuators.lead_error_m)),
+            ("lead_m", positive(self.actuators.lead_m)),
+            ("servo period", positive(self.actuators.scaling.period)),
+            (
+                "model_drum_radius_m",
+                positive(self.winches.model_drum_radius_m),
+            ),
+            (
+                "winch encoder",
+                positive(self.winches.gear_ratio)
+                    && positive(self.winches.encoder_lines_per_rev)
+                    && positive(self.winches.quadrature),
+            ),
+            (
+                "winch speed and gains",
+                positive(self.winches.max_motor_rpm)
+                    && positive(self.winches.position_gain_per_s)
+                    && non_negative(self.winches.velocity_feed_forward)
+                    && positive(self.winches.velocity_time_constant_s)
+                    && positive(self.winches.max_acceleration_m_per_s2),
+            ),
+            (
+                "wind speed and turbulence",
+                non_negative(self.wind.mean_speed_m_per_s)
+                    && self.wind.direction_rad.is_finite()
+                    && non_negative(self.wind.turbulence_intensity)
+                    && positive(self.wind.length_scale_m),
+            ),
+            (
+                "wind drag",
+                non_negative(self.wind.air_density_kg_per_m3)
+                    && non_negative(self.wind.cabin_drag_horizontal)
+                    && non_negative(self.wind.cabin_area_horizontal_m2)
+                    && non_negative(self.wind.cabin_drag_vertical)
+                    && non_negative(self.wind.cabin_area_vertical_m2)
+                    && non_negative(self.wind.cable_drag)
+                    && non_negative(self.wind.cable_diameter_m),
+            ),
+            (
+                "gust",
+                self.wind.gust.is_none_or(|g| {
+                    g.start_s.is_finite() && positive(g.duration_s) && g.peak_m_per_s.is_finite()
+                }),
+            ),
+            ("tracker rate_hz", positive(self.tracker.rate_hz)),
+            (
+                "tracker latency and station",
+                non_negative(self.tracker.latency_s)
+                    && self.tracker.station_m.iter().all(|v| v.is_finite()),
+            ),
+            (
+                "tracker noise",
+                non_negative(self.tracker.lateral_sigma_per_m)
+                    && non_negative(self.tracker.range_sigma_m)
+                    && non_negative(self.tracker.angle_sigma_rad),
+            ),
+            (
+                "dropout_probability",
+                (0.0..=1.0).contains(&self.tracker.dropout_probability),
+            ),
+            (
+                "dynamics",
+                non_negative(self.dynamics.cable_damping_s)
+                    && positive(self.dynamics.max_substep_s),
+            ),
+        ];
+        match checks.iter().find(|(_, ok)| !ok) {
+            Some((name, _)) => Err(PlantError::InvalidParameter(name)),
+            None => Ok(()),
+        }
+    }
+}
