@@ -1,8 +1,208 @@
-//! `feedtrack`: the operator console and real-time controller.
+//! `feedtrack`: the operator console and real-time controller of the feed of a radio
+//! telescope, and its batch simulator.
 
-fn main() {
-    println!(
-        "feedtrack {} — the console service is not built yet; `cargo test --workspace` runs the control core's tests",
-        env!("CARGO_PKG_VERSION")
-    );
+mod experiment;
+mod preflight;
+mod profile;
+mod sim;
+mod simulate;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use sim::PredictorKindName;
+
+#[derive(Parser)]
+#[command(
+    name = "feedtrack",
+    version,
+    about = "Feed pointing for a cable-driven radio telescope: simulate, experiment, check profiles"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one observation on the simulated plant as fast as the CPU allows.
+    Simulate(SimulateArgs),
+    /// Run the paper's comparisons on the same seeded plant.
+    Experiment {
+        #[command(subcommand)]
+        which: ExperimentKind,
+    },
+    /// Hardware profiles.
+    Profile {
+        #[command(subcommand)]
+        action: ProfileAction,
+    },
+}
+
+#[derive(Subcommand)]
+enum ExperimentKind {
+    /// Full system, supervisor off, prediction off, finite-difference predictor.
+    Paper(ExperimentArgs),
+}
+
+#[derive(Subcommand)]
+enum ProfileAction {
+    /// Validate a profile and print every problem with its key path.
+    Check {
+        /// The profile file (TOML).
+        file: PathBuf,
+    },
+}
+
+/// On or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Switch {
+    On,
+    Off,
+}
+
+/// The cabin predictor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PredictorArg {
+    Paper,
+    FiniteDifference,
+    None,
+}
+
+impl From<PredictorArg> for PredictorKindName {
+    fn from(p: PredictorArg) -> Self {
+        match p {
+            PredictorArg::Paper => PredictorKindName::Paper,
+            PredictorArg::FiniteDifference => PredictorKindName::FiniteDifference,
+            PredictorArg::None => PredictorKindName::None,
+        }
+    }
+}
+
+/// A feed speed in mm/s, or the sidereal rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum FeedSpeed {
+    MmPerS(f64),
+    Sidereal,
+}
+
+fn parse_feed_speed(s: &str) -> Result<FeedSpeed, String> {
+    if s.eq_ignore_ascii_case("sidereal") {
+        return Ok(FeedSpeed::Sidereal);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(FeedSpeed::MmPerS(v)),
+        _ => Err(format!(
+            "expected a positive speed in mm/s or `sidereal`, got {s:?}"
+        )),
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite number, got {s:?}")),
+    }
+}
+
+fn parse_non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a non-negative number, got {s:?}")),
+    }
+}
+
+/// The plant and track options shared by `simulate` and `experiment`.
+#[derive(Args, Debug, Clone)]
+struct TrackArgs {
+    /// Hardware profile (TOML); default: the built-in simulated 50 m model.
+    #[arg(long)]
+    profile: Option<PathBuf>,
+    /// Source declination [deg].
+    #[arg(long, default_value_t = 30.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    declination_deg: f64,
+    /// Hour angle at the start [deg], positive west.
+    #[arg(long, default_value_t = -8.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    hour_angle_start_deg: f64,
+    /// Hour angle at the end [deg].
+    #[arg(long, default_value_t = 8.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    hour_angle_end_deg: f64,
+    /// Feed speed along the focal surface [mm/s], or `sidereal`.
+    #[arg(long, default_value = "5", value_parser = parse_feed_speed, allow_negative_numbers = true)]
+    feed_speed_mm_s: FeedSpeed,
+    /// Mean wind speed [m/s].
+    #[arg(long, default_value_t = 1.2, value_parser = parse_non_negative, allow_negative_numbers = true)]
+    wind_m_s: f64,
+    /// Seed of the plant's noise sources.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Time the loop runs at the track's start before the clock starts [s].
+    #[arg(long, default_value_t = 5.0, value_parser = parse_non_negative, allow_negative_numbers = true)]
+    settle_s: f64,
+}
+
+#[derive(Args, Debug, Clone)]
+struct SimulateArgs {
+    #[command(flatten)]
+    track: TrackArgs,
+    /// Cabin predictor.
+    #[arg(long, value_enum, default_value_t = PredictorArg::Paper)]
+    predictor: PredictorArg,
+    /// AIPID supervisor.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    supervisor: Switch,
+    /// Output folder for report.json, telemetry.csv and the plots.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
+struct ExperimentArgs {
+    #[command(flatten)]
+    track: TrackArgs,
+    /// Output folder for results.md, results.json and the figures.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write each variant's telemetry.csv (about 1 GB per variant on the paper's track).
+    #[arg(long)]
+    telemetry: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Experiment {
+            which: ExperimentKind::Paper(args),
+        } => experiment::run_paper(&args),
+        Command::Profile {
+            action: ProfileAction::Check { file },
+        } => check_profile(&file),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<simulate::RunFaulted>() => {
+            eprintln!("error: {e}");
+            ExitCode::from(3)
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn check_profile(file: &std::path::Path) -> anyhow::Result<()> {
+    let profile = profile::Profile::load(file)?;
+    let problems = profile.problems();
+    if problems.is_empty() {
+        println!("{}: profile {:?} is valid", file.display(), profile.name);
+        return Ok(());
+    }
+    for p in &problems {
+        eprintln!("{}: {p}", file.display());
+    }
+    anyhow::bail!("{} problem(s) in {}", problems.len(), file.display())
 }

@@ -1,0 +1,327 @@
+//! `feedtrack experiment paper`: the paper's comparisons on one seeded plant — the full
+//! system, the supervisor off, prediction off, and the paper's finite-difference
+//! baseline — as a Markdown table and figures in the spirit of the paper's Figs. 12–17.
+
+use std::fmt::Write as _;
+
+use anyhow::Context;
+use serde::Serialize;
+
+use crate::ExperimentArgs;
+use crate::profile::Profile;
+use crate::sim::csv::CsvWriter;
+use crate::sim::metrics::Metrics;
+use crate::sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITION_MM};
+use crate::sim::svg::{PALETTE, Plot, Reference, Series};
+use crate::sim::{self, Outcome, PredictorKindName, RunSettings, RunSummary};
+use crate::simulate::{configs, load_profile, observation, progress_bar};
+
+/// One variant of the experiment.
+#[derive(Debug, Clone, Copy)]
+struct Variant {
+    key: &'static str,
+    label: &'static str,
+    predictor: PredictorKindName,
+    supervisor: bool,
+}
+
+const VARIANTS: [Variant; 4] = [
+    Variant {
+        key: "full",
+        label: "full system (paper's predictor, supervisor on)",
+        predictor: PredictorKindName::Paper,
+        supervisor: true,
+    },
+    Variant {
+        key: "supervisor-off",
+        label: "supervisor off",
+        predictor: PredictorKindName::Paper,
+        supervisor: false,
+    },
+    Variant {
+        key: "prediction-off",
+        label: "prediction off (latest measurement)",
+        predictor: PredictorKindName::None,
+        supervisor: true,
+    },
+    Variant {
+        key: "finite-difference",
+        label: "paper's baseline predictor (finite differences)",
+        predictor: PredictorKindName::FiniteDifference,
+        supervisor: true,
+    },
+];
+
+/// Points kept per figure curve.
+const PLOT_POINTS: u64 = 3000;
+
+struct VariantResult {
+    variant: Variant,
+    summary: RunSummary,
+    series: ErrorSeries,
+}
+
+#[derive(Serialize)]
+struct ResultRow<'a> {
+    variant: &'a str,
+    label: &'a str,
+    settings: RunSettings,
+    #[serde(flatten)]
+    summary: &'a RunSummary,
+}
+
+fn run_variant(
+    profile: &Profile,
+    args: &ExperimentArgs,
+    variant: Variant,
+    out: &std::sync::Mutex<OutputDir>,
+) -> anyhow::Result<VariantResult> {
+    let (controller, plant) = configs(profile)?;
+    let settings = RunSettings {
+        observation: observation(&args.track),
+        wind_m_s: args.track.wind_m_s,
+        seed: args.track.seed,
+        predictor: variant.predictor,
+        supervisor: variant.supervisor,
+        settle_s: args.track.settle_s,
+    };
+    let track = settings.observation.track(profile.site())?;
+    let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
+    let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
+    let mut csv = if args.telemetry {
+        let path = out
+            .lock()
+            .expect("no panic while staging")
+            .stage(&format!("{}-telemetry.csv", variant.key));
+        Some(CsvWriter::create(&path)?)
+    } else {
+        None
+    };
+    let bar = progress_bar(variant.key);
+    let summary = sim::run(
+        profile.site(),
+        &controller,
+        &plant,
+        &settings,
+        |s| {
+            series.push(s);
+            match csv.as_mut() {
+                Some(c) => c.push(s.values()),
+                None => Ok(()),
+            }
+        },
+        |f| bar.set_position((f * 1000.0) as u64),
+    )
+    .with_context(|| format!("variant {}", variant.key))?;
+    bar.finish_and_clear();
+    if let Some(c) = csv {
+        c.finish()?;
+    }
+    Ok(VariantResult {
+        variant,
+        summary,
+        series,
+    })
+}
+
+/// Runs the experiment.
+pub fn run_paper(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let profile = load_profile(&args.track)?;
+    // Refuse a bad track before touching the output folder.
+    observation(&args.track).track(profile.site())?;
+    let out = std::sync::Mutex::new(OutputDir::create(&args.out)?);
+    // Two variants at a time: one per core of the machines this runs on.
+    let mut results = Vec::new();
+    for pair in VARIANTS.chunks(2) {
+        let done: Vec<anyhow::Result<VariantResult>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = pair
+                .iter()
+                .map(|v| scope.spawn(|| run_variant(&profile, args, *v, &out)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|_| Err(anyhow::anyhow!("variant panicked")))
+                })
+                .collect()
+        });
+        for r in done {
+            results.push(r?);
+        }
+    }
+    let mut out = out.into_inner().expect("no panic while staging");
+    let table = markdown_table(&profile, args, &results);
+    out.write("results.md", table.as_bytes())?;
+    let rows: Vec<ResultRow> = results
+        .iter()
+        .map(|r| ResultRow {
+            variant: r.variant.key,
+            label: r.variant.label,
+            settings: RunSettings {
+                observation: observation(&args.track),
+                wind_m_s: args.track.wind_m_s,
+                seed: args.track.seed,
+                predictor: r.variant.predictor,
+                supervisor: r.variant.supervisor,
+                settle_s: args.track.settle_s,
+            },
+            summary: &r.summary,
+        })
+        .collect();
+    out.write(
+        "results.json",
+        serde_json::to_string_pretty(&rows)?.as_bytes(),
+    )?;
+    for (name, svg) in figures(&results) {
+        out.write(name, svg.as_bytes())?;
+    }
+    out.commit()?;
+    print!("{table}");
+    println!("\nresults in {}", args.out.display());
+    Ok(())
+}
+
+fn change(value: f64, reference: f64) -> String {
+    if reference > 0.0 && value.is_finite() {
+        format!("{:+.1}%", (value / reference - 1.0) * 100.0)
+    } else {
+        "–".into()
+    }
+}
+
+fn outcome(o: &Outcome) -> String {
+    match o {
+        Outcome::Completed => "completed".into(),
+        Outcome::Faulted { reason, t_s } => format!("faulted at {t_s:.1} s: {reason}"),
+    }
+}
+
+fn markdown_table(profile: &Profile, args: &ExperimentArgs, results: &[VariantResult]) -> String {
+    let obs = observation(&args.track);
+    let mut s = String::new();
+    let speed = match obs.feed_speed_mm_s {
+        Some(v) => format!("{v} mm/s"),
+        None => "sidereal rate".into(),
+    };
+    let _ = writeln!(
+        s,
+        "# feedtrack experiment paper\n\nProfile `{}`; declination {}°, hour angle {}° to {}° at {speed}; wind {} m/s; seed {}; {} s settling.\nErrors are the simulator's truth against the desired pose; \"meas.\" is the feed as the paper measured it (cabin measurement ∘ leg forward kinematics).\n",
+        profile.name,
+        obs.declination_deg,
+        obs.hour_angle_start_deg,
+        obs.hour_angle_end_deg,
+        args.track.wind_m_s,
+        args.track.seed,
+        args.track.settle_s
+    );
+    let _ = writeln!(
+        s,
+        "| variant | feed RMS [mm] | feed max [mm] | Δ feed RMS | feed meas. RMS [mm] | pointing RMS [deg] | pointing max [deg] | cabin RMS [mm] | cabin max [mm] | cabin pitch max [deg] | prediction RMS [mm] | outcome |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let reference = results[0].summary.metrics.feed_pos_err_mm.rms;
+    for r in results {
+        let m: &Metrics = &r.summary.metrics;
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} | {:.3} | {} | {:.3} | {:.4} | {:.4} | {:.1} | {:.1} | {:.3} | {:.4} | {} |",
+            r.variant.label,
+            m.feed_pos_err_mm.rms,
+            m.feed_pos_err_mm.max,
+            change(m.feed_pos_err_mm.rms, reference),
+            m.feed_meas_pos_err_mm.rms,
+            m.feed_point_err_deg.rms,
+            m.feed_point_err_deg.max,
+            m.cabin_pos_err_mm.rms,
+            m.cabin_pos_err_mm.max,
+            m.cabin_point_err_deg.max,
+            m.prediction_pos_err_mm.rms,
+            outcome(&r.summary.outcome)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nSpecification: feed RMS position error < {SPEC_POSITION_MM} mm, pointing error < {SPEC_POINTING_DEG}°. The paper reports cabin Z error > 20 mm, feed Z error ≤ 2.5 mm, cabin pitch error up to 0.8°, feed 0.06°, and feed error up to 4.5 mm without the supervisor, whose RMS it lowers by 35.7%."
+    );
+    s
+}
+
+fn figures(results: &[VariantResult]) -> Vec<(&'static str, String)> {
+    let full = &results[0].series;
+    let curve = |name: &str, k: usize, e: &ErrorSeries, v: &[f64]| Series {
+        name: name.into(),
+        color: PALETTE[k],
+        points: e.points(v),
+    };
+    let axis = |title: &str, i: usize| Plot {
+        title: title.into(),
+        x_label: "track time [s]".into(),
+        y_label: "error [mm]".into(),
+        series: vec![
+            curve("cabin", 1, full, &full.cabin_xyz_mm[i]),
+            curve("feed", 0, full, &full.feed_xyz_mm[i]),
+        ],
+        references: vec![],
+    };
+    let pitch = Plot {
+        title: "Pointing error of cabin and feed (cf. paper Fig. 15)".into(),
+        x_label: "track time [s]".into(),
+        y_label: "error [deg]".into(),
+        series: vec![
+            curve("cabin", 1, full, &full.cabin_point_deg),
+            curve("feed", 0, full, &full.feed_point_deg),
+        ],
+        references: vec![Reference {
+            label: "spec 0.0667°".into(),
+            y: SPEC_POINTING_DEG,
+        }],
+    };
+    let supervision = Plot {
+        title: "Feed position error with and without supervision (cf. paper Figs. 16–17)".into(),
+        x_label: "track time [s]".into(),
+        y_label: "error [mm]".into(),
+        series: results
+            .iter()
+            .take(2)
+            .enumerate()
+            .map(|(k, r)| curve(r.variant.key, k, &r.series, &r.series.feed_mm))
+            .collect(),
+        references: vec![Reference {
+            label: "spec 4 mm".into(),
+            y: SPEC_POSITION_MM,
+        }],
+    };
+    let prediction = Plot {
+        title: "Feed position error by cabin predictor".into(),
+        x_label: "track time [s]".into(),
+        y_label: "error [mm]".into(),
+        series: results
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.variant.supervisor)
+            .map(|(k, r)| curve(r.variant.key, k, &r.series, &r.series.feed_mm))
+            .collect(),
+        references: vec![Reference {
+            label: "spec 4 mm".into(),
+            y: SPEC_POSITION_MM,
+        }],
+    };
+    vec![
+        (
+            "fig12_error_x.svg",
+            axis("Position error in X, cabin and feed (cf. paper Fig. 12)", 0).to_svg(),
+        ),
+        (
+            "fig13_error_y.svg",
+            axis("Position error in Y, cabin and feed (cf. paper Fig. 13)", 1).to_svg(),
+        ),
+        (
+            "fig14_error_z.svg",
+            axis("Position error in Z, cabin and feed (cf. paper Fig. 14)", 2).to_svg(),
+        ),
+        ("fig15_pointing.svg", pitch.to_svg()),
+        ("fig16_17_supervision.svg", supervision.to_svg()),
+        ("prediction.svg", prediction.to_svg()),
+    ]
+}

@@ -1,0 +1,198 @@
+//! What `feedtrack simulate` leaves in its output folder: `report.json`,
+//! `telemetry.csv` and SVG plots of the errors over time. Files are written under
+//! temporary names and renamed only when the whole run has succeeded, so a failed run
+//! leaves nothing that looks like a result.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use feedtrack_control::frames::axis_angle_between;
+use feedtrack_control::telemetry::TelemetrySample;
+use serde::Serialize;
+
+use super::svg::{PALETTE, Plot, Reference, Series};
+use super::{RunSettings, RunSummary};
+
+/// The paper's specification (§6): feed RMS position error, mm.
+pub const SPEC_POSITION_MM: f64 = 4.0;
+/// The paper's specification: pointing error, deg.
+pub const SPEC_POINTING_DEG: f64 = 0.0667;
+
+/// `report.json`.
+#[derive(Debug, Serialize)]
+pub struct Report<'a> {
+    /// The profile's name.
+    pub profile: &'a str,
+    /// The run's settings.
+    pub parameters: &'a RunSettings,
+    /// The summary and metrics.
+    #[serde(flatten)]
+    pub summary: &'a RunSummary,
+    /// Simulated track time over wall-clock time.
+    pub speed_vs_real_time: f64,
+}
+
+/// The error time series kept for plots: one point every `every` ticks.
+#[derive(Debug, Default, Clone)]
+pub struct ErrorSeries {
+    every: u64,
+    seen: u64,
+    /// Track time, s.
+    pub t_s: Vec<f64>,
+    /// True feed error along X, Y, Z, mm.
+    pub feed_xyz_mm: [Vec<f64>; 3],
+    /// True cabin error along X, Y, Z, mm.
+    pub cabin_xyz_mm: [Vec<f64>; 3],
+    /// True feed position error, mm.
+    pub feed_mm: Vec<f64>,
+    /// True cabin position error, mm.
+    pub cabin_mm: Vec<f64>,
+    /// True feed pointing error, deg.
+    pub feed_point_deg: Vec<f64>,
+    /// True cabin pitch error, deg.
+    pub cabin_point_deg: Vec<f64>,
+}
+
+impl ErrorSeries {
+    /// Keeps about `points` points of a run of `ticks` ticks.
+    pub fn new(ticks: u64, points: u64) -> Self {
+        ErrorSeries {
+            every: (ticks / points.max(1)).max(1),
+            ..ErrorSeries::default()
+        }
+    }
+
+    /// Offers one tick.
+    pub fn push(&mut self, s: &TelemetrySample) {
+        self.seen += 1;
+        if !(self.seen - 1).is_multiple_of(self.every) {
+            return;
+        }
+        let feed = s.feed_true.translation.vector - s.feed_des.translation.vector;
+        let cabin = s.cabin_true.translation.vector - s.cabin_des.translation.vector;
+        self.t_s.push(s.t_s);
+        for i in 0..3 {
+            self.feed_xyz_mm[i].push(feed[i] * 1e3);
+            self.cabin_xyz_mm[i].push(cabin[i] * 1e3);
+        }
+        self.feed_mm.push(feed.norm() * 1e3);
+        self.cabin_mm.push(cabin.norm() * 1e3);
+        self.feed_point_deg
+            .push(axis_angle_between(&s.feed_true, &s.feed_des).to_degrees());
+        self.cabin_point_deg
+            .push(axis_angle_between(&s.cabin_true, &s.cabin_des).to_degrees());
+    }
+
+    /// (t, v) pairs of one channel.
+    pub fn points(&self, v: &[f64]) -> Vec<(f64, f64)> {
+        self.t_s.iter().copied().zip(v.iter().copied()).collect()
+    }
+}
+
+/// The run's plots: (file name, SVG).
+pub fn plots(e: &ErrorSeries) -> Vec<(&'static str, String)> {
+    let series = |name: &str, k: usize, v: &[f64]| Series {
+        name: name.into(),
+        color: PALETTE[k],
+        points: e.points(v),
+    };
+    let position = Plot {
+        title: "Position error: cabin and feed".into(),
+        x_label: "track time [s]".into(),
+        y_label: "error [mm]".into(),
+        series: vec![
+            series("cabin", 1, &e.cabin_mm),
+            series("feed", 0, &e.feed_mm),
+        ],
+        references: vec![Reference {
+            label: "spec 4 mm".into(),
+            y: SPEC_POSITION_MM,
+        }],
+    };
+    let feed_xyz = Plot {
+        title: "Feed position error by axis".into(),
+        x_label: "track time [s]".into(),
+        y_label: "error [mm]".into(),
+        series: vec![
+            series("X", 0, &e.feed_xyz_mm[0]),
+            series("Y", 1, &e.feed_xyz_mm[1]),
+            series("Z", 2, &e.feed_xyz_mm[2]),
+            series("total", 5, &e.feed_mm),
+        ],
+        references: vec![Reference {
+            label: "spec 4 mm".into(),
+            y: SPEC_POSITION_MM,
+        }],
+    };
+    let pointing = Plot {
+        title: "Pointing error: cabin pitch and feed".into(),
+        x_label: "track time [s]".into(),
+        y_label: "error [deg]".into(),
+        series: vec![
+            series("cabin", 1, &e.cabin_point_deg),
+            series("feed", 0, &e.feed_point_deg),
+        ],
+        references: vec![Reference {
+            label: "spec 0.0667°".into(),
+            y: SPEC_POINTING_DEG,
+        }],
+    };
+    vec![
+        ("position_error.svg", position.to_svg()),
+        ("feed_error_xyz.svg", feed_xyz.to_svg()),
+        ("pointing_error.svg", pointing.to_svg()),
+    ]
+}
+
+/// An output folder whose files appear only on [`OutputDir::commit`].
+pub struct OutputDir {
+    dir: PathBuf,
+    staged: Vec<(PathBuf, PathBuf)>,
+}
+
+impl OutputDir {
+    /// Creates `dir` if needed and checks that it can be written.
+    pub fn create(dir: &Path) -> anyhow::Result<Self> {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create output folder {}", dir.display()))?;
+        let probe = dir.join(".feedtrack-write-test");
+        std::fs::write(&probe, b"")
+            .with_context(|| format!("output folder {} is not writable", dir.display()))?;
+        let _ = std::fs::remove_file(&probe);
+        Ok(OutputDir {
+            dir: dir.to_path_buf(),
+            staged: Vec::new(),
+        })
+    }
+
+    /// The temporary path for `name`; it becomes `dir/name` on commit.
+    pub fn stage(&mut self, name: &str) -> PathBuf {
+        let tmp = self.dir.join(format!(".{name}.partial"));
+        self.staged.push((tmp.clone(), self.dir.join(name)));
+        tmp
+    }
+
+    /// Writes `contents` as `name`, staged.
+    pub fn write(&mut self, name: &str, contents: &[u8]) -> anyhow::Result<()> {
+        let tmp = self.stage(name);
+        std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", tmp.display()))
+    }
+
+    /// Renames every staged file into place.
+    pub fn commit(mut self) -> anyhow::Result<()> {
+        for (tmp, target) in std::mem::take(&mut self.staged) {
+            std::fs::rename(&tmp, &target)
+                .with_context(|| format!("cannot move {} into place", target.display()))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        // Not committed: remove what was staged.
+        for (tmp, _) in &self.staged {
+            let _ = std::fs::remove_file(tmp);
+        }
+    }
+}

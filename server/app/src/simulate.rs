@@ -1,0 +1,153 @@
+//! `feedtrack simulate`: one observation on the simulated plant, as fast as the CPU
+//! allows, into an output folder.
+
+use std::io::IsTerminal;
+
+use anyhow::bail;
+use feedtrack_control::controller::ControllerConfig;
+use feedtrack_plant::PlantConfig;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::profile::Profile;
+use crate::sim::csv::CsvWriter;
+use crate::sim::report::{ErrorSeries, OutputDir, Report, plots};
+use crate::sim::{self, Observation, Outcome, RunSettings};
+use crate::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
+
+/// A run that ended in a fault: its results are written, and the exit code says so.
+#[derive(Debug, thiserror::Error)]
+#[error("the run faulted at track time {t_s:.3} s: {reason} (results up to then in {out})")]
+pub struct RunFaulted {
+    /// The fault.
+    pub reason: String,
+    /// When, s.
+    pub t_s: f64,
+    /// The output folder.
+    pub out: String,
+}
+
+/// Points kept per plot.
+const PLOT_POINTS: u64 = 3000;
+
+/// The profile named on the command line, or the built-in one, validated.
+pub fn load_profile(args: &TrackArgs) -> anyhow::Result<Profile> {
+    let profile = match &args.profile {
+        Some(path) => Profile::load(path)?,
+        None => Profile::default_sim(),
+    };
+    let problems = profile.problems();
+    if let Some(first) = problems.first() {
+        bail!(
+            "profile {:?} is invalid ({} problem(s); `feedtrack profile check` lists them): {first}",
+            profile.name,
+            problems.len()
+        );
+    }
+    Ok(profile)
+}
+
+/// The observation the options describe.
+pub fn observation(args: &TrackArgs) -> Observation {
+    Observation {
+        declination_deg: args.declination_deg,
+        hour_angle_start_deg: args.hour_angle_start_deg,
+        hour_angle_end_deg: args.hour_angle_end_deg,
+        feed_speed_mm_s: match args.feed_speed_mm_s {
+            FeedSpeed::MmPerS(v) => Some(v),
+            FeedSpeed::Sidereal => None,
+        },
+    }
+}
+
+/// The controller and plant configurations of a profile.
+pub fn configs(profile: &Profile) -> anyhow::Result<(ControllerConfig, PlantConfig)> {
+    Ok((
+        profile.controller_config()?,
+        PlantConfig::fifty_metre_model(),
+    ))
+}
+
+/// A progress bar on a terminal, nothing otherwise.
+pub fn progress_bar(label: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>12} [{bar:40}] {percent:>3}% {elapsed} (eta {eta})")
+            .expect("the template is valid")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(label.to_string());
+    bar
+}
+
+/// Runs the command.
+pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    let profile = load_profile(&args.track)?;
+    let (controller, plant) = configs(&profile)?;
+    let settings = RunSettings {
+        observation: observation(&args.track),
+        wind_m_s: args.track.wind_m_s,
+        seed: args.track.seed,
+        predictor: args.predictor.into(),
+        supervisor: args.supervisor == Switch::On,
+        settle_s: args.track.settle_s,
+    };
+    // Refuse a bad track before touching the output folder.
+    let track = settings.observation.track(profile.site())?;
+    let mut out = OutputDir::create(&args.out)?;
+    let mut csv = CsvWriter::create(&out.stage("telemetry.csv"))?;
+    let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
+    let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
+    let bar = progress_bar("simulating");
+    let summary = sim::run(
+        profile.site(),
+        &controller,
+        &plant,
+        &settings,
+        |s| {
+            series.push(s);
+            csv.push(s.values())
+        },
+        |f| bar.set_position((f * 1000.0) as u64),
+    )?;
+    bar.finish_and_clear();
+    csv.finish()?;
+    for (name, svg) in plots(&series) {
+        out.write(name, svg.as_bytes())?;
+    }
+    let report = Report {
+        profile: &profile.name,
+        parameters: &settings,
+        summary: &summary,
+        speed_vs_real_time: summary.duration_s / summary.wall_s,
+    };
+    out.write(
+        "report.json",
+        serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    out.commit()?;
+    let m = &summary.metrics;
+    if let Outcome::Faulted { reason, t_s } = &summary.outcome {
+        return Err(RunFaulted {
+            reason: reason.clone(),
+            t_s: *t_s,
+            out: args.out.display().to_string(),
+        }
+        .into());
+    }
+    println!(
+        "{:?}: {} ticks in {:.1} s ({:.0}x real time); feed RMS {:.3} mm, max {:.3} mm, pointing RMS {:.4} deg; cabin RMS {:.1} mm; results in {}",
+        summary.outcome,
+        summary.ticks,
+        summary.wall_s,
+        report.speed_vs_real_time,
+        m.feed_pos_err_mm.rms,
+        m.feed_pos_err_mm.max,
+        m.feed_point_err_deg.rms,
+        m.cabin_pos_err_mm.rms,
+        args.out.display()
+    );
+    Ok(())
+}
