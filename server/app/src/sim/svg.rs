@@ -219,11 +219,11 @@ mod tests {
     fn ticks_are_round_and_cover_the_range() {
         assert_eq!(ticks(0.0, 10.0, 5), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
         let t = ticks(-0.013, 0.042, 6);
-        assert!(
-            t.iter()
-                .all(|v| (v * 100.0).round() == v * 100.0 || (v * 1000.0 % 5.0).abs() < 1e-9)
-        );
-        assert!(t.first().unwrap() >= &-0.013 && t.last().unwrap() <= &0.042);
+        let expected = [-0.01, 0.0, 0.01, 0.02, 0.03, 0.04];
+        assert_eq!(t.len(), expected.len(), "{t:?}");
+        for (a, b) in t.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-12, "{t:?}");
+        }
     }
 
     #[test]
