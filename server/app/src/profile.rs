@@ -508,3 +508,114 @@ impl Checker {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_profile_is_the_control_cores_field_model() {
+        let profile = Profile::default_sim();
+        assert!(profile.problems().is_empty(), "{:?}", profile.problems());
+        let f = profile.controller_config().unwrap();
+        let b = ControllerConfig::fifty_metre_model();
+        // Unit conversions (mm → m, deg → rad) may round the last bit.
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.abs().max(1e-12);
+        assert!(close(f.period_s, b.period_s));
+        assert_eq!(f.predictor, b.predictor);
+        assert!(close(
+            f.stewart.base_pair_spread_rad,
+            b.stewart.base_pair_spread_rad
+        ));
+        assert!(close(
+            f.stewart.platform_pair_spread_rad,
+            b.stewart.platform_pair_spread_rad
+        ));
+        assert_eq!(
+            (
+                f.stewart.base_radius_m,
+                f.stewart.home_z_m,
+                f.stewart.stroke_m
+            ),
+            (
+                b.stewart.base_radius_m,
+                b.stewart.home_z_m,
+                b.stewart.stroke_m
+            )
+        );
+        for (x, y) in [
+            (f.limits.min_length(), b.limits.min_length()),
+            (f.limits.max_length(), b.limits.max_length()),
+            (f.limits.max_velocity(), b.limits.max_velocity()),
+            (f.limits.max_acceleration(), b.limits.max_acceleration()),
+            (f.limits.fault_margin(), b.limits.fault_margin()),
+            (f.workspace_margin_m, b.workspace_margin_m),
+            (f.macro_gain_per_s, b.macro_gain_per_s),
+            (f.macro_correction_limit_m, b.macro_correction_limit_m),
+            (f.tracker_timeout_s, b.tracker_timeout_s),
+            (f.supervisor.epsilon, b.supervisor.epsilon),
+            (f.supervisor.max_correction, b.supervisor.max_correction),
+            (f.supervisor.integral_limit, b.supervisor.integral_limit),
+            (
+                f.supervisor.derivative_time_constant,
+                b.supervisor.derivative_time_constant,
+            ),
+            (f.paper_predictor.max_gap_s, b.paper_predictor.max_gap_s),
+            (
+                f.paper_predictor.length_td.h0(),
+                b.paper_predictor.length_td.h0(),
+            ),
+            (
+                f.paper_predictor.rate_td.delta(),
+                b.paper_predictor.rate_td.delta(),
+            ),
+        ] {
+            assert!(close(x, y), "{x} vs {y}");
+        }
+        assert_eq!(f.cable_decimation, b.cable_decimation);
+        assert_eq!(f.sag_compensation, b.sag_compensation);
+        assert_eq!(f.cables.geometry, b.cables.geometry);
+        assert!(close(
+            f.cables.cable.axial_stiffness_n,
+            b.cables.cable.axial_stiffness_n
+        ));
+        assert_eq!(f.cables.load, b.cables.load);
+        assert_eq!(
+            (
+                f.supervisor.initial,
+                f.supervisor.min,
+                f.supervisor.max,
+                f.supervisor.gamma
+            ),
+            (
+                b.supervisor.initial,
+                b.supervisor.min,
+                b.supervisor.max,
+                b.supervisor.gamma
+            )
+        );
+        assert_eq!(f.paper_predictor.geometry, b.paper_predictor.geometry);
+        assert_eq!(profile.site(), Site::fast_50m());
+    }
+
+    #[test]
+    fn every_problem_is_reported_not_just_the_first() {
+        let mut p = Profile::default_sim();
+        p.site.latitude_deg = 120.0;
+        p.stewart.stroke_m = f64::NAN;
+        p.supervisor.initial.kp = 5.0;
+        p.limits.max_velocity_mm_s = -1.0;
+        let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
+        for key in [
+            "site.latitude_deg",
+            "stewart.stroke_m",
+            "supervisor.initial.kp",
+            "limits.max_velocity_mm_s",
+        ] {
+            assert!(
+                paths.iter().any(|x| x == key),
+                "{key} missing from {paths:?}"
+            );
+        }
+    }
+}
