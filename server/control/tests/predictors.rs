@@ -2,49 +2,15 @@
 //! predictor against its own baseline (per-axis finite differences) and against no
 //! prediction, on the same seeded signal.
 
+mod common;
+
+use common::{Noise, measure, swaying_cabin};
 use feedtrack_control::Pose;
 use feedtrack_control::predictor::{
     CabinPredictor, PaperPredictorConfig, Predictor, PredictorKind,
 };
 use feedtrack_control::trajectory::Track;
-use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
-use std::f64::consts::TAU;
-
-/// splitmix64 with Box–Muller: a seeded normal source with no dependency.
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
-    }
-}
-
-/// The true cabin: the paper track plus a pendulum-like sway in all six degrees of
-/// freedom (millimetres and tenths of a degree, a fraction of a hertz).
-fn true_cabin(track: &Track, t: f64) -> Pose {
-    let home = Pose::translation(0.0, 0.0, -0.63);
-    let nominal = track.nominal_cabin_pose_at(t, &home);
-    let s = |amp: f64, f: f64, phase: f64| amp * (TAU * f * t + phase).sin();
-    let sway_p = Vector3::new(s(0.008, 0.25, 0.0), s(0.005, 0.31, 1.0), s(0.002, 0.8, 2.0));
-    let sway_r = Vector3::new(
-        s(0.15f64.to_radians(), 0.4, 0.5),
-        s(0.2f64.to_radians(), 0.27, 1.5),
-        s(0.05f64.to_radians(), 0.19, 2.5),
-    );
-    Pose::from_parts(
-        Translation3::from(nominal.translation.vector + sway_p),
-        UnitQuaternion::from_scaled_axis(sway_r) * nominal.rotation,
-    )
-}
+use nalgebra::{Point3, Vector3};
 
 /// RMS error (m) of the predicted feed point (0.63 m under the cabin, where rotation
 /// errors show) over a run of 60 s of 330 Hz samples, predicting 3 ms ahead of each
@@ -53,27 +19,18 @@ fn rms_feed_point_error(kind: PredictorKind, seed: u64) -> f64 {
     let track = Track::paper();
     let mut predictor = CabinPredictor::new(kind, &PaperPredictorConfig::default());
     let mut noise = Noise(seed);
-    let (sigma_p, sigma_r) = (10e-6, 2e-5);
     let feed_point = Point3::new(0.0, 0.0, -0.63);
     let horizon = 0.003;
     let (mut sum, mut n) = (0.0, 0);
     for k in 0..(60 * 330) {
         let t = 100.0 + k as f64 / 330.0;
-        let truth = true_cabin(&track, t);
-        let measured = Pose::from_parts(
-            Translation3::from(
-                truth.translation.vector
-                    + Vector3::new(noise.normal(), noise.normal(), noise.normal()) * sigma_p,
-            ),
-            UnitQuaternion::from_scaled_axis(
-                Vector3::new(noise.normal(), noise.normal(), noise.normal()) * sigma_r,
-            ) * truth.rotation,
-        );
+        let truth = swaying_cabin(&track, t, Vector3::zeros());
+        let measured = measure(&truth, &mut noise);
         predictor.update(t, &measured).unwrap();
         let predicted = predictor.predict(t + horizon).unwrap();
         // Skip the first two seconds: every predictor starts from one sample.
         if k >= 660 {
-            let future = true_cabin(&track, t + horizon);
+            let future = swaying_cabin(&track, t + horizon, Vector3::zeros());
             sum += (predicted * feed_point - future * feed_point).norm_squared();
             n += 1;
         }
