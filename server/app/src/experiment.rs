@@ -25,7 +25,7 @@ struct Variant {
     supervisor: bool,
 }
 
-const VARIANTS: [Variant; 4] = [
+const VARIANTS: [Variant; 5] = [
     Variant {
         key: "full",
         label: "full system (paper's predictor, supervisor on)",
@@ -48,6 +48,12 @@ const VARIANTS: [Variant; 4] = [
         key: "finite-difference",
         label: "paper's baseline predictor (finite differences)",
         predictor: PredictorKindName::FiniteDifference,
+        supervisor: true,
+    },
+    Variant {
+        key: "kalman",
+        label: "rival predictor (leg-space Kalman filter)",
+        predictor: PredictorKindName::Kalman,
         supervisor: true,
     },
 ];

@@ -69,6 +69,7 @@ enum PredictorArg {
     Paper,
     FiniteDifference,
     None,
+    Kalman,
 }
 
 impl From<PredictorArg> for PredictorKindName {
@@ -77,6 +78,7 @@ impl From<PredictorArg> for PredictorKindName {
             PredictorArg::Paper => PredictorKindName::Paper,
             PredictorArg::FiniteDifference => PredictorKindName::FiniteDifference,
             PredictorArg::None => PredictorKindName::None,
+            PredictorArg::Kalman => PredictorKindName::Kalman,
         }
     }
 }

@@ -262,7 +262,7 @@ impl Profile {
             p.push(
                 "control.predictor",
                 format!(
-                    "unknown predictor {:?}; expected paper, finite-difference or none",
+                    "unknown predictor {:?}; expected paper, finite-difference, none or kalman",
                     ctl.predictor
                 ),
             );

@@ -57,6 +57,7 @@ fn ticks_allocate_nothing_with_any_predictor_and_through_alarms_and_faults() {
         PredictorKind::Paper,
         PredictorKind::FiniteDifference,
         PredictorKind::None,
+        PredictorKind::Kalman,
     ] {
         for bias in [
             Vector3::zeros(),

@@ -44,17 +44,21 @@ fn paper_predictor_beats_finite_differences_and_no_prediction() {
         let paper = rms_feed_point_error(PredictorKind::Paper, seed);
         let fd = rms_feed_point_error(PredictorKind::FiniteDifference, seed);
         let hold = rms_feed_point_error(PredictorKind::None, seed);
+        let kalman = rms_feed_point_error(PredictorKind::Kalman, seed);
         println!(
-            "seed {seed}: RMS feed-point prediction error, paper {:.1} µm, finite-difference {:.1} µm, none {:.1} µm",
+            "seed {seed}: RMS feed-point prediction error, paper {:.1} µm, finite-difference {:.1} µm, none {:.1} µm, kalman {:.1} µm",
             paper * 1e6,
             fd * 1e6,
-            hold * 1e6
+            hold * 1e6,
+            kalman * 1e6
         );
         assert!(
             paper < 0.5 * fd,
             "paper {paper:e} vs finite-difference {fd:e}"
         );
         assert!(paper < hold, "paper {paper:e} vs none {hold:e}");
+        // The rival filters the length too, where Eq. 4 keeps the raw measurement.
+        assert!(kalman < 0.7 * paper, "kalman {kalman:e} vs paper {paper:e}");
     }
 }
 
@@ -64,7 +68,11 @@ fn a_noise_free_constant_velocity_cabin_is_predicted_exactly_enough() {
     // a micrometre at 3 ms; this pins the horizon arithmetic and the FK round trip.
     let track = Track::paper();
     let home = Pose::translation(0.0, 0.0, -0.63);
-    for kind in [PredictorKind::Paper, PredictorKind::FiniteDifference] {
+    for kind in [
+        PredictorKind::Paper,
+        PredictorKind::FiniteDifference,
+        PredictorKind::Kalman,
+    ] {
         let mut p = CabinPredictor::new(kind, &PaperPredictorConfig::default());
         let mut worst: f64 = 0.0;
         for k in 0..3300 {
@@ -120,6 +128,7 @@ fn predictor_names_round_trip() {
         PredictorKind::Paper,
         PredictorKind::FiniteDifference,
         PredictorKind::None,
+        PredictorKind::Kalman,
     ] {
         assert_eq!(PredictorKind::from_name(kind.name()), Some(kind));
     }

@@ -80,6 +80,8 @@ pub enum PredictorKindName {
     FiniteDifference,
     /// None.
     None,
+    /// The Kalman-filter rival.
+    Kalman,
 }
 
 impl From<PredictorKindName> for PredictorKind {
@@ -88,6 +90,7 @@ impl From<PredictorKindName> for PredictorKind {
             PredictorKindName::Paper => PredictorKind::Paper,
             PredictorKindName::FiniteDifference => PredictorKind::FiniteDifference,
             PredictorKindName::None => PredictorKind::None,
+            PredictorKindName::Kalman => PredictorKind::Kalman,
         }
     }
 }

@@ -9,10 +9,12 @@
 
 mod finite_difference;
 mod hold;
+mod kalman;
 mod paper;
 
 pub use finite_difference::FiniteDifferencePredictor;
 pub use hold::HoldPredictor;
+pub use kalman::{KalmanPredictor, KalmanPredictorConfig};
 pub use paper::{PaperPredictor, PaperPredictorConfig, suppositional_geometry};
 
 use crate::Pose;
@@ -57,6 +59,9 @@ pub enum PredictorKind {
     FiniteDifference,
     /// No prediction: the latest measurement is used as it is.
     None,
+    /// A rival: the paper's suppositional manipulator with a constant-acceleration
+    /// Kalman filter per virtual leg instead of the differentiators.
+    Kalman,
 }
 
 impl PredictorKind {
@@ -66,6 +71,7 @@ impl PredictorKind {
             PredictorKind::Paper => "paper",
             PredictorKind::FiniteDifference => "finite-difference",
             PredictorKind::None => "none",
+            PredictorKind::Kalman => "kalman",
         }
     }
 
@@ -75,6 +81,7 @@ impl PredictorKind {
             PredictorKind::Paper,
             PredictorKind::FiniteDifference,
             PredictorKind::None,
+            PredictorKind::Kalman,
         ]
         .into_iter()
         .find(|k| k.name() == name)
@@ -93,10 +100,13 @@ pub enum CabinPredictor {
     FiniteDifference(FiniteDifferencePredictor),
     /// See [`HoldPredictor`].
     None(HoldPredictor),
+    /// See [`KalmanPredictor`].
+    Kalman(KalmanPredictor),
 }
 
 impl CabinPredictor {
-    /// Builds the predictor of `kind`; `paper` configures the paper's.
+    /// Builds the predictor of `kind`; `paper` configures the paper's, the rival gets
+    /// its defaults with the paper's suppositional geometry.
     pub fn new(kind: PredictorKind, paper: &PaperPredictorConfig) -> Self {
         match kind {
             PredictorKind::Paper => CabinPredictor::Paper(PaperPredictor::new(paper)),
@@ -104,6 +114,12 @@ impl CabinPredictor {
                 CabinPredictor::FiniteDifference(FiniteDifferencePredictor::new())
             }
             PredictorKind::None => CabinPredictor::None(HoldPredictor::new()),
+            PredictorKind::Kalman => {
+                CabinPredictor::Kalman(KalmanPredictor::new(&KalmanPredictorConfig {
+                    geometry: paper.geometry,
+                    ..KalmanPredictorConfig::default()
+                }))
+            }
         }
     }
 
@@ -113,6 +129,7 @@ impl CabinPredictor {
             CabinPredictor::Paper(_) => PredictorKind::Paper,
             CabinPredictor::FiniteDifference(_) => PredictorKind::FiniteDifference,
             CabinPredictor::None(_) => PredictorKind::None,
+            CabinPredictor::Kalman(_) => PredictorKind::Kalman,
         }
     }
 
@@ -121,6 +138,7 @@ impl CabinPredictor {
             CabinPredictor::Paper(p) => p,
             CabinPredictor::FiniteDifference(p) => p,
             CabinPredictor::None(p) => p,
+            CabinPredictor::Kalman(p) => p,
         }
     }
 }
@@ -140,6 +158,7 @@ impl Predictor for CabinPredictor {
             CabinPredictor::Paper(p) => p.last_sample_time(),
             CabinPredictor::FiniteDifference(p) => p.last_sample_time(),
             CabinPredictor::None(p) => p.last_sample_time(),
+            CabinPredictor::Kalman(p) => p.last_sample_time(),
         }
     }
 }
