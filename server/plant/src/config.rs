@@ -163,47 +163,47 @@ impl Calibration {
 
     /// The default errors of the field model (see `docs/SIMULATOR.md`): rope modulus
     /// 85 GPa against the model's 100 GPa, rope 7 % heavier, drum pitch radius 0.2 %
-    /// off, homing marks within ±4 mm, towers surveyed to 1–2 cm, attachments to
-    /// ±3 mm, a 21 m tower lead, Stewart joints within ±0.2 mm.
+    /// off, homing marks 7–10 mm long, towers 9–14 mm lower than surveyed and ±3 mm
+    /// across, attachments to ±1 mm, a 21 m tower lead, Stewart joints within ±0.05 mm.
     pub fn fifty_metre_model() -> Self {
         let mm = |x: f64, y: f64, z: f64| Vector3::new(x, y, z) * 1e-3;
         Calibration {
             cable_modulus_ratio: 0.85,
             cable_weight_ratio: 1.07,
             drum_radius_ratio: 1.002,
-            cable_zero_offset_m: [3.0e-3, -2.0e-3, 4.0e-3, -1.0e-3, -3.0e-3, 2.0e-3],
+            cable_zero_offset_m: [9.0e-3, 7.0e-3, 10.0e-3, 8.0e-3, 7.0e-3, 9.0e-3],
             anchor_offset_m: [
-                mm(12.0, -6.0, -15.0),
-                mm(-8.0, 10.0, 9.0),
-                mm(5.0, 14.0, -11.0),
-                mm(-15.0, -4.0, 18.0),
-                mm(9.0, -12.0, -7.0),
-                mm(-6.0, 7.0, 13.0),
+                mm(3.0, -2.0, -14.0),
+                mm(-2.0, 3.0, -10.0),
+                mm(1.0, 3.0, -13.0),
+                mm(-3.0, -1.0, -9.0),
+                mm(2.0, -3.0, -12.0),
+                mm(-1.0, 2.0, -11.0),
             ],
             attachment_offset_m: [
-                mm(2.0, -1.0, 3.0),
-                mm(-3.0, 2.0, -1.0),
-                mm(1.0, 3.0, -2.0),
-                mm(-2.0, -2.0, 2.0),
-                mm(3.0, 1.0, -3.0),
-                mm(-1.0, -3.0, 1.0),
+                mm(1.0, 0.0, 1.0),
+                mm(-1.0, 1.0, 0.0),
+                mm(0.0, 1.0, -1.0),
+                mm(-1.0, -1.0, 1.0),
+                mm(1.0, 0.0, -1.0),
+                mm(0.0, -1.0, 0.0),
             ],
             tower_lead_m: 21.0,
             stewart_base_offset_m: [
-                mm(0.2, -0.1, 0.0),
-                mm(-0.1, 0.2, 0.1),
-                mm(0.0, -0.2, -0.1),
-                mm(0.1, 0.1, 0.2),
-                mm(-0.2, 0.0, -0.1),
-                mm(0.1, -0.1, 0.0),
+                mm(0.05, -0.03, 0.00),
+                mm(-0.03, 0.05, 0.03),
+                mm(0.00, -0.05, -0.03),
+                mm(0.03, 0.03, 0.05),
+                mm(-0.05, 0.00, -0.03),
+                mm(0.03, -0.03, 0.00),
             ],
             stewart_platform_offset_m: [
-                mm(-0.1, 0.1, 0.1),
-                mm(0.2, 0.0, -0.1),
-                mm(0.0, 0.1, 0.0),
-                mm(-0.1, -0.2, 0.1),
-                mm(0.1, 0.1, -0.2),
-                mm(0.0, -0.1, 0.1),
+                mm(-0.03, 0.03, 0.03),
+                mm(0.05, 0.00, -0.03),
+                mm(0.00, 0.03, 0.00),
+                mm(-0.03, -0.05, 0.03),
+                mm(0.03, 0.03, -0.05),
+                mm(0.00, -0.03, 0.03),
             ],
         }
     }
@@ -284,7 +284,9 @@ pub struct WinchConfig {
 impl WinchConfig {
     /// The paper's winch: Ø 0.4 m bobbin, 1:60, 2500-line encoder decoded ×4, 2000 rpm
     /// (0.70 m/s of cable), a 50/s position loop with full velocity feed-forward over a
-    /// 5 ms velocity loop, 2 m/s² of cable acceleration.
+    /// 5 ms velocity loop, 20 m/s² of cable acceleration (three times the rated 23.8 N·m
+    /// through 1:60 on the 0.2 m drum, about 20 kN, over a rotor inertia of the order of
+    /// 0.01 kg·m² reflected to the cable, ~900 kg).
     pub fn fifty_metre_model() -> Self {
         WinchConfig {
             model_drum_radius_m: 0.2,
@@ -295,7 +297,7 @@ impl WinchConfig {
             position_gain_per_s: 50.0,
             velocity_feed_forward: 1.0,
             velocity_time_constant_s: 0.005,
-            max_acceleration_m_per_s2: 2.0,
+            max_acceleration_m_per_s2: 20.0,
         }
     }
 
@@ -448,11 +450,12 @@ pub struct DynamicsConfig {
 }
 
 impl DynamicsConfig {
-    /// β = 2.5 ms (≈ 3–6 % of critical on the cabin's 3–6 Hz modes), 1 ms steps,
+    /// β = 5 ms (2.4 % of critical on the cabin's lowest, 1.5 Hz sway mode, 11 % on its
+    /// highest, 7 Hz; see `docs/SIMULATOR.md` for why not less), 1 ms steps,
     /// catenaries solved to 1 nm (1 nm on a ~60 kN/m cable is ~60 µN).
     pub fn fifty_metre_model() -> Self {
         DynamicsConfig {
-            cable_damping_s: 2.5e-3,
+            cable_damping_s: 5e-3,
             max_substep_s: 1e-3,
             catenary: SolverOptions {
                 tolerance_m: 1e-9,
@@ -516,6 +519,15 @@ impl PlantConfig {
         c.calibration = Calibration::perfect();
         c.wind = WindConfig::calm();
         c.tracker = c.tracker.noiseless();
+        // The model lumps the whole platform at its home; so does the ideal plant.
+        c.platform = PlatformBody {
+            leg_mass_kg: 0.0,
+            plate_mass_kg: c.model.load.platform_mass_kg,
+            plate_centre_of_mass_m: Point3::origin(),
+            plate_inertia_kg_m2: Matrix3::zeros(),
+        };
+        c.cabin.mass_kg = c.model.load.cabin_mass_kg;
+        c.cabin.centre_of_mass_m = c.model.load.cabin_centre_of_mass_m;
         c
     }
 
@@ -585,7 +597,10 @@ impl PlantConfig {
                 self.cabin.inertia_kg_m2.iter().all(|v| v.is_finite())
                     && self.cabin.inertia_kg_m2.symmetric_eigenvalues().min() > 0.0,
             ),
-            ("platform leg_mass_kg", positive(self.platform.leg_mass_kg)),
+            (
+                "platform leg_mass_kg",
+                non_negative(self.platform.leg_mass_kg),
+            ),
             (
                 "platform plate_mass_kg",
                 positive(self.platform.plate_mass_kg),

@@ -20,10 +20,19 @@
 //! The same seed gives the same run, bit for bit. This crate knows nothing of the
 //! service, the recorder or the clock: time advances only in [`Plant::step`].
 #![deny(missing_docs)]
+// Six cables, six legs: parallel fixed-size arrays indexed together read better by index.
+#![allow(clippy::needless_range_loop)]
 
+mod actuators;
+mod cabin;
+mod cables;
 pub mod config;
+mod equilibrium;
 mod plant;
 pub mod rng;
+mod tracker;
+mod winch;
+mod wind;
 
 pub use config::{PlantConfig, PlantError};
 pub use plant::Plant;

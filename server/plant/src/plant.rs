@@ -1,22 +1,85 @@
-//! The plant: everything stepped together behind one small interface.
+//! The plant: the parts stepped together behind one small interface.
+//!
+//! Time advances in servo samples of the Stewart drives (0.5 ms); the winches, the wind
+//! and the cabin advance in steps of as many servo samples as fit in
+//! [`DynamicsConfig::max_substep_s`](crate::config::DynamicsConfig) (two, by default).
+//! Within one cabin step: the winches move and the free spans' unstretched lengths
+//! follow; the drives run their samples against the platform loads of the last step;
+//! the platform pose follows from the new leg lengths by forward kinematics; the cabin
+//! takes one kick–drift–kick step; the tracker samples what happened.
 
+use feedtrack_control::cable_robot::{CABLES, Wrench};
 use feedtrack_control::controller::CabinSample;
+use feedtrack_control::hexapod::{HexapodGeometry, NewtonSettings};
 use feedtrack_control::stewart::Stewart;
 use feedtrack_control::{Legs, Pose};
+use nalgebra::{Matrix3, Matrix6, Point3, UnitQuaternion, Vector3, Vector6};
 
-use crate::config::{PlantConfig, PlantError};
+use crate::actuators::Drives;
+use crate::cabin::{self, BodyState, Loads, MassProperties};
+use crate::cables::{CableState, Cables};
+use crate::config::{DynamicsConfig, PlantConfig, PlantError};
+use crate::equilibrium;
+use crate::rng::Rng;
+use crate::tracker::Tracker;
+use crate::winch::Winches;
+use crate::wind::Wind;
+
+/// Centre of pressure of the cabin's dome in side wind, cabin frame, m: the centroid
+/// `4r/3π` of its half-disc silhouette.
+const CENTRE_OF_PRESSURE_M: Point3<f64> = Point3::new(0.0, 0.0, 0.212);
+
+/// Forward kinematics of the true platform stops below this leg residual, m.
+const FK_TOLERANCE_M: f64 = 1e-10;
 
 /// The simulated machine.
 #[derive(Debug, Clone)]
 pub struct Plant {
-    stewart: Stewart,
-    time_s: f64,
-    cabin: Pose,
-    legs: Legs,
+    gravity: f64,
+    dynamics: DynamicsConfig,
+    servo_period_s: f64,
+    servo_per_step: u64,
+    ticks: u64,
+    requested_s: f64,
+
+    cables: Cables,
+    cable_state: CableState,
+    free_unstretched_m: [f64; CABLES],
+    tower_lead_m: f64,
+    winches: Winches,
+
+    fixed_mass: MassProperties,
+    platform_mass: MassProperties,
+    composite: MassProperties,
+    inertia_inverse: Matrix3<f64>,
+    body: BodyState,
+    relative_force_n: Vector3<f64>,
+    relative_moment_n_m: Vector3<f64>,
+
+    geometry: HexapodGeometry,
     platform: Pose,
-    next_sample: u64,
-    rate_hz: f64,
-    pending: Option<CabinSample>,
+    jacobian_inverse: Matrix6<f64>,
+    platform_centre_history: [Point3<f64>; 2],
+    platform_rotation_previous: UnitQuaternion<f64>,
+    platform_rate_previous: Vector3<f64>,
+    platform_acceleration: Vector3<f64>,
+    platform_angular_acceleration: Vector3<f64>,
+    drives: Drives,
+    leg_loads_n: Legs,
+
+    wind: Wind,
+    wind_on: bool,
+    tracker: Tracker,
+}
+
+/// The true Stewart geometry: the model's with the joint errors.
+fn true_geometry(config: &PlantConfig) -> HexapodGeometry {
+    let mut g = Stewart::new(&config.stewart).geometry;
+    for i in 0..6 {
+        g.base[i] += config.calibration.stewart_base_offset_m[i];
+        g.platform[i] += config.calibration.stewart_platform_offset_m[i];
+    }
+    g
 }
 
 impl Plant {
@@ -32,84 +95,454 @@ impl Plant {
         cabin_guess: &Pose,
     ) -> Result<Self, PlantError> {
         config.validate()?;
-        let _ = (seed, cable_cmd_m);
+        if config.tracker.latency_s > Tracker::max_latency_s(config.tracker.rate_hz) {
+            return Err(PlantError::InvalidParameter("tracker latency_s"));
+        }
+        if !cable_cmd_m
+            .iter()
+            .chain(legs_m.iter())
+            .all(|v| v.is_finite())
+        {
+            return Err(PlantError::InvalidParameter("starting commands"));
+        }
+        let g = config.gravity_m_per_s2;
         let stewart = Stewart::new(&config.stewart);
-        let platform = stewart
-            .geometry
-            .forward(legs_m, &stewart.home, &stewart.newton)
+        let geometry = true_geometry(config);
+        let drives = Drives::new(&config.actuators, legs_m, stewart.home_length_m);
+        let platform = geometry
+            .forward(&drives.lengths(), &stewart.home, &NewtonSettings::default())
             .map_err(PlantError::Legs)?
             .pose;
-        Ok(Plant {
-            stewart,
-            time_s: 0.0,
-            cabin: *cabin_guess,
-            legs: *legs_m,
+        let (_, jacobian) = geometry.inverse_with_jacobian(&platform);
+        let jacobian_inverse = jacobian
+            .try_inverse()
+            .ok_or(PlantError::InvalidParameter("starting legs are singular"))?;
+
+        let half_leg = 0.5 * config.platform.leg_mass_kg;
+        let cabin_body = MassProperties {
+            mass_kg: config.cabin.mass_kg,
+            centre_m: config.cabin.centre_of_mass_m,
+            inertia_kg_m2: config.cabin.inertia_kg_m2,
+        };
+        let fixed_mass = geometry.base.iter().fold(cabin_body, |m, &p| {
+            m.combined(&MassProperties::point(half_leg, p))
+        });
+        let plate = MassProperties {
+            mass_kg: config.platform.plate_mass_kg,
+            centre_m: config.platform.plate_centre_of_mass_m,
+            inertia_kg_m2: config.platform.plate_inertia_kg_m2,
+        };
+        let platform_mass = geometry.platform.iter().fold(plate, |m, &p| {
+            m.combined(&MassProperties::point(half_leg, p))
+        });
+        let composite = fixed_mass.combined(&platform_mass.transformed(&platform));
+
+        let mut cables = Cables::new(
+            config.true_cable(),
+            config.true_anchors(),
+            config.true_attachments(),
+            config.dynamics.catenary,
+        );
+        let free: [f64; CABLES] =
+            std::array::from_fn(|k| cable_cmd_m[k] + config.calibration.cable_zero_offset_m[k]);
+        let mut wind = Wind::new(&config.wind, Rng::new(seed, 1));
+        let wind_on = config.wind.air_density_kg_per_m3 > 0.0;
+        let steady_drag = wind.cabin_drag(&wind.mean(), &Vector3::zeros());
+        let (pose, cable_state) = equilibrium::solve(
+            &mut cables,
+            cabin_guess,
+            &free,
+            &composite,
+            g,
+            (&steady_drag, &CENTRE_OF_PRESSURE_M),
+        )?;
+        let ea = cables.cable.axial_stiffness_n;
+        let lead = config.calibration.tower_lead_m;
+        let paid: [f64; CABLES] = std::array::from_fn(|k| {
+            free[k] + lead / (1.0 + cable_state.catenaries[k].upper_end().magnitude_n() / ea)
+        });
+        let command: [f64; CABLES] = std::array::from_fn(|k| cable_cmd_m[k]);
+        let winches = Winches::new(
+            &config.winches,
+            &command,
+            &paid,
+            config.calibration.drum_radius_ratio,
+        );
+        wind.step(0.0);
+        let servo_period_s = config.actuators.scaling.period;
+        let servo_per_step =
+            ((config.dynamics.max_substep_s / servo_period_s + 1e-9).floor() as u64).max(1);
+        let centre = platform * platform_mass.centre_m;
+        let inertia_inverse = composite
+            .inertia_kg_m2
+            .try_inverse()
+            .ok_or(PlantError::InvalidParameter("cabin inertia"))?;
+        let mut plant = Plant {
+            gravity: g,
+            dynamics: config.dynamics,
+            servo_period_s,
+            servo_per_step,
+            ticks: 0,
+            requested_s: 0.0,
+            cables,
+            cable_state,
+            free_unstretched_m: free,
+            tower_lead_m: lead,
+            winches,
+            fixed_mass,
+            platform_mass,
+            composite,
+            inertia_inverse,
+            body: BodyState::at_rest(pose),
+            relative_force_n: Vector3::zeros(),
+            relative_moment_n_m: Vector3::zeros(),
+            geometry,
             platform,
-            next_sample: 0,
-            rate_hz: config.tracker.rate_hz,
-            pending: None,
-        })
+            jacobian_inverse,
+            platform_centre_history: [centre; 2],
+            platform_rotation_previous: platform.rotation,
+            platform_rate_previous: Vector3::zeros(),
+            platform_acceleration: Vector3::zeros(),
+            platform_angular_acceleration: Vector3::zeros(),
+            drives,
+            leg_loads_n: Legs::zeros(),
+            wind,
+            wind_on,
+            tracker: Tracker::new(&config.tracker, Rng::new(seed, 2), Rng::new(seed, 3)),
+        };
+        let (a, alpha) = plant.evaluate(0.0);
+        cabin::kick(&mut plant.body, 0.0, a, alpha);
+        plant.leg_loads_n = plant.platform_leg_loads();
+        Ok(plant)
     }
 
     /// Sets the winch position set-points: unstretched cable lengths from anchor to
     /// attachment, m, as the controller's model computes them.
     pub fn command_winches(&mut self, unstretched_m: &Legs) {
-        let _ = unstretched_m;
+        let c: [f64; CABLES] = std::array::from_fn(|k| unstretched_m[k]);
+        self.winches.command(&c, self.time_s());
     }
 
-    /// Sets the leg set-points for the drives, m; the plant derives the velocity and
-    /// acceleration feed-forward from successive set-points.
+    /// Sets the leg set-points for the drives, m: where each leg should be one command
+    /// period from now. The drives derive velocity and acceleration feed-forward from
+    /// successive set-points.
     pub fn command_legs(&mut self, lengths_m: &Legs) {
-        self.legs = *lengths_m;
+        self.drives.command(lengths_m, self.time_s());
     }
 
-    /// Advances the simulation by `dt_s` (s).
+    /// Advances the simulation by `dt_s` (s), in whole servo samples (0.5 ms); a `dt_s`
+    /// that is not a multiple is carried over to the next call.
     pub fn step(&mut self, dt_s: f64) {
-        self.time_s += dt_s;
-        if let Ok(s) =
-            self.stewart
-                .geometry
-                .forward(&self.legs, &self.platform, &self.stewart.newton)
-        {
-            self.platform = s.pose;
+        if dt_s.is_nan() || dt_s <= 0.0 {
+            return;
         }
-        while self.next_sample as f64 / self.rate_hz <= self.time_s {
-            self.pending = Some(CabinSample {
-                t_s: self.next_sample as f64 / self.rate_hz,
-                pose: self.cabin,
-            });
-            self.next_sample += 1;
+        self.requested_s += dt_s;
+        let due = (self.requested_s / self.servo_period_s + 1e-6).floor() as u64;
+        while self.ticks < due {
+            let n = self.servo_per_step.min(due - self.ticks);
+            self.substep(n);
         }
     }
 
-    /// Simulated time since the start, s.
+    fn substep(&mut self, servo_samples: u64) {
+        let h = servo_samples as f64 * self.servo_period_s;
+        let t0 = self.time_s();
+        self.winches.step(h);
+        let paid = self.winches.paid_out_m();
+        let ea = self.cables.cable.axial_stiffness_n;
+        for k in 0..CABLES {
+            // The lead down the tower holds less unstretched cable as the anchor
+            // tension stretches it; the tension is the last step's.
+            let tb = self.cable_state.catenaries[k].upper_end().magnitude_n();
+            self.free_unstretched_m[k] = paid[k] - self.tower_lead_m / (1.0 + tb / ea);
+        }
+        self.wind.step(h);
+        for j in 0..servo_samples {
+            let t = (self.ticks + j) as f64 * self.servo_period_s;
+            self.drives.servo_sample(t, &self.leg_loads_n);
+        }
+        self.ticks += servo_samples;
+        self.update_platform(h);
+
+        let before = self.body.pose;
+        cabin::kick_drift(&mut self.body, h);
+        let (a, alpha) = self.evaluate(self.time_s());
+        cabin::kick(&mut self.body, h, a, alpha);
+        self.leg_loads_n = self.platform_leg_loads();
+        self.tracker
+            .observe(t0, &before, self.time_s(), &self.body.pose);
+    }
+
+    /// Platform pose from the true legs, its motion relative to the cabin, and the new
+    /// composite mass.
+    fn update_platform(&mut self, h: f64) {
+        let lengths = self.drives.lengths();
+        let mut pose = self.platform;
+        for _ in 0..8 {
+            let (current, jacobian) = self.geometry.inverse_with_jacobian(&pose);
+            let residual = lengths - current;
+            if residual.amax() < FK_TOLERANCE_M {
+                break;
+            }
+            let Some(inverse) = jacobian.try_inverse() else {
+                break;
+            };
+            self.jacobian_inverse = inverse;
+            let step: Vector6<f64> = inverse * residual;
+            pose.translation.vector += step.fixed_rows::<3>(0);
+            pose.rotation =
+                UnitQuaternion::from_scaled_axis(Vector3::from(step.fixed_rows::<3>(3)))
+                    * pose.rotation;
+        }
+        self.platform = pose;
+        let moved = self.platform_mass.transformed(&pose);
+        let [older, old] = self.platform_centre_history;
+        // Second difference, centred one step back: the relative acceleration lags by a
+        // step, harmless against the ~20 Hz and slower content of the legs' motion.
+        self.platform_acceleration =
+            (moved.centre_m.coords - 2.0 * old.coords + older.coords) / (h * h);
+        self.platform_centre_history = [old, moved.centre_m];
+        let rate = (pose.rotation * self.platform_rotation_previous.inverse()).scaled_axis() / h;
+        self.platform_angular_acceleration = (rate - self.platform_rate_previous) / h;
+        self.platform_rate_previous = rate;
+        self.platform_rotation_previous = pose.rotation;
+
+        self.composite = self.fixed_mass.combined(&moved);
+        if let Some(inv) = self.composite.inertia_kg_m2.try_inverse() {
+            self.inertia_inverse = inv;
+        }
+        let q = self.body.pose.rotation;
+        let f = q * (self.platform_acceleration * moved.mass_kg);
+        let lever = q * (moved.centre_m - self.composite.centre_m);
+        self.relative_force_n = f;
+        self.relative_moment_n_m =
+            lever.cross(&f) + q * (moved.inertia_kg_m2 * self.platform_angular_acceleration);
+    }
+
+    /// Forces at the present state; returns the accelerations.
+    fn evaluate(&mut self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let pose = self.body.pose;
+        self.cable_state = self.cables.evaluate(&pose, &self.free_unstretched_m);
+        let origin = Point3::from(pose.translation.vector);
+        let mut wrench = self.cable_state.wrench;
+        let add = |w: &mut Wrench, at: &Point3<f64>, f: &Vector3<f64>| {
+            let m = (at - origin).cross(f);
+            *w += Wrench::new(f.x, f.y, f.z, m.x, m.y, m.z);
+        };
+        let beta = self.dynamics.cable_damping_s;
+        let wind = self.wind.velocity(t_s);
+        for k in 0..CABLES {
+            let p = self.cable_state.points_m[k];
+            if beta > 0.0 && !self.cable_state.slack[k] {
+                let damping = self.cable_state.jacobians[k] * self.body.point_velocity(&p) * beta;
+                add(&mut wrench, &p, &damping);
+            }
+            if self.wind_on {
+                let chord = self.cables.anchors_m[k] - p;
+                add(
+                    &mut wrench,
+                    &p,
+                    &self.wind.cable_drag_at_cabin(&wind, &chord),
+                );
+            }
+        }
+        if self.wind_on {
+            let cp = pose * CENTRE_OF_PRESSURE_M;
+            let drag = self.wind.cabin_drag(&wind, &self.body.point_velocity(&cp));
+            add(&mut wrench, &cp, &drag);
+        }
+        let centre = pose * self.composite.centre_m;
+        let weight = Vector3::new(0.0, 0.0, -self.composite.mass_kg * self.gravity);
+        add(&mut wrench, &centre, &weight);
+        let loads = Loads {
+            wrench,
+            relative_force_n: self.relative_force_n,
+            relative_moment_n_m: self.relative_moment_n_m,
+        };
+        cabin::accelerations(&self.composite, &self.inertia_inverse, &self.body, &loads)
+    }
+
+    /// The axial force each leg must put on the feed platform (N, positive pushing):
+    /// the platform's weight and inertia in the cabin frame through `J⁻ᵀ`.
+    fn platform_leg_loads(&self) -> Legs {
+        let q = self.body.pose.rotation;
+        let moved = self.platform_mass.transformed(&self.platform);
+        let centre = self.body.pose * moved.centre_m;
+        let gravity = Vector3::new(0.0, 0.0, -self.gravity);
+        let accel = q.inverse() * (self.body.point_acceleration(&centre) - gravity)
+            + self.platform_acceleration;
+        let force = accel * moved.mass_kg;
+        let alpha = self.body.body_angular_acceleration + self.platform_angular_acceleration;
+        let lever = moved.centre_m - Point3::from(self.platform.translation.vector);
+        let moment = lever.cross(&force) + moved.inertia_kg_m2 * alpha;
+        let wrench = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+        self.jacobian_inverse.transpose() * wrench
+    }
+
+    /// Simulated time since the start, s (whole servo samples).
     pub fn time_s(&self) -> f64 {
-        self.time_s
+        self.ticks as f64 * self.servo_period_s
     }
 
-    /// The leg lengths the drives' encoders report, m.
+    /// The leg lengths the drives' encoders report, m (8192 counts per 5 mm from the
+    /// homing position at the stroke's centre).
     pub fn leg_feedback(&self) -> Legs {
-        self.legs
+        self.drives.feedback()
     }
 
     /// The newest tracker sample delivered by now (its `t_s` is when it was measured),
     /// or `None` if none has arrived since the last call.
     pub fn take_tracker_sample(&mut self) -> Option<CabinSample> {
-        self.pending.take()
+        self.tracker.take(self.time_s())
     }
 
     /// The true cabin pose (cabin frame → global).
     pub fn cabin_true(&self) -> Pose {
-        self.cabin
+        self.body.pose
     }
 
     /// The true feed-platform pose (platform frame → global).
     pub fn feed_true(&self) -> Pose {
-        self.cabin * self.platform
+        self.body.pose * self.platform
     }
 
     /// Tension of each cable at the cabin end, N.
     pub fn cable_tensions_n(&self) -> Legs {
-        Legs::zeros()
+        Legs::from_fn(|k, _| {
+            if self.cable_state.slack[k] {
+                0.0
+            } else {
+                self.cable_state.catenaries[k].lower_end().magnitude_n()
+            }
+        })
+    }
+
+    /// Tension of each cable at its anchor (the winch load), N.
+    pub fn anchor_tensions_n(&self) -> Legs {
+        Legs::from_fn(|k, _| {
+            if self.cable_state.slack[k] {
+                0.0
+            } else {
+                self.cable_state.catenaries[k].upper_end().magnitude_n()
+            }
+        })
+    }
+
+    /// The true unstretched length of each free span (anchor to attachment), m.
+    pub fn cable_unstretched_m(&self) -> Legs {
+        Legs::from_fn(|k, _| self.free_unstretched_m[k])
+    }
+
+    /// Speed of each winch's cable, m/s (positive paying out).
+    pub fn winch_speeds_m_per_s(&self) -> Legs {
+        let v = self.winches.speeds_m_per_s();
+        Legs::from_fn(|k, _| v[k])
+    }
+
+    /// Velocity of the cabin-frame origin, global, m/s.
+    pub fn cabin_velocity_m_per_s(&self) -> Vector3<f64> {
+        self.body.velocity_m_per_s
+    }
+
+    /// Angular velocity of the cabin, global axes, rad/s.
+    pub fn cabin_angular_velocity_rad_per_s(&self) -> Vector3<f64> {
+        self.body.angular_velocity()
+    }
+
+    /// Mass of cabin and Stewart platform together, kg, and their centre of mass in the
+    /// cabin frame at the platform's present pose, m.
+    pub fn centre_of_mass(&self) -> (f64, Point3<f64>) {
+        (self.composite.mass_kg, self.composite.centre_m)
+    }
+
+    /// True joint-to-joint leg lengths, m (what the encoders cannot quite see).
+    pub fn leg_lengths_true_m(&self) -> Legs {
+        self.drives.lengths()
+    }
+
+    /// Leg speeds, m/s.
+    pub fn leg_speeds_m_per_s(&self) -> Legs {
+        self.drives.speeds()
+    }
+
+    /// Thrust of each drive at its last servo sample, N.
+    pub fn leg_thrusts_n(&self) -> Legs {
+        self.drives.thrusts()
+    }
+
+    /// Tracker samples taken and lost since the start.
+    pub fn tracker_counts(&self) -> (u64, u64) {
+        (self.tracker.taken, self.tracker.lost)
+    }
+
+    /// Kinetic plus gravitational energy of cabin and platform plus the cables' strain
+    /// and own gravitational energy, J (heights from z = 0), with the strain energy of
+    /// the leads down the towers. Conserved when damping and wind are off and winches
+    /// and legs stand still.
+    pub fn mechanical_energy_j(&self) -> f64 {
+        let centre = self.body.pose * self.composite.centre_m;
+        let ea = self.cables.cable.axial_stiffness_n;
+        let leads: f64 = (0..CABLES)
+            .map(|k| {
+                let t = self.cable_state.catenaries[k].upper_end().magnitude_n();
+                self.tower_lead_m / (1.0 + t / ea) * t * t / (2.0 * ea)
+            })
+            .sum();
+        cabin::kinetic_energy_j(&self.composite, &self.body)
+            + self.composite.mass_kg * self.gravity * centre.z
+            + self.cables.energy_j(&self.cable_state)
+            + leads
+    }
+
+    /// Natural frequencies of the cabin's small oscillations about its present pose, Hz,
+    /// lowest first: the cables' stiffness (with the weight's) over the composite's
+    /// inertia, undamped, legs locked.
+    pub fn linear_modes_hz(&self) -> [f64; 6] {
+        let pose = self.body.pose;
+        let origin = Point3::from(pose.translation.vector);
+        let mut stiffness = -crate::cables::wrench_jacobian(&self.cable_state, &origin);
+        let weight = Vector3::new(0.0, 0.0, -self.composite.mass_kg * self.gravity);
+        let c = pose.rotation * self.composite.centre_m.coords;
+        let gravity_block = crate::cables::skew(&weight) * crate::cables::skew(&c);
+        let mut k33 = stiffness.fixed_view_mut::<3, 3>(3, 3);
+        k33 -= gravity_block;
+        // Spatial inertia about the cabin origin in global axes, for the twist
+        // [velocity of the origin; angular velocity].
+        let m = self.composite.mass_kg;
+        let r = pose.rotation.to_rotation_matrix();
+        let inertia = r.matrix() * self.composite.inertia_kg_m2 * r.matrix().transpose();
+        let cx = crate::cables::skew(&c);
+        let mut mass = Matrix6::zeros();
+        mass.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * m));
+        mass.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
+        mass.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
+        mass.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(inertia - cx * cx * m));
+        let stiffness = (stiffness + stiffness.transpose()) * 0.5;
+        let Some(chol) = mass.cholesky() else {
+            return [f64::NAN; 6];
+        };
+        let l_inv = chol.l().try_inverse().unwrap_or_else(Matrix6::zeros);
+        let a = l_inv * stiffness * l_inv.transpose();
+        let eig = ((a + a.transpose()) * 0.5).symmetric_eigenvalues();
+        let mut f: [f64; 6] =
+            std::array::from_fn(|i| eig[i].max(0.0).sqrt() / std::f64::consts::TAU);
+        f.sort_by(f64::total_cmp);
+        f
+    }
+
+    /// Moves the cabin by `translation_m` (m, global) and turns it by the rotation
+    /// vector `rotation_rad` (rad, global) without changing anything else, for tests
+    /// and what-if runs; the cables follow at the next step.
+    pub fn displace_cabin(&mut self, translation_m: &Vector3<f64>, rotation_rad: &Vector3<f64>) {
+        self.body.pose.translation.vector += translation_m;
+        self.body.pose.rotation =
+            UnitQuaternion::from_scaled_axis(*rotation_rad) * self.body.pose.rotation;
+        // The warm starts are for the old spans; a jump of millimetres is outside them.
+        self.cables.forget();
+        let t = self.time_s();
+        let (a, alpha) = self.evaluate(t);
+        cabin::kick(&mut self.body, 0.0, a, alpha);
     }
 }

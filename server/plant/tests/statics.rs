@@ -1,0 +1,126 @@
+//! The cabin at rest: it settles where the catenaries balance its weight, and without
+//! damping its mechanical energy is conserved.
+
+mod common;
+
+use feedtrack_control::cable_robot::{CabinLoad, CableRobot, CableRobotGeometry};
+use feedtrack_control::catenary::STANDARD_GRAVITY_M_PER_S2;
+use feedtrack_plant::PlantConfig;
+use feedtrack_plant::config::WindConfig;
+use nalgebra::{Point3, Vector3};
+
+/// No wind, legs and winches still: nothing but cables and weight.
+fn still() -> PlantConfig {
+    let mut c = PlantConfig::fifty_metre_model();
+    c.wind = WindConfig::calm();
+    c.tracker = c.tracker.noiseless();
+    c
+}
+
+#[test]
+fn a_displaced_cabin_settles_where_the_control_crates_statics_balance_its_weight() {
+    let config = still();
+    let mut plant = common::plant(&config, 5);
+    let start = plant.cabin_true();
+    plant.displace_cabin(
+        &Vector3::new(0.004, -0.003, 0.002),
+        &Vector3::new(0.002, 0.0, -0.003),
+    );
+    let mut energy = Vec::new();
+    for second in 0..40 {
+        for _ in 0..1000 {
+            plant.step(0.001);
+        }
+        if second % 5 == 4 {
+            energy.push(plant.mechanical_energy_j());
+        }
+    }
+    assert!(
+        // Once settled, the catenaries' 1 nm tolerance leaves ~10⁻⁶ J of noise.
+        energy.windows(2).all(|w| w[1] < w[0] + 2e-5),
+        "energy decays: {energy:?}"
+    );
+    let settled = plant.cabin_true();
+    let moved = (settled.translation.vector - start.translation.vector).norm();
+    let turned = (settled.rotation.inverse() * start.rotation).angle();
+    assert!(
+        moved < 2e-6 && turned < 2e-6,
+        "back to equilibrium: {moved} m, {turned} rad"
+    );
+    assert!(plant.cabin_velocity_m_per_s().norm() < 1e-5);
+
+    // Independently: the control crate's statics of the true geometry and masses.
+    let (mass_kg, centre) = plant.centre_of_mass();
+    let robot = CableRobot {
+        geometry: CableRobotGeometry {
+            anchors_m: config.true_anchors(),
+            attachments_m: config.true_attachments(),
+        },
+        cable: config.true_cable(),
+        load: CabinLoad {
+            cabin_mass_kg: mass_kg,
+            cabin_centre_of_mass_m: centre,
+            platform_mass_kg: 0.0,
+            platform_centre_of_mass_m: Point3::origin(),
+            gravity_m_per_s2: STANDARD_GRAVITY_M_PER_S2,
+        },
+        ..CableRobot::fifty_metre_model()
+    };
+    let cables = robot
+        .cable_wrench(&settled, &plant.cable_unstretched_m(), None)
+        .expect("the true cables solve");
+    let residual = cables.wrench + robot.load.gravity_wrench(&settled);
+    assert!(residual.amax() < 0.2, "wrench residual {residual}");
+    let tensions = plant.cable_tensions_n();
+    for k in 0..6 {
+        let t = cables.catenaries[k].lower_end().magnitude_n();
+        assert!(
+            (t - tensions[k]).abs() < 0.05,
+            "cable {k}: {t} vs {}",
+            tensions[k]
+        );
+        assert!(t > 300.0 && t < 800.0, "about half a kilonewton: {t}");
+    }
+}
+
+#[test]
+fn without_damping_the_energy_of_a_swinging_cabin_is_conserved() {
+    let mut config = still();
+    config.dynamics.cable_damping_s = 0.0;
+    config.calibration.tower_lead_m = 0.0;
+    config.wind.air_density_kg_per_m3 = 0.0;
+    let mut plant = common::plant(&config, 5);
+    let rest = plant.mechanical_energy_j();
+    plant.displace_cabin(
+        &Vector3::new(0.005, 0.0, -0.003),
+        &Vector3::new(0.0, 0.003, 0.0),
+    );
+    let e0 = plant.mechanical_energy_j();
+    let swing = e0 - rest;
+    assert!(swing > 0.3, "the displacement stores energy: {swing} J");
+    let mut worst = 0.0f64;
+    for _ in 0..5000 {
+        plant.step(0.001);
+        worst = worst.max((plant.mechanical_energy_j() - e0).abs());
+    }
+    println!("swing energy {swing:.4} J, largest deviation {worst:.2e} J over 5 s");
+    // Velocity Verlet's energy error oscillates at (ωh)²/8 ≈ 2·10⁻⁴ of the swing at the
+    // 7 Hz mode; the rest is catenary tolerance.
+    assert!(
+        worst < 2e-3 * swing,
+        "energy wandered by {worst} J of {swing} J"
+    );
+    assert!(
+        plant.cabin_velocity_m_per_s().norm() > 1e-4,
+        "and it still swings"
+    );
+}
+
+#[test]
+fn the_cabin_modes_are_the_documented_ones() {
+    let plant = common::plant(&PlantConfig::fifty_metre_model(), 1);
+    let f = plant.linear_modes_hz();
+    println!("modes {f:?} Hz");
+    assert!(f[0] > 1.0 && f[0] < 2.5, "lowest sway {f:?}");
+    assert!(f[5] > 4.0 && f[5] < 12.0, "highest {f:?}");
+}
