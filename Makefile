@@ -3,7 +3,7 @@
 .PHONY: run test bench
 
 run:
-	cargo run --release -p feedtrack
+	cargo run --release -p feedtrack -- simulate --out out/paper
 
 test:
 	cargo fmt --all --check

@@ -8,7 +8,7 @@ pub mod svg;
 
 use anyhow::{Context, bail};
 use feedtrack_control::cable_robot::Wrench;
-use feedtrack_control::controller::{CabinSample, Controller, ControllerConfig, TickInput};
+use feedtrack_control::controller::{CabinSample, Controller, ControllerConfig, Fault, TickInput};
 use feedtrack_control::predictor::PredictorKind;
 use feedtrack_control::stewart::Stewart;
 use feedtrack_control::telemetry::TelemetrySample;
@@ -214,6 +214,11 @@ pub fn run(
             cabin_true: plant.cabin_true(),
         });
         if let Some(fault) = out.fault {
+            // The tracker's first sample arrives after its latency: until then the
+            // plant holds its start.
+            if k < settle_ticks && fault == Fault::NoCabinMeasurement {
+                continue;
+            }
             summary.outcome = Outcome::Faulted {
                 reason: fault.to_string(),
                 t_s: t,
