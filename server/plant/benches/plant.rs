@@ -21,8 +21,24 @@ fn step(c: &mut Criterion) {
     let legs = Legs::repeat(home.home_length_m);
     let mut plant = Plant::new(&PlantConfig::fifty_metre_model(), 1, &cables, &legs, &start)
         .expect("the plant starts");
-    c.bench_function("plant step, 1 ms", |b| {
+    let mut still = plant.clone();
+    c.bench_function("plant step, 1 ms, commands held", |b| {
         b.iter(|| {
+            still.step(black_box(0.001));
+            black_box(still.take_tracker_sample());
+        })
+    });
+    // Legs swinging by ±1 mm at 0.5 Hz and winches paying out at 5 mm/s: every part
+    // of the step does its full work (forward kinematics iterates, the drives move).
+    let mut k = 0u64;
+    c.bench_function("plant step, 1 ms, legs and winches moving", |b| {
+        b.iter(|| {
+            k += 1;
+            let t = k as f64 * 1e-3;
+            let swing = 1e-3 * (std::f64::consts::TAU * 0.5 * t).sin();
+            let leg_cmd = Legs::from_fn(|i, _| legs[i] + if i % 2 == 0 { swing } else { -swing });
+            plant.command_legs(&leg_cmd);
+            plant.command_winches(&cables.add_scalar(0.005 * (t % 2.0)));
             plant.step(black_box(0.001));
             black_box(plant.take_tracker_sample());
         })
