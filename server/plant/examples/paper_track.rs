@@ -9,7 +9,6 @@ use feedtrack_control::cable_robot::Wrench;
 use feedtrack_control::controller::{Controller, ControllerConfig, TickInput};
 use feedtrack_control::frames::axis_angle_between;
 use feedtrack_control::stewart::Stewart;
-use feedtrack_control::telemetry::unknown_pose;
 use feedtrack_control::trajectory::Track;
 use feedtrack_plant::{Plant, PlantConfig};
 use std::time::Instant;
