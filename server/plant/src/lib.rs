@@ -17,7 +17,8 @@
 //! # Ok::<(), feedtrack_plant::PlantError>(())
 //! ```
 //!
-//! The same seed gives the same run, bit for bit. This crate knows nothing of the
+//! Every model and number, with its reasoning, is in `docs/SIMULATOR.md`. The same seed
+//! gives the same run, bit for bit, and a step allocates nothing. This crate knows nothing of the
 //! service, the recorder or the clock: time advances only in [`Plant::step`].
 #![deny(missing_docs)]
 // Six cables, six legs: parallel fixed-size arrays indexed together read better by index.
