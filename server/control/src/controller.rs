@@ -268,7 +268,19 @@ impl Controller {
         let supervisor = Supervisor::new(config.supervisor).map_err(ConfigError::Supervisor)?;
         let stewart = Stewart::new(&config.stewart);
         let start = track.nominal_cabin_pose_at(0.0, &stewart.home);
-        let last_cable_cmd = config.cables.straight_lengths(&start);
+        // What the winches hold before the first good tick: the same lengths the tick
+        // would command at the start, so a fault before then does not jerk them.
+        let sag_warm = if config.sag_compensation {
+            config
+                .cables
+                .sag_compensated(&start, &Wrench::zeros(), None)
+                .ok()
+        } else {
+            None
+        };
+        let last_cable_cmd = sag_warm
+            .map(|s| s.unstretched_m)
+            .unwrap_or_else(|| config.cables.straight_lengths(&start));
         Ok(Controller {
             predictor: CabinPredictor::new(config.predictor, &config.paper_predictor),
             supervisor,
@@ -277,7 +289,7 @@ impl Controller {
             cabin_meas: None,
             platform_meas: stewart.home,
             macro_correction_m: Vector3::zeros(),
-            sag_warm: None,
+            sag_warm,
             last_cable_cmd,
             ticks_since_cables: u32::MAX,
             config,

@@ -148,6 +148,19 @@ fn missing_stale_and_non_finite_inputs_fault() {
     };
     let out = c.tick(&input(0.0, None, legs));
     assert_eq!(out.fault, Some(Fault::NoCabinMeasurement));
+    // Before any good tick the cables hold the sag-compensated lengths of the start.
+    let config = ControllerConfig::fifty_metre_model();
+    let start = Track::paper().nominal_cabin_pose_at(0.0, &Pose::translation(0.0, 0.0, -0.63));
+    let expected = config
+        .cables
+        .sag_compensated(
+            &start,
+            &feedtrack_control::cable_robot::Wrench::zeros(),
+            None,
+        )
+        .unwrap()
+        .unstretched_m;
+    assert_eq!(out.cable_cmd, expected);
     let pose = Track::paper().nominal_cabin_pose_at(0.0, &Pose::translation(0.0, 0.0, -0.63));
     let sample = Some(CabinSample { t_s: 0.0, pose });
     assert_eq!(c.tick(&input(0.0, sample, legs)).fault, None);
