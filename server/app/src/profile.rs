@@ -14,12 +14,20 @@ use feedtrack_control::aipid::{AipidConfig, Gains};
 use feedtrack_control::cable_robot::{CabinLoad, CableRobot, CableRobotGeometry};
 use feedtrack_control::catenary::{ElasticCable, STANDARD_GRAVITY_M_PER_S2};
 use feedtrack_control::controller::ControllerConfig;
+use feedtrack_control::executive::{
+    ASSUMED_FRICTION, ASSUMED_MASS, ServoGains, ServoScaling, matched_feed_forward,
+};
 use feedtrack_control::frames::Site;
 use feedtrack_control::limits::LimitsConfig;
 use feedtrack_control::predictor::{PaperPredictorConfig, PredictorKind};
 use feedtrack_control::stewart::{Stewart, StewartConfig};
 use feedtrack_control::td::TdParams;
-use nalgebra::Point3;
+use feedtrack_plant::PlantConfig;
+use feedtrack_plant::config::{
+    ActuatorConfig, CabinBody, Calibration, DynamicsConfig, Gust, PlatformBody, TrackerConfig,
+    WinchConfig, WindConfig,
+};
+use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// The built-in default profile: the paper's 50 m field model with simulated devices.
@@ -51,6 +59,9 @@ pub struct Profile {
     pub limits: LimitsSection,
     /// One driver per device role.
     pub drivers: DriversSection,
+    /// The simulated plant; required when any driver is `sim`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sim: Option<SimSection>,
 }
 
 /// `[site]`
@@ -175,6 +186,133 @@ pub struct DriverSection {
     pub kind: String,
 }
 
+/// `[sim]`: the simulated plant. The cable and Stewart models are the controller's
+/// (`[cables]`, `[stewart]`); `calibration` holds the only differences between them and
+/// the simulated machine. Masses come from `[cabin]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    pub calibration: SimCalibrationSection,
+    pub cabin: SimCabinSection,
+    pub platform: SimPlatformSection,
+    pub actuators: SimActuatorsSection,
+    pub winches: SimWinchesSection,
+    pub wind: SimWindSection,
+    pub tracker: SimTrackerSection,
+    pub dynamics: SimDynamicsSection,
+}
+
+/// `[sim.calibration]`: the true machine minus the controller's model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimCalibrationSection {
+    pub cable_modulus_ratio: f64,
+    pub cable_weight_ratio: f64,
+    pub drum_radius_ratio: f64,
+    pub cable_zero_offset_mm: [f64; 6],
+    pub anchor_offset_mm: [[f64; 3]; 6],
+    pub attachment_offset_mm: [[f64; 3]; 6],
+    pub tower_lead_m: f64,
+    pub stewart_base_offset_mm: [[f64; 3]; 6],
+    pub stewart_platform_offset_mm: [[f64; 3]; 6],
+}
+
+/// `[sim.cabin]`: the cabin body's shape (its mass and centre of mass are `[cabin]`'s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimCabinSection {
+    pub shell_radius_m: f64,
+}
+
+/// `[sim.platform]`: how the Stewart platform's mass (`cabin.platform_mass_kg`) is split:
+/// the plate and feed, and six equal actuators sharing the rest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimPlatformSection {
+    pub plate_mass_kg: f64,
+    pub plate_centre_of_mass_z_mm: f64,
+    pub plate_radius_mm: f64,
+}
+
+/// `[sim.actuators]`: the Stewart actuators and their drives (the stroke is
+/// `stewart.stroke_m`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimActuatorsSection {
+    pub reflected_mass_kg: f64,
+    pub viscous_friction_n_s_m: f64,
+    pub coulomb_friction_n: f64,
+    pub max_speed_mm_s: f64,
+    pub encoder_counts_per_rev: f64,
+    pub lead_mm: f64,
+    pub lead_error_um: f64,
+    pub kp: [f64; 6],
+    pub ki: [f64; 6],
+    pub kd: [f64; 6],
+}
+
+/// `[sim.winches]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimWinchesSection {
+    pub drum_radius_mm: f64,
+    pub gear_ratio: f64,
+    pub encoder_lines_per_rev: f64,
+    pub quadrature: f64,
+    pub max_motor_rpm: f64,
+    pub position_gain_per_s: f64,
+    pub velocity_feed_forward: f64,
+    pub velocity_time_constant_ms: f64,
+    pub max_acceleration_m_s2: f64,
+}
+
+/// `[sim.wind]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimWindSection {
+    pub mean_speed_m_s: f64,
+    pub direction_towards_deg: f64,
+    pub turbulence_intensity: f64,
+    pub length_scale_m: f64,
+    pub air_density_kg_m3: f64,
+    pub cabin_drag_horizontal: f64,
+    pub cabin_drag_vertical: f64,
+    pub cable_drag: f64,
+    pub cable_diameter_mm: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gust: Option<SimGustSection>,
+}
+
+/// `[sim.wind.gust]`: an optional 1 − cos gust along the mean direction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimGustSection {
+    pub start_s: f64,
+    pub duration_s: f64,
+    pub peak_m_s: f64,
+}
+
+/// `[sim.tracker]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimTrackerSection {
+    pub rate_hz: f64,
+    pub latency_ms: f64,
+    pub station_m: [f64; 3],
+    pub lateral_sigma_um_per_m: f64,
+    pub range_sigma_um: f64,
+    pub angle_sigma_urad: f64,
+    pub dropout_probability: f64,
+}
+
+/// `[sim.dynamics]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimDynamicsSection {
+    pub cable_damping_ms: f64,
+    pub max_substep_ms: f64,
+}
+
 /// One problem found in a profile, with the key path it concerns.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Problem {
@@ -187,6 +325,15 @@ pub struct Problem {
 impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}: {}", self.path, self.message)
+    }
+}
+
+impl DriversSection {
+    /// Whether any role is served by the built-in simulator.
+    pub fn any_sim(&self) -> bool {
+        [&self.tracker, &self.actuators, &self.winches]
+            .iter()
+            .any(|d| d.kind == "sim")
     }
 }
 
@@ -349,13 +496,319 @@ impl Profile {
                 );
             }
         }
+        match &self.sim {
+            Some(sim) => self.sim_problems(sim, &mut p),
+            None => {
+                if self.drivers.any_sim() {
+                    p.push(
+                        "sim",
+                        "missing: a sim driver is configured, so the [sim] section is required"
+                            .into(),
+                    );
+                }
+            }
+        }
         // What the control core itself refuses, once the fields are individually sane.
         if p.problems.is_empty()
             && let Err(e) = self.controller_config()
         {
             p.push("(profile)", e.to_string());
         }
+        // What the simulator refuses.
+        if p.problems.is_empty()
+            && self.sim.is_some()
+            && let Err(e) = self.plant_config()
+        {
+            p.push("sim", format!("{e:#}"));
+        }
         p.problems
+    }
+
+    fn sim_problems(&self, sim: &SimSection, p: &mut Checker) {
+        let c = &sim.calibration;
+        p.positive("sim.calibration.cable_modulus_ratio", c.cable_modulus_ratio);
+        p.positive("sim.calibration.cable_weight_ratio", c.cable_weight_ratio);
+        p.positive("sim.calibration.drum_radius_ratio", c.drum_radius_ratio);
+        for (k, v) in c.cable_zero_offset_mm.iter().enumerate() {
+            p.finite(&format!("sim.calibration.cable_zero_offset_mm[{k}]"), *v);
+        }
+        for (key, vs) in [
+            ("anchor_offset_mm", &c.anchor_offset_mm),
+            ("attachment_offset_mm", &c.attachment_offset_mm),
+            ("stewart_base_offset_mm", &c.stewart_base_offset_mm),
+            ("stewart_platform_offset_mm", &c.stewart_platform_offset_mm),
+        ] {
+            for (k, v) in vs.iter().enumerate() {
+                for (i, x) in v.iter().enumerate() {
+                    p.finite(&format!("sim.calibration.{key}[{k}][{i}]"), *x);
+                }
+            }
+        }
+        p.non_negative("sim.calibration.tower_lead_m", c.tower_lead_m);
+
+        let cab = &sim.cabin;
+        p.positive("sim.cabin.shell_radius_m", cab.shell_radius_m);
+        let h = self.cabin.centre_of_mass_height_m;
+        if cab.shell_radius_m.is_finite() && cab.shell_radius_m > 0.0 && h.is_finite() {
+            let hi = 0.5 * cab.shell_radius_m;
+            if !(0.0..hi).contains(&h) {
+                p.push(
+                    "cabin.centre_of_mass_height_m",
+                    format!(
+                        "the simulated cabin (a shell on a floor disc) needs it within [0, sim.cabin.shell_radius_m / 2) = [0, {hi}), is {h}"
+                    ),
+                );
+            }
+        }
+
+        let pl = &sim.platform;
+        p.positive("sim.platform.plate_mass_kg", pl.plate_mass_kg);
+        let gross = self.cabin.platform_mass_kg;
+        if pl.plate_mass_kg.is_finite() && gross.is_finite() && pl.plate_mass_kg > gross {
+            p.push(
+                "sim.platform.plate_mass_kg",
+                format!(
+                    "must not exceed cabin.platform_mass_kg = {gross} kg (the legs share the rest), is {}",
+                    pl.plate_mass_kg
+                ),
+            );
+        }
+        p.finite(
+            "sim.platform.plate_centre_of_mass_z_mm",
+            pl.plate_centre_of_mass_z_mm,
+        );
+        p.non_negative("sim.platform.plate_radius_mm", pl.plate_radius_mm);
+
+        let a = &sim.actuators;
+        p.positive("sim.actuators.reflected_mass_kg", a.reflected_mass_kg);
+        p.non_negative(
+            "sim.actuators.viscous_friction_n_s_m",
+            a.viscous_friction_n_s_m,
+        );
+        p.non_negative("sim.actuators.coulomb_friction_n", a.coulomb_friction_n);
+        p.positive("sim.actuators.max_speed_mm_s", a.max_speed_mm_s);
+        p.at_least(
+            "sim.actuators.encoder_counts_per_rev",
+            a.encoder_counts_per_rev,
+            1.0,
+        );
+        p.positive("sim.actuators.lead_mm", a.lead_mm);
+        p.non_negative("sim.actuators.lead_error_um", a.lead_error_um);
+        for k in 0..6 {
+            p.positive(&format!("sim.actuators.kp[{k}]"), a.kp[k]);
+            p.non_negative(&format!("sim.actuators.ki[{k}]"), a.ki[k]);
+            p.non_negative(&format!("sim.actuators.kd[{k}]"), a.kd[k]);
+        }
+
+        let w = &sim.winches;
+        p.positive("sim.winches.drum_radius_mm", w.drum_radius_mm);
+        p.positive("sim.winches.gear_ratio", w.gear_ratio);
+        p.at_least(
+            "sim.winches.encoder_lines_per_rev",
+            w.encoder_lines_per_rev,
+            1.0,
+        );
+        p.at_least("sim.winches.quadrature", w.quadrature, 1.0);
+        p.positive("sim.winches.max_motor_rpm", w.max_motor_rpm);
+        p.positive("sim.winches.position_gain_per_s", w.position_gain_per_s);
+        p.range(
+            "sim.winches.velocity_feed_forward",
+            w.velocity_feed_forward,
+            0.0,
+            2.0,
+        );
+        p.positive(
+            "sim.winches.velocity_time_constant_ms",
+            w.velocity_time_constant_ms,
+        );
+        p.positive("sim.winches.max_acceleration_m_s2", w.max_acceleration_m_s2);
+
+        let wi = &sim.wind;
+        p.non_negative("sim.wind.mean_speed_m_s", wi.mean_speed_m_s);
+        p.range(
+            "sim.wind.direction_towards_deg",
+            wi.direction_towards_deg,
+            -360.0,
+            360.0,
+        );
+        p.range(
+            "sim.wind.turbulence_intensity",
+            wi.turbulence_intensity,
+            0.0,
+            1.0,
+        );
+        p.positive("sim.wind.length_scale_m", wi.length_scale_m);
+        p.non_negative("sim.wind.air_density_kg_m3", wi.air_density_kg_m3);
+        p.non_negative("sim.wind.cabin_drag_horizontal", wi.cabin_drag_horizontal);
+        p.non_negative("sim.wind.cabin_drag_vertical", wi.cabin_drag_vertical);
+        p.non_negative("sim.wind.cable_drag", wi.cable_drag);
+        p.non_negative("sim.wind.cable_diameter_mm", wi.cable_diameter_mm);
+        if let Some(g) = &wi.gust {
+            p.finite("sim.wind.gust.start_s", g.start_s);
+            p.positive("sim.wind.gust.duration_s", g.duration_s);
+            p.finite("sim.wind.gust.peak_m_s", g.peak_m_s);
+        }
+
+        let t = &sim.tracker;
+        p.positive("sim.tracker.rate_hz", t.rate_hz);
+        p.non_negative("sim.tracker.latency_ms", t.latency_ms);
+        for (i, x) in t.station_m.iter().enumerate() {
+            p.finite(&format!("sim.tracker.station_m[{i}]"), *x);
+        }
+        p.non_negative(
+            "sim.tracker.lateral_sigma_um_per_m",
+            t.lateral_sigma_um_per_m,
+        );
+        p.non_negative("sim.tracker.range_sigma_um", t.range_sigma_um);
+        p.non_negative("sim.tracker.angle_sigma_urad", t.angle_sigma_urad);
+        p.range(
+            "sim.tracker.dropout_probability",
+            t.dropout_probability,
+            0.0,
+            0.999,
+        );
+
+        let d = &sim.dynamics;
+        p.non_negative("sim.dynamics.cable_damping_ms", d.cable_damping_ms);
+        p.positive("sim.dynamics.max_substep_ms", d.max_substep_ms);
+    }
+
+    /// The simulated plant the profile describes: the controller's cable and Stewart
+    /// models ([`Profile::controller_config`]) with `[sim]`'s calibration errors, the
+    /// cabin and platform masses of `[cabin]`, and `[sim]`'s devices. Call after
+    /// [`Profile::problems`] came back empty; it refuses what the simulator would.
+    pub fn plant_config(&self) -> anyhow::Result<PlantConfig> {
+        let sim = self
+            .sim
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("the profile has no [sim] section"))?;
+        let controller = self.controller_config()?;
+        let model = controller.cables;
+        // Scalars are divided (correctly rounded: 13 µm gives the same number as
+        // 0.013e-3), vectors scaled as `Calibration::fifty_metre_model` writes them, so
+        // the shipped profile simulates the field model bit for bit.
+        let mm = |v: [f64; 3]| Vector3::from(v) * 1e-3;
+        let c = &sim.calibration;
+        let calibration = Calibration {
+            cable_modulus_ratio: c.cable_modulus_ratio,
+            cable_weight_ratio: c.cable_weight_ratio,
+            drum_radius_ratio: c.drum_radius_ratio,
+            cable_zero_offset_m: c.cable_zero_offset_mm.map(|x| x / 1e3),
+            anchor_offset_m: c.anchor_offset_mm.map(mm),
+            attachment_offset_m: c.attachment_offset_mm.map(mm),
+            tower_lead_m: c.tower_lead_m,
+            stewart_base_offset_m: c.stewart_base_offset_mm.map(mm),
+            stewart_platform_offset_m: c.stewart_platform_offset_mm.map(mm),
+        };
+        let cabin = CabinBody::shell_on_floor(
+            self.cabin.mass_kg,
+            sim.cabin.shell_radius_m,
+            self.cabin.centre_of_mass_height_m,
+        );
+        let pl = &sim.platform;
+        let plate_mass_kg = pl.plate_mass_kg;
+        let plate_r2 = (pl.plate_radius_mm / 1e3).powi(2);
+        let platform = PlatformBody {
+            leg_mass_kg: (self.cabin.platform_mass_kg - plate_mass_kg) / 6.0,
+            plate_mass_kg,
+            plate_centre_of_mass_m: Point3::new(0.0, 0.0, pl.plate_centre_of_mass_z_mm / 1e3),
+            // A uniform disc.
+            plate_inertia_kg_m2: Matrix3::from_diagonal(&Vector3::new(
+                0.25 * plate_mass_kg * plate_r2,
+                0.25 * plate_mass_kg * plate_r2,
+                0.5 * plate_mass_kg * plate_r2,
+            )),
+        };
+        let a = &sim.actuators;
+        let lead_m = a.lead_mm / 1e3;
+        let counts_per_metre = a.encoder_counts_per_rev / lead_m;
+        let scaling = ServoScaling {
+            counts_per_metre,
+            ..ServoScaling::default()
+        };
+        let (kvff, kaff) = matched_feed_forward(ASSUMED_MASS, ASSUMED_FRICTION, &scaling);
+        let actuators = ActuatorConfig {
+            reflected_mass_kg: a.reflected_mass_kg,
+            viscous_friction_n_s_per_m: a.viscous_friction_n_s_m,
+            coulomb_friction_n: a.coulomb_friction_n,
+            stroke_m: self.stewart.stroke_m,
+            max_speed_m_per_s: a.max_speed_mm_s / 1e3,
+            counts_per_metre,
+            lead_error_m: a.lead_error_um / 1e6,
+            lead_m,
+            scaling,
+            gains: std::array::from_fn(|k| ServoGains {
+                kp: a.kp[k],
+                ki: a.ki[k],
+                kd: a.kd[k],
+                kvff,
+                kaff,
+            }),
+        };
+        let w = &sim.winches;
+        let winches = WinchConfig {
+            model_drum_radius_m: w.drum_radius_mm / 1e3,
+            gear_ratio: w.gear_ratio,
+            encoder_lines_per_rev: w.encoder_lines_per_rev,
+            quadrature: w.quadrature,
+            max_motor_rpm: w.max_motor_rpm,
+            position_gain_per_s: w.position_gain_per_s,
+            velocity_feed_forward: w.velocity_feed_forward,
+            velocity_time_constant_s: w.velocity_time_constant_ms / 1e3,
+            max_acceleration_m_per_s2: w.max_acceleration_m_s2,
+        };
+        let wi = &sim.wind;
+        let r2 = sim.cabin.shell_radius_m.powi(2);
+        let wind = WindConfig {
+            mean_speed_m_per_s: wi.mean_speed_m_s,
+            direction_rad: wi.direction_towards_deg.to_radians(),
+            turbulence_intensity: wi.turbulence_intensity,
+            length_scale_m: wi.length_scale_m,
+            gust: wi.gust.map(|g| Gust {
+                start_s: g.start_s,
+                duration_s: g.duration_s,
+                peak_m_per_s: g.peak_m_s,
+            }),
+            air_density_kg_per_m3: wi.air_density_kg_m3,
+            cabin_drag_horizontal: wi.cabin_drag_horizontal,
+            // The dome seen from the side is a half disc, from above a disc.
+            cabin_area_horizontal_m2: std::f64::consts::PI * r2 / 2.0,
+            cabin_drag_vertical: wi.cabin_drag_vertical,
+            cabin_area_vertical_m2: std::f64::consts::PI * r2,
+            cable_drag: wi.cable_drag,
+            cable_diameter_m: wi.cable_diameter_mm / 1e3,
+        };
+        let t = &sim.tracker;
+        let tracker = TrackerConfig {
+            rate_hz: t.rate_hz,
+            latency_s: t.latency_ms / 1e3,
+            station_m: Point3::from(t.station_m),
+            lateral_sigma_per_m: t.lateral_sigma_um_per_m / 1e6,
+            range_sigma_m: t.range_sigma_um / 1e6,
+            angle_sigma_rad: t.angle_sigma_urad / 1e6,
+            dropout_probability: t.dropout_probability,
+        };
+        let d = &sim.dynamics;
+        let dynamics = DynamicsConfig {
+            cable_damping_s: d.cable_damping_ms / 1e3,
+            max_substep_s: d.max_substep_ms / 1e3,
+            ..DynamicsConfig::fifty_metre_model()
+        };
+        let plant = PlantConfig {
+            gravity_m_per_s2: model.load.gravity_m_per_s2,
+            model,
+            calibration,
+            cabin,
+            stewart: controller.stewart,
+            platform,
+            actuators,
+            winches,
+            wind,
+            tracker,
+            dynamics,
+        };
+        plant.validate()?;
+        Ok(plant)
     }
 
     /// The profile as the control core's configuration. Call after [`Profile::problems`]
@@ -596,6 +1049,448 @@ mod tests {
         );
         assert_eq!(f.paper_predictor.geometry, b.paper_predictor.geometry);
         assert_eq!(profile.site(), Site::fast_50m());
+    }
+
+    /// Relative closeness for values that went through a unit conversion.
+    fn close(x: f64, y: f64) -> bool {
+        (x - y).abs() <= 1e-12 * y.abs().max(1e-12)
+    }
+
+    fn assert_close(name: &str, x: &[f64], y: &[f64]) {
+        assert_eq!(x.len(), y.len(), "{name}");
+        for (a, b) in x.iter().zip(y) {
+            assert!(close(*a, *b), "{name}: {x:?} vs {y:?}");
+        }
+    }
+
+    #[test]
+    fn the_shipped_profile_is_the_simulators_field_model() {
+        let profile = Profile::default_sim();
+        let controller = profile.controller_config().unwrap();
+        let f = profile.plant_config().unwrap();
+        let b = PlantConfig::fifty_metre_model();
+        // The plant's models are the controller's, exactly.
+        assert_eq!(f.model, controller.cables);
+        assert_eq!(f.stewart, controller.stewart);
+        // Destructured so that a new field of the plant's configuration fails to compile
+        // here until the profile maps it.
+        let PlantConfig {
+            model,
+            calibration,
+            cabin,
+            stewart,
+            platform,
+            actuators,
+            winches,
+            wind,
+            tracker,
+            dynamics,
+            gravity_m_per_s2,
+        } = f;
+        assert_eq!(model.geometry, b.model.geometry);
+        assert_eq!(model.load, b.model.load);
+        assert_close(
+            "model.cable",
+            &[
+                model.cable.axial_stiffness_n,
+                model.cable.weight_per_length_n_per_m,
+            ],
+            &[
+                b.model.cable.axial_stiffness_n,
+                b.model.cable.weight_per_length_n_per_m,
+            ],
+        );
+        assert_eq!(
+            CableRobot {
+                cable: b.model.cable,
+                ..model
+            },
+            b.model
+        );
+        assert_eq!(gravity_m_per_s2, b.gravity_m_per_s2);
+        assert_close(
+            "stewart",
+            &[
+                stewart.base_radius_m,
+                stewart.base_pair_spread_rad,
+                stewart.platform_radius_m,
+                stewart.platform_pair_spread_rad,
+                stewart.home_z_m,
+                stewart.stroke_m,
+                stewart.workspace_radius_m,
+            ],
+            &[
+                b.stewart.base_radius_m,
+                b.stewart.base_pair_spread_rad,
+                b.stewart.platform_radius_m,
+                b.stewart.platform_pair_spread_rad,
+                b.stewart.home_z_m,
+                b.stewart.stroke_m,
+                b.stewart.workspace_radius_m,
+            ],
+        );
+
+        let Calibration {
+            cable_modulus_ratio,
+            cable_weight_ratio,
+            drum_radius_ratio,
+            cable_zero_offset_m,
+            anchor_offset_m,
+            attachment_offset_m,
+            tower_lead_m,
+            stewart_base_offset_m,
+            stewart_platform_offset_m,
+        } = calibration;
+        let bc = &b.calibration;
+        assert_eq!(
+            (
+                cable_modulus_ratio,
+                cable_weight_ratio,
+                drum_radius_ratio,
+                tower_lead_m
+            ),
+            (
+                bc.cable_modulus_ratio,
+                bc.cable_weight_ratio,
+                bc.drum_radius_ratio,
+                bc.tower_lead_m
+            )
+        );
+        assert_close(
+            "cable_zero_offset",
+            &cable_zero_offset_m,
+            &bc.cable_zero_offset_m,
+        );
+        let flat =
+            |v: &[Vector3<f64>; 6]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
+        for (name, x, y) in [
+            ("anchor_offset", &anchor_offset_m, &bc.anchor_offset_m),
+            (
+                "attachment_offset",
+                &attachment_offset_m,
+                &bc.attachment_offset_m,
+            ),
+            (
+                "stewart_base_offset",
+                &stewart_base_offset_m,
+                &bc.stewart_base_offset_m,
+            ),
+            (
+                "stewart_platform_offset",
+                &stewart_platform_offset_m,
+                &bc.stewart_platform_offset_m,
+            ),
+        ] {
+            assert_close(name, &flat(x), &flat(y));
+        }
+
+        let CabinBody {
+            mass_kg,
+            centre_of_mass_m,
+            inertia_kg_m2,
+        } = cabin;
+        assert_eq!(mass_kg, b.cabin.mass_kg);
+        assert_close(
+            "cabin.centre_of_mass",
+            centre_of_mass_m.coords.as_slice(),
+            b.cabin.centre_of_mass_m.coords.as_slice(),
+        );
+        assert_close(
+            "cabin.inertia",
+            inertia_kg_m2.as_slice(),
+            b.cabin.inertia_kg_m2.as_slice(),
+        );
+
+        let PlatformBody {
+            leg_mass_kg,
+            plate_mass_kg,
+            plate_centre_of_mass_m,
+            plate_inertia_kg_m2,
+        } = platform;
+        // Each leg's mass is what the plate leaves of the gross mass: arithmetic rounds.
+        assert_eq!(plate_mass_kg, b.platform.plate_mass_kg);
+        assert_close(
+            "platform",
+            &[leg_mass_kg, platform.gross_mass_kg()],
+            &[b.platform.leg_mass_kg, b.platform.gross_mass_kg()],
+        );
+        assert_close(
+            "platform.plate_centre_of_mass",
+            plate_centre_of_mass_m.coords.as_slice(),
+            b.platform.plate_centre_of_mass_m.coords.as_slice(),
+        );
+        assert_close(
+            "platform.plate_inertia",
+            plate_inertia_kg_m2.as_slice(),
+            b.platform.plate_inertia_kg_m2.as_slice(),
+        );
+
+        let ActuatorConfig {
+            reflected_mass_kg,
+            viscous_friction_n_s_per_m,
+            coulomb_friction_n,
+            stroke_m,
+            max_speed_m_per_s,
+            counts_per_metre,
+            lead_error_m,
+            lead_m,
+            scaling,
+            gains,
+        } = actuators;
+        let ba = &b.actuators;
+        assert_close(
+            "actuators",
+            &[
+                reflected_mass_kg,
+                viscous_friction_n_s_per_m,
+                coulomb_friction_n,
+                stroke_m,
+                max_speed_m_per_s,
+                counts_per_metre,
+                lead_error_m,
+                lead_m,
+            ],
+            &[
+                ba.reflected_mass_kg,
+                ba.viscous_friction_n_s_per_m,
+                ba.coulomb_friction_n,
+                ba.stroke_m,
+                ba.max_speed_m_per_s,
+                ba.counts_per_metre,
+                ba.lead_error_m,
+                ba.lead_m,
+            ],
+        );
+        let ServoScaling {
+            counts_per_metre,
+            newtons_per_dac,
+            period,
+            output_gain,
+            integrator_shift,
+            integrator_limit,
+        } = scaling;
+        let bs = &ba.scaling;
+        assert!(close(counts_per_metre, bs.counts_per_metre));
+        assert_eq!(
+            (
+                newtons_per_dac,
+                period,
+                output_gain,
+                integrator_shift,
+                integrator_limit
+            ),
+            (
+                bs.newtons_per_dac,
+                bs.period,
+                bs.output_gain,
+                bs.integrator_shift,
+                bs.integrator_limit
+            )
+        );
+        for (g, h) in gains.iter().zip(&ba.gains) {
+            let ServoGains {
+                kp,
+                ki,
+                kd,
+                kvff,
+                kaff,
+            } = *g;
+            assert_eq!((kp, ki, kd), (h.kp, h.ki, h.kd));
+            assert_close("feed-forward", &[kvff, kaff], &[h.kvff, h.kaff]);
+        }
+
+        let WinchConfig {
+            model_drum_radius_m,
+            gear_ratio,
+            encoder_lines_per_rev,
+            quadrature,
+            max_motor_rpm,
+            position_gain_per_s,
+            velocity_feed_forward,
+            velocity_time_constant_s,
+            max_acceleration_m_per_s2,
+        } = winches;
+        let bw = &b.winches;
+        assert_close(
+            "winches",
+            &[
+                model_drum_radius_m,
+                gear_ratio,
+                encoder_lines_per_rev,
+                quadrature,
+                max_motor_rpm,
+                position_gain_per_s,
+                velocity_feed_forward,
+                velocity_time_constant_s,
+                max_acceleration_m_per_s2,
+            ],
+            &[
+                bw.model_drum_radius_m,
+                bw.gear_ratio,
+                bw.encoder_lines_per_rev,
+                bw.quadrature,
+                bw.max_motor_rpm,
+                bw.position_gain_per_s,
+                bw.velocity_feed_forward,
+                bw.velocity_time_constant_s,
+                bw.max_acceleration_m_per_s2,
+            ],
+        );
+
+        let WindConfig {
+            mean_speed_m_per_s,
+            direction_rad,
+            turbulence_intensity,
+            length_scale_m,
+            gust,
+            air_density_kg_per_m3,
+            cabin_drag_horizontal,
+            cabin_area_horizontal_m2,
+            cabin_drag_vertical,
+            cabin_area_vertical_m2,
+            cable_drag,
+            cable_diameter_m,
+        } = wind;
+        let bw = &b.wind;
+        assert_eq!(gust, bw.gust);
+        assert_eq!(direction_rad, bw.direction_rad);
+        assert_close(
+            "wind",
+            &[
+                mean_speed_m_per_s,
+                turbulence_intensity,
+                length_scale_m,
+                air_density_kg_per_m3,
+                cabin_drag_horizontal,
+                cabin_area_horizontal_m2,
+                cabin_drag_vertical,
+                cabin_area_vertical_m2,
+                cable_drag,
+                cable_diameter_m,
+            ],
+            &[
+                bw.mean_speed_m_per_s,
+                bw.turbulence_intensity,
+                bw.length_scale_m,
+                bw.air_density_kg_per_m3,
+                bw.cabin_drag_horizontal,
+                bw.cabin_area_horizontal_m2,
+                bw.cabin_drag_vertical,
+                bw.cabin_area_vertical_m2,
+                bw.cable_drag,
+                bw.cable_diameter_m,
+            ],
+        );
+
+        let TrackerConfig {
+            rate_hz,
+            latency_s,
+            station_m,
+            lateral_sigma_per_m,
+            range_sigma_m,
+            angle_sigma_rad,
+            dropout_probability,
+        } = tracker;
+        let bt = &b.tracker;
+        assert_eq!(station_m, bt.station_m);
+        assert_close(
+            "tracker",
+            &[
+                rate_hz,
+                latency_s,
+                lateral_sigma_per_m,
+                range_sigma_m,
+                angle_sigma_rad,
+                dropout_probability,
+            ],
+            &[
+                bt.rate_hz,
+                bt.latency_s,
+                bt.lateral_sigma_per_m,
+                bt.range_sigma_m,
+                bt.angle_sigma_rad,
+                bt.dropout_probability,
+            ],
+        );
+
+        let DynamicsConfig {
+            cable_damping_s,
+            max_substep_s,
+            catenary,
+        } = dynamics;
+        assert_close(
+            "dynamics",
+            &[cable_damping_s, max_substep_s],
+            &[b.dynamics.cable_damping_s, b.dynamics.max_substep_s],
+        );
+        assert_eq!(catenary, b.dynamics.catenary);
+        // With the conversions as written the field model comes out bit for bit, so the
+        // default runs are those of `PlantConfig::fifty_metre_model`.
+        assert_eq!(f, b);
+    }
+
+    #[test]
+    fn bad_sim_keys_are_named_by_their_path() {
+        let mut p = Profile::default_sim();
+        let sim = p.sim.as_mut().unwrap();
+        sim.calibration.cable_modulus_ratio = 0.0;
+        sim.calibration.anchor_offset_mm[2][1] = f64::INFINITY;
+        sim.actuators.kd[4] = -1.0;
+        sim.winches.velocity_time_constant_ms = f64::NAN;
+        sim.wind.turbulence_intensity = 1.5;
+        sim.tracker.dropout_probability = 1.0;
+        sim.platform.plate_mass_kg = 40.0; // more than the whole 37.3 kg platform
+        let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
+        for key in [
+            "sim.calibration.cable_modulus_ratio",
+            "sim.calibration.anchor_offset_mm[2][1]",
+            "sim.actuators.kd[4]",
+            "sim.winches.velocity_time_constant_ms",
+            "sim.wind.turbulence_intensity",
+            "sim.tracker.dropout_probability",
+            "sim.platform.plate_mass_kg",
+        ] {
+            assert!(
+                paths.iter().any(|x| x == key),
+                "{key} missing from {paths:?}"
+            );
+        }
+        assert_eq!(paths.len(), 7, "{paths:?}");
+
+        // A cabin centre of mass the shell-on-floor body cannot have.
+        let mut p = Profile::default_sim();
+        p.sim.as_mut().unwrap().cabin.shell_radius_m = 0.09;
+        let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
+        assert_eq!(paths, ["cabin.centre_of_mass_height_m"]);
+    }
+
+    #[test]
+    fn a_sim_driver_needs_the_sim_section() {
+        let text = DEFAULT_PROFILE_TOML;
+        let cut = text.find("[sim.calibration]").unwrap();
+        let mut p = Profile::parse(&text[..cut]).unwrap();
+        assert_eq!(p.sim, None);
+        let problems = p.problems();
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].path, "sim");
+        assert!(p.plant_config().is_err());
+        // Without a sim driver the section is not needed (the kind is then unknown to
+        // this build, which is a problem of its own).
+        for d in [
+            &mut p.drivers.tracker,
+            &mut p.drivers.actuators,
+            &mut p.drivers.winches,
+        ] {
+            d.kind = "network".into();
+        }
+        assert!(p.problems().iter().all(|x| x.path != "sim"));
+        // A misspelt key inside [sim] is refused when parsing, with its name.
+        let typo = text.replace(
+            "max_substep_ms = 1.0",
+            "max_substep_ms = 1.0\nmax_step_ms = 1.0",
+        );
+        let e = format!("{:#}", Profile::parse(&typo).unwrap_err());
+        assert!(e.contains("max_step_ms"), "{e}");
     }
 
     #[test]

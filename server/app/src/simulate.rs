@@ -61,10 +61,7 @@ pub fn observation(args: &TrackArgs) -> Observation {
 
 /// The controller and plant configurations of a profile.
 pub fn configs(profile: &Profile) -> anyhow::Result<(ControllerConfig, PlantConfig)> {
-    Ok((
-        profile.controller_config()?,
-        PlantConfig::fifty_metre_model(),
-    ))
+    Ok((profile.controller_config()?, profile.plant_config()?))
 }
 
 /// A progress bar on a terminal, nothing otherwise.

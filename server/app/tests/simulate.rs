@@ -231,7 +231,8 @@ fn profile_check_lists_every_problem_with_its_key() {
         .replace(
             "tracker = { kind = \"sim\" }",
             "tracker = { kind = \"laser9000\" }",
-        );
+        )
+        .replace("turbulence_intensity = 0.2", "turbulence_intensity = -0.2");
     let path = dir.join("bad.toml");
     std::fs::write(&path, bad).unwrap();
     let o = feedtrack(&["profile", "check", path.to_str().unwrap()]);
@@ -241,6 +242,7 @@ fn profile_check_lists_every_problem_with_its_key() {
         "stewart.stroke_m",
         "control.predictor",
         "drivers.tracker.kind",
+        "sim.wind.turbulence_intensity",
     ] {
         assert!(err.contains(key), "{key} not named in {err}");
     }
