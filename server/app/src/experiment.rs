@@ -15,45 +15,48 @@ use crate::sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITIO
 use crate::sim::svg::{PALETTE, Plot, Reference, Series};
 use crate::sim::{self, Outcome, PredictorKindName, RunSettings, RunSummary};
 use crate::simulate::{configs, load_profile, observation, progress_bar};
+use feedtrack_control::predictor::PredictorKind;
 
 /// One variant of the experiment.
 #[derive(Debug, Clone, Copy)]
 struct Variant {
     key: &'static str,
     label: &'static str,
-    predictor: PredictorKindName,
+    /// `None`: the profile's predictor.
+    predictor: Option<PredictorKindName>,
     supervisor: bool,
 }
 
+/// The full system first: every other row is reported against it.
 const VARIANTS: [Variant; 5] = [
     Variant {
         key: "full",
-        label: "full system (paper's predictor, supervisor on)",
-        predictor: PredictorKindName::Paper,
+        label: "full system (profile's predictor, supervisor on)",
+        predictor: None,
         supervisor: true,
     },
     Variant {
         key: "supervisor-off",
         label: "supervisor off",
-        predictor: PredictorKindName::Paper,
+        predictor: None,
         supervisor: false,
     },
     Variant {
         key: "prediction-off",
         label: "prediction off (latest measurement)",
-        predictor: PredictorKindName::None,
+        predictor: Some(PredictorKindName::None),
+        supervisor: true,
+    },
+    Variant {
+        key: "paper",
+        label: "the paper's method (TD predictor, supervisor on)",
+        predictor: Some(PredictorKindName::Paper),
         supervisor: true,
     },
     Variant {
         key: "finite-difference",
-        label: "paper's baseline predictor (finite differences)",
-        predictor: PredictorKindName::FiniteDifference,
-        supervisor: true,
-    },
-    Variant {
-        key: "kalman",
-        label: "rival predictor (leg-space Kalman filter)",
-        predictor: PredictorKindName::Kalman,
+        label: "the paper's baseline predictor (finite differences)",
+        predictor: Some(PredictorKindName::FiniteDifference),
         supervisor: true,
     },
 ];
@@ -63,6 +66,7 @@ const PLOT_POINTS: u64 = 3000;
 
 struct VariantResult {
     variant: Variant,
+    settings: RunSettings,
     summary: RunSummary,
     series: ErrorSeries,
 }
@@ -70,10 +74,32 @@ struct VariantResult {
 #[derive(Serialize)]
 struct ResultRow<'a> {
     variant: &'a str,
-    label: &'a str,
+    label: String,
     settings: RunSettings,
     #[serde(flatten)]
     summary: &'a RunSummary,
+}
+
+/// The settings of `variant` under `profile`.
+fn settings_of(
+    profile: &Profile,
+    args: &ExperimentArgs,
+    variant: Variant,
+) -> anyhow::Result<RunSettings> {
+    let predictor = match variant.predictor {
+        Some(p) => p,
+        None => PredictorKindName::from_name(&profile.control.predictor)
+            .ok_or_else(|| anyhow::anyhow!("unknown predictor {:?}", profile.control.predictor))?,
+    };
+    let (_, plant) = configs(profile)?;
+    Ok(RunSettings {
+        observation: observation(&args.track),
+        wind_m_s: args.track.wind_m_s.unwrap_or(plant.wind.mean_speed_m_per_s),
+        seed: args.track.seed,
+        predictor,
+        supervisor: variant.supervisor,
+        settle_s: args.track.settle_s,
+    })
 }
 
 fn run_variant(
@@ -83,14 +109,7 @@ fn run_variant(
     out: &std::sync::Mutex<OutputDir>,
 ) -> anyhow::Result<VariantResult> {
     let (controller, plant) = configs(profile)?;
-    let settings = RunSettings {
-        observation: observation(&args.track),
-        wind_m_s: args.track.wind_m_s,
-        seed: args.track.seed,
-        predictor: variant.predictor,
-        supervisor: variant.supervisor,
-        settle_s: args.track.settle_s,
-    };
+    let settings = settings_of(profile, args, variant)?;
     let track = settings.observation.track(profile.site())?;
     let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
     let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
@@ -125,6 +144,7 @@ fn run_variant(
     }
     Ok(VariantResult {
         variant,
+        settings,
         summary,
         series,
     })
@@ -163,15 +183,8 @@ pub fn run_paper(args: &ExperimentArgs) -> anyhow::Result<()> {
         .iter()
         .map(|r| ResultRow {
             variant: r.variant.key,
-            label: r.variant.label,
-            settings: RunSettings {
-                observation: observation(&args.track),
-                wind_m_s: args.track.wind_m_s,
-                seed: args.track.seed,
-                predictor: r.variant.predictor,
-                supervisor: r.variant.supervisor,
-                settle_s: args.track.settle_s,
-            },
+            label: label(r),
+            settings: r.settings,
             summary: &r.summary,
         })
         .collect();
@@ -203,6 +216,23 @@ fn outcome(o: &Outcome) -> String {
     }
 }
 
+/// A variant's label, naming the predictor where the profile chose it.
+fn label(r: &VariantResult) -> String {
+    match r.variant.predictor {
+        Some(_) => r.variant.label.to_string(),
+        None => format!(
+            "{} ({} predictor, supervisor {})",
+            if r.variant.supervisor {
+                "full system"
+            } else {
+                "supervisor off"
+            },
+            PredictorKind::from(r.settings.predictor).name(),
+            if r.variant.supervisor { "on" } else { "off" }
+        ),
+    }
+}
+
 fn markdown_table(profile: &Profile, args: &ExperimentArgs, results: &[VariantResult]) -> String {
     let obs = observation(&args.track);
     let mut s = String::new();
@@ -217,7 +247,7 @@ fn markdown_table(profile: &Profile, args: &ExperimentArgs, results: &[VariantRe
         obs.declination_deg,
         obs.hour_angle_start_deg,
         obs.hour_angle_end_deg,
-        args.track.wind_m_s,
+        results[0].settings.wind_m_s,
         args.track.seed,
         args.track.settle_s
     );
@@ -232,7 +262,7 @@ fn markdown_table(profile: &Profile, args: &ExperimentArgs, results: &[VariantRe
         let _ = writeln!(
             s,
             "| {} | {:.3} | {:.3} | {} | {:.3} | {:.4} | {:.4} | {:.1} | {:.1} | {:.3} | {:.4} | {} |",
-            r.variant.label,
+            label(r),
             m.feed_pos_err_mm.rms,
             m.feed_pos_err_mm.max,
             change(m.feed_pos_err_mm.rms, reference),

@@ -134,9 +134,9 @@ struct TrackArgs {
     /// Feed speed along the focal surface [mm/s], or `sidereal`.
     #[arg(long, default_value = "5", value_parser = parse_feed_speed, allow_negative_numbers = true)]
     feed_speed_mm_s: FeedSpeed,
-    /// Mean wind speed [m/s].
-    #[arg(long, default_value_t = 1.2, value_parser = parse_non_negative, allow_negative_numbers = true)]
-    wind_m_s: f64,
+    /// Mean wind speed [m/s]; default: the profile's `sim.wind.mean_speed_m_s`.
+    #[arg(long, value_parser = parse_non_negative, allow_negative_numbers = true)]
+    wind_m_s: Option<f64>,
     /// Seed of the plant's noise sources.
     #[arg(long, default_value_t = 1)]
     seed: u64,

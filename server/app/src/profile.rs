@@ -18,8 +18,9 @@ use feedtrack_control::executive::{
     ASSUMED_FRICTION, ASSUMED_MASS, ServoGains, ServoScaling, matched_feed_forward,
 };
 use feedtrack_control::frames::Site;
+use feedtrack_control::hexapod::HexapodGeometry;
 use feedtrack_control::limits::LimitsConfig;
-use feedtrack_control::predictor::{PaperPredictorConfig, PredictorKind};
+use feedtrack_control::predictor::{KalmanPredictorConfig, PaperPredictorConfig, PredictorKind};
 use feedtrack_control::stewart::{Stewart, StewartConfig};
 use feedtrack_control::td::TdParams;
 use feedtrack_plant::PlantConfig;
@@ -125,6 +126,13 @@ pub struct ControlSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PredictorSection {
+    pub suppositional_base_radius_m: f64,
+    pub suppositional_base_height_m: f64,
+    pub suppositional_base_pair_spread_deg: f64,
+    pub suppositional_platform_radius_m: f64,
+    pub suppositional_platform_pair_spread_deg: f64,
+    pub kalman_measurement_sigma_um: f64,
+    pub kalman_jerk_density_m2_s5: f64,
     pub tracker_rate_hz: f64,
     pub length_delta_m_s2: f64,
     pub length_filter_factor_samples: f64,
@@ -431,6 +439,38 @@ impl Profile {
             );
         }
         let pr = &self.predictor;
+        p.positive(
+            "predictor.suppositional_base_radius_m",
+            pr.suppositional_base_radius_m,
+        );
+        p.finite(
+            "predictor.suppositional_base_height_m",
+            pr.suppositional_base_height_m,
+        );
+        p.range(
+            "predictor.suppositional_base_pair_spread_deg",
+            pr.suppositional_base_pair_spread_deg,
+            0.1,
+            119.9,
+        );
+        p.positive(
+            "predictor.suppositional_platform_radius_m",
+            pr.suppositional_platform_radius_m,
+        );
+        p.range(
+            "predictor.suppositional_platform_pair_spread_deg",
+            pr.suppositional_platform_pair_spread_deg,
+            0.1,
+            119.9,
+        );
+        p.positive(
+            "predictor.kalman_measurement_sigma_um",
+            pr.kalman_measurement_sigma_um,
+        );
+        p.positive(
+            "predictor.kalman_jerk_density_m2_s5",
+            pr.kalman_jerk_density_m2_s5,
+        );
         p.positive("predictor.tracker_rate_hz", pr.tracker_rate_hz);
         p.positive("predictor.length_delta_m_s2", pr.length_delta_m_s2);
         p.at_least(
@@ -861,11 +901,29 @@ impl Profile {
         let td = |delta, factor: f64| {
             TdParams::new(h, factor * h, delta).map_err(|e| anyhow::anyhow!("predictor: {e}"))
         };
+        let mut geometry = HexapodGeometry::crossed_pairs(
+            pr.suppositional_base_radius_m,
+            0.0,
+            pr.suppositional_base_pair_spread_deg.to_radians(),
+            pr.suppositional_platform_radius_m,
+            pr.suppositional_platform_pair_spread_deg.to_radians(),
+        );
+        for b in &mut geometry.base {
+            b.z = pr.suppositional_base_height_m;
+        }
         let paper_predictor = PaperPredictorConfig {
+            geometry,
             length_td: td(pr.length_delta_m_s2, pr.length_filter_factor_samples)?,
             rate_td: td(pr.rate_delta_m_s3, pr.rate_filter_factor_samples)?,
             max_gap_s: pr.max_gap_ms * 1e-3,
             ..PaperPredictorConfig::default()
+        };
+        let kalman_predictor = KalmanPredictorConfig {
+            geometry,
+            measurement_sigma_m: pr.kalman_measurement_sigma_um / 1e6,
+            jerk_density_m2_s5: pr.kalman_jerk_density_m2_s5,
+            max_gap_s: pr.max_gap_ms * 1e-3,
+            ..KalmanPredictorConfig::default()
         };
         let sup = &self.supervisor;
         let gains = |g: GainsSection| Gains {
@@ -897,6 +955,7 @@ impl Profile {
             stewart,
             predictor,
             paper_predictor,
+            kalman_predictor,
             extra_horizon_s: ctl.extra_horizon_ms * 1e-3,
             supervisor,
             limits,
@@ -1048,6 +1107,15 @@ mod tests {
             )
         );
         assert_eq!(f.paper_predictor.geometry, b.paper_predictor.geometry);
+        assert_eq!(f.kalman_predictor.geometry, b.kalman_predictor.geometry);
+        assert!(close(
+            f.kalman_predictor.measurement_sigma_m,
+            b.kalman_predictor.measurement_sigma_m
+        ));
+        assert!(close(
+            f.kalman_predictor.jerk_density_m2_s5,
+            b.kalman_predictor.jerk_density_m2_s5
+        ));
         assert_eq!(profile.site(), Site::fast_50m());
     }
 

@@ -85,7 +85,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let (controller, plant) = configs(&profile)?;
     let settings = RunSettings {
         observation: observation(&args.track),
-        wind_m_s: args.track.wind_m_s,
+        wind_m_s: args.track.wind_m_s.unwrap_or(plant.wind.mean_speed_m_per_s),
         seed: args.track.seed,
         predictor: args.predictor.into(),
         supervisor: args.supervisor == Switch::On,

@@ -227,7 +227,7 @@ fn profile_check_lists_every_problem_with_its_key() {
     let text = std::fs::read_to_string(good).unwrap();
     let bad = text
         .replace("stroke_m = 0.254", "stroke_m = -0.254")
-        .replace("predictor = \"paper\"", "predictor = \"magic\"")
+        .replace("predictor = \"kalman\"", "predictor = \"magic\"")
         .replace(
             "tracker = { kind = \"sim\" }",
             "tracker = { kind = \"laser9000\" }",

@@ -112,7 +112,10 @@ pub struct AipidConfig {
 impl Default for AipidConfig {
     /// Defaults for a 1 kHz tick in front of leg servos that follow their command within a
     /// few tens of milliseconds: PI start (0.3, 5/s, 0 s), clamps (0..1, 0..30/s,
-    /// 0..0.01 s), γ = 0.5/s, ε = (0.05 mm)², T = 0.1 s, σ = 0.05/s, integral limit
+    /// 0..0 s: on the simulated field model the adaptation drives K_D to any upper clamp
+    /// and the derivative of the noisy joint error then excites the cabin's sway —
+    /// with 0.01 s a 0.75 mm burst at 308 s of the paper's track, with 0 s a maximum of
+    /// 0.31 mm at the same RMS, `docs/RESULTS.md`), γ = 0.5/s, ε = (0.05 mm)², T = 0.1 s, σ = 0.05/s, integral limit
     /// 1 mm·s, derivative filter 5 ms, at most 5 mm of correction.
     fn default() -> Self {
         Self {
@@ -130,7 +133,7 @@ impl Default for AipidConfig {
             max: Gains {
                 kp: 1.0,
                 ki: 30.0,
-                kd: 0.01,
+                kd: 0.0,
             },
             gamma: 0.5,
             epsilon: 0.05e-3 * 0.05e-3,

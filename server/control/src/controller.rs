@@ -11,7 +11,9 @@ use crate::aipid::{AipidConfig, AipidError, Supervisor};
 use crate::cable_robot::{CableRobot, CableRobotError, SagStatics, Wrench};
 use crate::frames::axis_angle_between;
 use crate::limits::{LimitsConfig, LimitsError, Shaper};
-use crate::predictor::{CabinPredictor, PaperPredictorConfig, Predictor, PredictorKind};
+use crate::predictor::{
+    CabinPredictor, KalmanPredictorConfig, PaperPredictorConfig, Predictor, PredictorKind,
+};
 use crate::stewart::{Stewart, StewartConfig};
 use crate::telemetry::{TelemetrySample, unknown_pose};
 use crate::trajectory::Track;
@@ -28,6 +30,8 @@ pub struct ControllerConfig {
     pub predictor: PredictorKind,
     /// Settings of the paper's predictor (used when `predictor` is `Paper`).
     pub paper_predictor: PaperPredictorConfig,
+    /// Settings of the Kalman rival (used when `predictor` is `Kalman`).
+    pub kalman_predictor: KalmanPredictorConfig,
     /// Added to the prediction horizon beyond one period, s: the transport delay from
     /// the actuators' command to their motion, when it is known.
     pub extra_horizon_s: f64,
@@ -57,7 +61,8 @@ pub struct ControllerConfig {
 
 impl ControllerConfig {
     /// The paper's field model at 1 kHz: the default Stewart platform and cables, the
-    /// paper's predictor, the supervisor on with its default tuning, the paper's
+    /// leg-space Kalman predictor (it beats the paper's on the simulated field model:
+    /// `docs/RESULTS.md`), the supervisor on with its default tuning, the paper's
     /// actuator limits with the stroke centred on the home leg length, sag
     /// compensation on and recomputed at 100 Hz, a macro feedback of 0.05/s limited to 50 mm, and a 20 ms
     /// tracker timeout (six missed 330 Hz samples).
@@ -67,8 +72,9 @@ impl ControllerConfig {
         ControllerConfig {
             period_s: 0.001,
             stewart,
-            predictor: PredictorKind::Paper,
+            predictor: PredictorKind::Kalman,
             paper_predictor: PaperPredictorConfig::default(),
+            kalman_predictor: KalmanPredictorConfig::default(),
             extra_horizon_s: 0.0,
             supervisor: AipidConfig::default(),
             limits: LimitsConfig::paper_actuator(home_length)
@@ -282,7 +288,11 @@ impl Controller {
             .map(|s| s.unstretched_m)
             .unwrap_or_else(|| config.cables.straight_lengths(&start));
         Ok(Controller {
-            predictor: CabinPredictor::new(config.predictor, &config.paper_predictor),
+            predictor: CabinPredictor::new(
+                config.predictor,
+                &config.paper_predictor,
+                &config.kalman_predictor,
+            ),
             supervisor,
             shaper: Shaper::new(config.limits, legs),
             plan_now: None,

@@ -40,7 +40,11 @@ fn feed_and_cabin_rms(config: ControllerConfig) -> (f64, f64) {
 
 #[test]
 fn the_platform_cancels_the_cabin_sway() {
-    let (paper_feed, cabin) = feed_and_cabin_rms(ControllerConfig::fifty_metre_model());
+    let paper = ControllerConfig {
+        predictor: PredictorKind::Paper,
+        ..ControllerConfig::fifty_metre_model()
+    };
+    let (paper_feed, cabin) = feed_and_cabin_rms(paper);
     let none = ControllerConfig {
         predictor: PredictorKind::None,
         ..ControllerConfig::fifty_metre_model()

@@ -7,7 +7,7 @@ mod common;
 use common::{Noise, measure, swaying_cabin};
 use feedtrack_control::Pose;
 use feedtrack_control::predictor::{
-    CabinPredictor, PaperPredictorConfig, Predictor, PredictorKind,
+    CabinPredictor, KalmanPredictorConfig, PaperPredictorConfig, Predictor, PredictorKind,
 };
 use feedtrack_control::trajectory::Track;
 use nalgebra::{Point3, Vector3};
@@ -17,7 +17,11 @@ use nalgebra::{Point3, Vector3};
 /// sample (one 1 kHz control period plus two of latency).
 fn rms_feed_point_error(kind: PredictorKind, seed: u64) -> f64 {
     let track = Track::paper();
-    let mut predictor = CabinPredictor::new(kind, &PaperPredictorConfig::default());
+    let mut predictor = CabinPredictor::new(
+        kind,
+        &PaperPredictorConfig::default(),
+        &KalmanPredictorConfig::default(),
+    );
     let mut noise = Noise(seed);
     let feed_point = Point3::new(0.0, 0.0, -0.63);
     let horizon = 0.003;
@@ -73,7 +77,11 @@ fn a_noise_free_constant_velocity_cabin_is_predicted_exactly_enough() {
         PredictorKind::FiniteDifference,
         PredictorKind::Kalman,
     ] {
-        let mut p = CabinPredictor::new(kind, &PaperPredictorConfig::default());
+        let mut p = CabinPredictor::new(
+            kind,
+            &PaperPredictorConfig::default(),
+            &KalmanPredictorConfig::default(),
+        );
         let mut worst: f64 = 0.0;
         for k in 0..3300 {
             let t = k as f64 / 330.0;
@@ -92,7 +100,11 @@ fn a_noise_free_constant_velocity_cabin_is_predicted_exactly_enough() {
 fn dropped_samples_are_bridged_and_out_of_order_ones_refused() {
     let track = Track::paper();
     let home = Pose::translation(0.0, 0.0, -0.63);
-    let mut p = CabinPredictor::new(PredictorKind::Paper, &PaperPredictorConfig::default());
+    let mut p = CabinPredictor::new(
+        PredictorKind::Paper,
+        &PaperPredictorConfig::default(),
+        &KalmanPredictorConfig::default(),
+    );
     assert!(p.predict(0.0).is_err(), "no measurement yet");
     for k in 0..1000 {
         // Every fifth sample lost.

@@ -84,6 +84,18 @@ pub enum PredictorKindName {
     Kalman,
 }
 
+impl PredictorKindName {
+    /// The variant of a profile or API name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match PredictorKind::from_name(name)? {
+            PredictorKind::Paper => PredictorKindName::Paper,
+            PredictorKind::FiniteDifference => PredictorKindName::FiniteDifference,
+            PredictorKind::None => PredictorKindName::None,
+            PredictorKind::Kalman => PredictorKindName::Kalman,
+        })
+    }
+}
+
 impl From<PredictorKindName> for PredictorKind {
     fn from(k: PredictorKindName) -> Self {
         match k {

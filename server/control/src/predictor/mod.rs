@@ -105,21 +105,20 @@ pub enum CabinPredictor {
 }
 
 impl CabinPredictor {
-    /// Builds the predictor of `kind`; `paper` configures the paper's, the rival gets
-    /// its defaults with the paper's suppositional geometry.
-    pub fn new(kind: PredictorKind, paper: &PaperPredictorConfig) -> Self {
+    /// Builds the predictor of `kind`; `paper` configures the paper's, `kalman` the
+    /// rival.
+    pub fn new(
+        kind: PredictorKind,
+        paper: &PaperPredictorConfig,
+        kalman: &KalmanPredictorConfig,
+    ) -> Self {
         match kind {
             PredictorKind::Paper => CabinPredictor::Paper(PaperPredictor::new(paper)),
             PredictorKind::FiniteDifference => {
                 CabinPredictor::FiniteDifference(FiniteDifferencePredictor::new())
             }
             PredictorKind::None => CabinPredictor::None(HoldPredictor::new()),
-            PredictorKind::Kalman => {
-                CabinPredictor::Kalman(KalmanPredictor::new(&KalmanPredictorConfig {
-                    geometry: paper.geometry,
-                    ..KalmanPredictorConfig::default()
-                }))
-            }
+            PredictorKind::Kalman => CabinPredictor::Kalman(KalmanPredictor::new(kalman)),
         }
     }
 

@@ -1,0 +1,78 @@
+//! `feedtrack experiment paper` on the whole paper track, as the real binary: the table
+//! and the figures are written, and the full system beats each of its parts taken away.
+
+use std::process::Command;
+
+#[test]
+fn the_full_system_beats_prediction_off_and_supervisor_off_on_the_paper_track() {
+    let dir =
+        std::env::temp_dir().join(format!("feedtrack-test-{}-experiment", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+        .args(["experiment", "paper", "--out", dir.to_str().unwrap()])
+        .output()
+        .expect("the binary runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for name in [
+        "results.md",
+        "results.json",
+        "fig12_error_x.svg",
+        "fig13_error_y.svg",
+        "fig14_error_z.svg",
+        "fig15_pointing.svg",
+        "fig16_17_supervision.svg",
+        "prediction.svg",
+    ] {
+        assert!(dir.join(name).is_file(), "{name} missing");
+    }
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let metric = |key: &str, m: &str| {
+        let row = rows
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["variant"] == key)
+            .unwrap();
+        assert_eq!(row["outcome"], "completed", "{key}");
+        row["metrics"][m]["rms"].as_f64().unwrap()
+    };
+    let full = metric("full", "feed_pos_err_mm");
+    let supervisor_off = metric("supervisor-off", "feed_pos_err_mm");
+    let prediction_off = metric("prediction-off", "feed_pos_err_mm");
+    let paper = metric("paper", "feed_pos_err_mm");
+    let finite_difference = metric("finite-difference", "feed_pos_err_mm");
+    println!(
+        "feed RMS [mm]: full {full:.4}, supervisor off {supervisor_off:.4}, prediction off {prediction_off:.4}, paper {paper:.4}, finite differences {finite_difference:.4}"
+    );
+    assert!(
+        full < prediction_off,
+        "full {full} vs prediction off {prediction_off}"
+    );
+    assert!(
+        full < supervisor_off,
+        "full {full} vs supervisor off {supervisor_off}"
+    );
+    // The paper's predictor against its own baseline: the differentiators' point.
+    assert!(
+        paper < 0.6 * finite_difference,
+        "paper {paper} vs finite differences {finite_difference}"
+    );
+    // Far inside the specification (4 mm RMS, 0.0667°), as the issue aims.
+    assert!(full < 1.0);
+    assert!(metric("full", "feed_point_err_deg") < 0.0667);
+    // The cabin misses by centimetres, as in the paper.
+    let cabin_max = rows[0]["metrics"]["cabin_pos_err_mm"]["max"]
+        .as_f64()
+        .unwrap();
+    assert!(cabin_max > 20.0, "cabin max error {cabin_max} mm");
+    let table = std::fs::read_to_string(dir.join("results.md")).unwrap();
+    assert_eq!(
+        table
+            .lines()
+            .filter(|l| l.starts_with("| ") && !l.starts_with("| variant"))
+            .count(),
+        5
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
