@@ -139,6 +139,7 @@ fn run_variant(
     )
     .with_context(|| format!("variant {}", variant.key))?;
     bar.finish_and_clear();
+    series.finish();
     if let Some(c) = csv {
         c.finish()?;
     }

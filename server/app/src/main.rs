@@ -149,12 +149,12 @@ struct TrackArgs {
 struct SimulateArgs {
     #[command(flatten)]
     track: TrackArgs,
-    /// Cabin predictor.
-    #[arg(long, value_enum, default_value_t = PredictorArg::Paper)]
-    predictor: PredictorArg,
-    /// AIPID supervisor.
-    #[arg(long, value_enum, default_value_t = Switch::On)]
-    supervisor: Switch,
+    /// Cabin predictor; default: the profile's `control.predictor`.
+    #[arg(long, value_enum)]
+    predictor: Option<PredictorArg>,
+    /// AIPID supervisor; default: the profile's `supervisor.enabled`.
+    #[arg(long, value_enum)]
+    supervisor: Option<Switch>,
     /// Output folder for report.json, telemetry.csv and the plots.
     #[arg(long)]
     out: PathBuf,

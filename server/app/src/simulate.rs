@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::profile::Profile;
 use crate::sim::csv::CsvWriter;
 use crate::sim::report::{ErrorSeries, OutputDir, Report, plots};
-use crate::sim::{self, Observation, Outcome, RunSettings};
+use crate::sim::{self, Observation, Outcome, PredictorKindName, RunSettings};
 use crate::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
 
 /// A run that ended in a fault: its results are written, and the exit code says so.
@@ -87,8 +87,16 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         observation: observation(&args.track),
         wind_m_s: args.track.wind_m_s.unwrap_or(plant.wind.mean_speed_m_per_s),
         seed: args.track.seed,
-        predictor: args.predictor.into(),
-        supervisor: args.supervisor == Switch::On,
+        predictor: match args.predictor {
+            Some(p) => p.into(),
+            None => PredictorKindName::from_name(&profile.control.predictor).ok_or_else(|| {
+                anyhow::anyhow!("unknown predictor {:?}", profile.control.predictor)
+            })?,
+        },
+        supervisor: match args.supervisor {
+            Some(s) => s == Switch::On,
+            None => profile.supervisor.enabled,
+        },
         settle_s: args.track.settle_s,
     };
     // Refuse a bad track before touching the output folder.
@@ -111,6 +119,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     )?;
     bar.finish_and_clear();
     csv.finish()?;
+    series.finish();
     for (name, svg) in plots(&series) {
         out.write(name, svg.as_bytes())?;
     }

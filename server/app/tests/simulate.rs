@@ -86,7 +86,7 @@ fn a_run_writes_its_report_telemetry_and_plots() {
     let r = report(&dir);
     assert_eq!(r["profile"], "sim-50m");
     assert_eq!(r["outcome"], "completed");
-    assert_eq!(r["parameters"]["predictor"], "paper");
+    assert_eq!(r["parameters"]["predictor"], "kalman", "the profile's predictor by default");
     let ticks = r["ticks"].as_u64().unwrap();
     let duration = r["duration_s"].as_f64().unwrap();
     assert!(

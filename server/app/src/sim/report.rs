@@ -32,12 +32,15 @@ pub struct Report<'a> {
     pub speed_vs_real_time: f64,
 }
 
-/// The error time series kept for plots: one point every `every` ticks.
+/// The error time series kept for plots: one point per bucket of `every` ticks, the
+/// value of largest magnitude in the bucket, so peaks survive the decimation.
 #[derive(Debug, Default, Clone)]
 pub struct ErrorSeries {
     every: u64,
     seen: u64,
-    /// Track time, s.
+    bucket_t: f64,
+    bucket: [f64; CHANNELS],
+    /// Track time at the start of each bucket, s.
     pub t_s: Vec<f64>,
     /// True feed error along X, Y, Z, mm.
     pub feed_xyz_mm: [Vec<f64>; 3],
@@ -53,6 +56,8 @@ pub struct ErrorSeries {
     pub cabin_point_deg: Vec<f64>,
 }
 
+const CHANNELS: usize = 10;
+
 impl ErrorSeries {
     /// Keeps about `points` points of a run of `ticks` ticks.
     pub fn new(ticks: u64, points: u64) -> Self {
@@ -64,23 +69,55 @@ impl ErrorSeries {
 
     /// Offers one tick.
     pub fn push(&mut self, s: &TelemetrySample) {
-        self.seen += 1;
-        if !(self.seen - 1).is_multiple_of(self.every) {
-            return;
-        }
         let feed = s.feed_true.translation.vector - s.feed_des.translation.vector;
         let cabin = s.cabin_true.translation.vector - s.cabin_des.translation.vector;
-        self.t_s.push(s.t_s);
-        for i in 0..3 {
-            self.feed_xyz_mm[i].push(feed[i] * 1e3);
-            self.cabin_xyz_mm[i].push(cabin[i] * 1e3);
+        let values = [
+            feed.x * 1e3,
+            feed.y * 1e3,
+            feed.z * 1e3,
+            cabin.x * 1e3,
+            cabin.y * 1e3,
+            cabin.z * 1e3,
+            feed.norm() * 1e3,
+            cabin.norm() * 1e3,
+            axis_angle_between(&s.feed_true, &s.feed_des).to_degrees(),
+            axis_angle_between(&s.cabin_true, &s.cabin_des).to_degrees(),
+        ];
+        if self.seen.is_multiple_of(self.every) {
+            self.bucket_t = s.t_s;
+            self.bucket = values;
+        } else {
+            for (kept, v) in self.bucket.iter_mut().zip(values) {
+                // NaN never wins, so an unknown value does not hide a known peak.
+                if v.abs() > kept.abs() || kept.is_nan() {
+                    *kept = v;
+                }
+            }
         }
-        self.feed_mm.push(feed.norm() * 1e3);
-        self.cabin_mm.push(cabin.norm() * 1e3);
-        self.feed_point_deg
-            .push(axis_angle_between(&s.feed_true, &s.feed_des).to_degrees());
-        self.cabin_point_deg
-            .push(axis_angle_between(&s.cabin_true, &s.cabin_des).to_degrees());
+        self.seen += 1;
+        if self.seen.is_multiple_of(self.every) {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        let b = self.bucket;
+        self.t_s.push(self.bucket_t);
+        for i in 0..3 {
+            self.feed_xyz_mm[i].push(b[i]);
+            self.cabin_xyz_mm[i].push(b[3 + i]);
+        }
+        self.feed_mm.push(b[6]);
+        self.cabin_mm.push(b[7]);
+        self.feed_point_deg.push(b[8]);
+        self.cabin_point_deg.push(b[9]);
+    }
+
+    /// Closes a partly filled last bucket.
+    pub fn finish(&mut self) {
+        if !self.seen.is_multiple_of(self.every) {
+            self.flush();
+        }
     }
 
     /// (t, v) pairs of one channel.
@@ -194,5 +231,58 @@ impl Drop for OutputDir {
         for (tmp, _) in &self.staged {
             let _ = std::fs::remove_file(tmp);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use feedtrack_control::{Legs, Pose};
+
+    fn sample(t_s: f64, feed_z_m: f64) -> TelemetrySample {
+        let p = Pose::identity();
+        TelemetrySample {
+            t_s,
+            hour_angle_rad: 0.0,
+            feed_des: p,
+            feed_meas: p,
+            feed_true: Pose::translation(0.0, 0.0, feed_z_m),
+            cabin_des: p,
+            cabin_meas: p,
+            cabin_pred: p,
+            cabin_true: p,
+            leg_cmd: Legs::zeros(),
+            leg_act: Legs::zeros(),
+            cable_cmd: Legs::zeros(),
+            kp: Legs::zeros(),
+            ki: Legs::zeros(),
+            kd: Legs::zeros(),
+            feed_pos_err_m: 0.0,
+            feed_point_err_rad: 0.0,
+            cabin_pos_err_m: 0.0,
+            cabin_point_err_rad: 0.0,
+            loop_late_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn decimation_keeps_each_buckets_peak() {
+        let mut e = ErrorSeries::new(1000, 10);
+        for k in 0..1005 {
+            // A single 5 mm spike at tick 437 among 0.1 mm values, and a negative one.
+            let z = match k {
+                437 => 0.005,
+                712 => -0.003,
+                _ => 0.0001,
+            };
+            e.push(&sample(k as f64 * 1e-3, z));
+        }
+        e.finish();
+        assert_eq!(e.t_s.len(), 11, "ten full buckets and the partial last one");
+        assert_eq!(e.t_s[4], 0.4);
+        assert!((e.feed_xyz_mm[2][4] - 5.0).abs() < 1e-12);
+        assert!((e.feed_xyz_mm[2][7] + 3.0).abs() < 1e-12, "sign kept");
+        assert!((e.feed_mm[7] - 3.0).abs() < 1e-12);
+        assert!((e.feed_xyz_mm[2][0] - 0.1).abs() < 1e-12);
     }
 }

@@ -84,12 +84,19 @@ impl Plot {
             .iter()
             .flat_map(|s| s.points.iter().map(|p| p.0))
             .filter(finite);
-        let ys = self
+        let data_ys = self
             .series
             .iter()
             .flat_map(|s| s.points.iter().map(|p| p.1))
-            .chain(self.references.iter().map(|r| r.y))
             .filter(finite);
+        let peak = data_ys.clone().fold(0.0f64, |m, v| m.max(v.abs()));
+        // A reference far outside the data would flatten the curves to a line: it is
+        // named instead of drawn.
+        let (shown, off_scale): (Vec<&Reference>, Vec<&Reference>) = self
+            .references
+            .iter()
+            .partition(|r| peak == 0.0 || r.y.abs() <= 3.0 * peak);
+        let ys = data_ys.chain(shown.iter().map(|r| r.y));
         let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
@@ -161,14 +168,23 @@ impl Plot {
             TOP + ph / 2.0,
             escape(&self.y_label)
         );
-        for r in &self.references {
+        for r in &shown {
             let y = sy(r.y);
             let _ = write!(
                 svg,
                 r##"<line x1="{LEFT}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#b00020" stroke-dasharray="6 4"/><text x="{:.1}" y="{:.1}" fill="#b00020">{}</text>"##,
                 LEFT + pw,
-                LEFT + pw + 6.0,
-                y + 4.0,
+                LEFT + 6.0,
+                y - 5.0,
+                escape(&r.label)
+            );
+        }
+        for (k, r) in off_scale.iter().enumerate() {
+            let _ = write!(
+                svg,
+                r##"<text x="{:.1}" y="{:.1}" fill="#b00020">{} (above the plotted range)</text>"##,
+                LEFT + 6.0,
+                TOP + 16.0 + 16.0 * k as f64,
                 escape(&r.label)
             );
         }
@@ -250,5 +266,26 @@ mod tests {
         let d = &path[..path.find('"').unwrap()];
         assert_eq!(d.matches('M').count(), 2, "{d}");
         assert!(svg.contains("stroke-dasharray"));
+    }
+
+    #[test]
+    fn a_reference_far_above_the_data_is_named_not_drawn() {
+        let plot = Plot {
+            title: "feed".into(),
+            x_label: "t [s]".into(),
+            y_label: "e [mm]".into(),
+            series: vec![Series {
+                name: "feed".into(),
+                color: PALETTE[0],
+                points: vec![(0.0, 0.05), (1.0, 0.1)],
+            }],
+            references: vec![Reference {
+                label: "spec 4 mm".into(),
+                y: 4.0,
+            }],
+        };
+        let svg = plot.to_svg();
+        assert!(!svg.contains("stroke-dasharray"));
+        assert!(svg.contains("spec 4 mm (above the plotted range)"));
     }
 }
