@@ -86,7 +86,10 @@ fn a_run_writes_its_report_telemetry_and_plots() {
     let r = report(&dir);
     assert_eq!(r["profile"], "sim-50m");
     assert_eq!(r["outcome"], "completed");
-    assert_eq!(r["parameters"]["predictor"], "kalman", "the profile's predictor by default");
+    assert_eq!(
+        r["parameters"]["predictor"], "kalman",
+        "the profile's predictor by default"
+    );
     let ticks = r["ticks"].as_u64().unwrap();
     let duration = r["duration_s"].as_f64().unwrap();
     assert!(
@@ -108,8 +111,14 @@ fn a_run_writes_its_report_telemetry_and_plots() {
 #[test]
 fn the_report_metrics_are_those_of_the_csv() {
     let dir = temp_dir("consistency");
-    let o = simulate(&dir, &["--seed", "4"]);
+    let o = simulate(
+        &dir,
+        &["--seed", "4", "--predictor", "paper", "--supervisor", "off"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
+    let r = report(&dir);
+    assert_eq!(r["parameters"]["predictor"], "paper");
+    assert_eq!(r["parameters"]["supervisor"], false);
     let (header, cols) = csv_columns(&dir.join("telemetry.csv"));
     let col = |name: &str| &cols[header.iter().position(|h| h == name).unwrap()];
     let n = col("t_s").len();
