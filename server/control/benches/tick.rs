@@ -57,7 +57,11 @@ fn setup(kind: PredictorKind) -> impl FnMut(u64) -> Legs {
 }
 
 fn tick(c: &mut Criterion) {
-    for kind in [PredictorKind::Paper, PredictorKind::FiniteDifference] {
+    for kind in [
+        PredictorKind::Kalman,
+        PredictorKind::Paper,
+        PredictorKind::FiniteDifference,
+    ] {
         let mut run = setup(kind);
         let mut k = 0;
         for _ in 0..1000 {
@@ -72,7 +76,14 @@ fn tick(c: &mut Criterion) {
         });
     }
 
-    let mut run = setup(PredictorKind::Paper);
+    for kind in [PredictorKind::Kalman, PredictorKind::Paper] {
+        tail(kind);
+    }
+}
+
+/// p50/p99/p99.9/max of individually timed ticks.
+fn tail(kind: PredictorKind) {
+    let mut run = setup(kind);
     let n = 200_000usize;
     let mut times = Vec::with_capacity(n);
     for k in 0..1000 {
@@ -86,7 +97,8 @@ fn tick(c: &mut Criterion) {
     times.sort_unstable();
     let q = |p: f64| times[((n as f64 * p) as usize).min(n - 1)] as f64 / 1000.0;
     println!(
-        "tick_paper tail over {n} ticks: p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs, max {:.1} µs",
+        "tick_{} tail over {n} ticks: p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs, max {:.1} µs",
+        kind.name(),
         q(0.5),
         q(0.99),
         q(0.999),
