@@ -11,4 +11,4 @@ test:
 	cargo test --workspace --locked
 
 bench:
-	cargo bench -p feedtrack-control
+	cargo bench -p feedtrack-control -p feedtrack-plant
