@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use anyhow::Context;
 use serde::Serialize;
 
-use crate::ExperimentArgs;
+use crate::cli::ExperimentArgs;
 use crate::profile::Profile;
 use crate::sim::csv::CsvWriter;
 use crate::sim::metrics::Metrics;

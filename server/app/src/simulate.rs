@@ -8,11 +8,11 @@ use feedtrack_control::controller::ControllerConfig;
 use feedtrack_plant::PlantConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::cli::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
 use crate::profile::Profile;
 use crate::sim::csv::CsvWriter;
 use crate::sim::report::{ErrorSeries, OutputDir, Report, plots};
 use crate::sim::{self, Observation, Outcome, PredictorKindName, RunSettings};
-use crate::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
 
 /// A run that ended in a fault: its results are written, and the exit code says so.
 #[derive(Debug, thiserror::Error)]

@@ -1,0 +1,207 @@
+//! The command line: argument definitions and dispatch.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::sim::PredictorKindName;
+use crate::{experiment, profile, simulate};
+
+#[derive(Parser)]
+#[command(
+    name = "feedtrack",
+    version,
+    about = "Feed pointing for a cable-driven radio telescope: simulate, experiment, check profiles"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run one observation on the simulated plant as fast as the CPU allows.
+    Simulate(SimulateArgs),
+    /// Run the paper's comparisons on the same seeded plant.
+    Experiment {
+        #[command(subcommand)]
+        which: ExperimentKind,
+    },
+    /// Hardware profiles.
+    Profile {
+        #[command(subcommand)]
+        action: ProfileAction,
+    },
+}
+
+#[derive(Subcommand)]
+pub enum ExperimentKind {
+    /// Full system, supervisor off, prediction off, finite-difference predictor.
+    Paper(ExperimentArgs),
+}
+
+#[derive(Subcommand)]
+pub enum ProfileAction {
+    /// Validate a profile and print every problem with its key path.
+    Check {
+        /// The profile file (TOML).
+        file: PathBuf,
+    },
+}
+
+/// On or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
+}
+
+/// The cabin predictor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PredictorArg {
+    Paper,
+    FiniteDifference,
+    None,
+    Kalman,
+}
+
+impl From<PredictorArg> for PredictorKindName {
+    fn from(p: PredictorArg) -> Self {
+        match p {
+            PredictorArg::Paper => PredictorKindName::Paper,
+            PredictorArg::FiniteDifference => PredictorKindName::FiniteDifference,
+            PredictorArg::None => PredictorKindName::None,
+            PredictorArg::Kalman => PredictorKindName::Kalman,
+        }
+    }
+}
+
+/// A feed speed in mm/s, or the sidereal rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FeedSpeed {
+    /// A speed along the focal surface, mm/s.
+    MmPerS(f64),
+    /// The sidereal rate.
+    Sidereal,
+}
+
+fn parse_feed_speed(s: &str) -> Result<FeedSpeed, String> {
+    if s.eq_ignore_ascii_case("sidereal") {
+        return Ok(FeedSpeed::Sidereal);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(FeedSpeed::MmPerS(v)),
+        _ => Err(format!(
+            "expected a positive speed in mm/s or `sidereal`, got {s:?}"
+        )),
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite number, got {s:?}")),
+    }
+}
+
+fn parse_non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a non-negative number, got {s:?}")),
+    }
+}
+
+/// The plant and track options shared by `simulate` and `experiment`.
+#[derive(Args, Debug, Clone)]
+pub struct TrackArgs {
+    /// Hardware profile (TOML); default: the built-in simulated 50 m model.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Source declination [deg].
+    #[arg(long, default_value_t = 30.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    pub declination_deg: f64,
+    /// Hour angle at the start [deg], positive west.
+    #[arg(long, default_value_t = -8.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    pub hour_angle_start_deg: f64,
+    /// Hour angle at the end [deg].
+    #[arg(long, default_value_t = 8.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    pub hour_angle_end_deg: f64,
+    /// Feed speed along the focal surface [mm/s], or `sidereal`.
+    #[arg(long, default_value = "5", value_parser = parse_feed_speed, allow_negative_numbers = true)]
+    pub feed_speed_mm_s: FeedSpeed,
+    /// Mean wind speed [m/s]; default: the profile's `sim.wind.mean_speed_m_s`.
+    #[arg(long, value_parser = parse_non_negative, allow_negative_numbers = true)]
+    pub wind_m_s: Option<f64>,
+    /// Seed of the plant's noise sources.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Time the loop runs at the track's start before the clock starts [s].
+    #[arg(long, default_value_t = 5.0, value_parser = parse_non_negative, allow_negative_numbers = true)]
+    pub settle_s: f64,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub track: TrackArgs,
+    /// Cabin predictor; default: the profile's `control.predictor`.
+    #[arg(long, value_enum)]
+    pub predictor: Option<PredictorArg>,
+    /// AIPID supervisor; default: the profile's `supervisor.enabled`.
+    #[arg(long, value_enum)]
+    pub supervisor: Option<Switch>,
+    /// Output folder for report.json, telemetry.csv and the plots.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ExperimentArgs {
+    #[command(flatten)]
+    pub track: TrackArgs,
+    /// Output folder for results.md, results.json and the figures.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write each variant's telemetry.csv (about 1 GB per variant on the paper's track).
+    #[arg(long)]
+    pub telemetry: bool,
+}
+
+/// Parses the command line and runs the command; the process's exit code.
+pub fn run() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Experiment {
+            which: ExperimentKind::Paper(args),
+        } => experiment::run_paper(&args),
+        Command::Profile {
+            action: ProfileAction::Check { file },
+        } => check_profile(&file),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<simulate::RunFaulted>() => {
+            eprintln!("error: {e}");
+            ExitCode::from(3)
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn check_profile(file: &std::path::Path) -> anyhow::Result<()> {
+    let profile = profile::Profile::load(file)?;
+    let problems = profile.problems();
+    if problems.is_empty() {
+        println!("{}: profile {:?} is valid", file.display(), profile.name);
+        return Ok(());
+    }
+    for p in &problems {
+        eprintln!("{}: {p}", file.display());
+    }
+    anyhow::bail!("{} problem(s) in {}", problems.len(), file.display())
+}

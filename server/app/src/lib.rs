@@ -1,0 +1,9 @@
+//! The `feedtrack` binary's library: the command line, hardware profiles, track
+//! preflight and batch simulation. `main.rs` only calls [`cli::run`].
+
+pub mod cli;
+pub mod experiment;
+pub mod preflight;
+pub mod profile;
+pub mod sim;
+pub mod simulate;
