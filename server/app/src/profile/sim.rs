@@ -1,0 +1,419 @@
+//! The `[sim]` section: the simulated plant's parameters and their checks.
+
+use super::*;
+
+/// `[sim]`: the simulated plant. The cable and Stewart models are the controller's
+/// (`[cables]`, `[stewart]`); `calibration` holds the only differences between them and
+/// the simulated machine. Masses come from `[cabin]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    pub calibration: SimCalibrationSection,
+    pub cabin: SimCabinSection,
+    pub platform: SimPlatformSection,
+    pub actuators: SimActuatorsSection,
+    pub winches: SimWinchesSection,
+    pub wind: SimWindSection,
+    pub tracker: SimTrackerSection,
+    pub dynamics: SimDynamicsSection,
+}
+
+/// `[sim.calibration]`: the true machine minus the controller's model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimCalibrationSection {
+    pub cable_modulus_ratio: f64,
+    pub cable_weight_ratio: f64,
+    pub drum_radius_ratio: f64,
+    pub cable_zero_offset_mm: [f64; 6],
+    pub anchor_offset_mm: [[f64; 3]; 6],
+    pub attachment_offset_mm: [[f64; 3]; 6],
+    pub tower_lead_m: f64,
+    pub stewart_base_offset_mm: [[f64; 3]; 6],
+    pub stewart_platform_offset_mm: [[f64; 3]; 6],
+}
+
+/// `[sim.cabin]`: the cabin body's shape (its mass and centre of mass are `[cabin]`'s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimCabinSection {
+    pub shell_radius_m: f64,
+}
+
+/// `[sim.platform]`: how the Stewart platform's mass (`cabin.platform_mass_kg`) is split:
+/// the plate and feed, and six equal actuators sharing the rest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimPlatformSection {
+    pub plate_mass_kg: f64,
+    pub plate_centre_of_mass_z_mm: f64,
+    pub plate_radius_mm: f64,
+}
+
+/// `[sim.actuators]`: the Stewart actuators and their drives (the stroke is
+/// `stewart.stroke_m`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimActuatorsSection {
+    pub reflected_mass_kg: f64,
+    pub viscous_friction_n_s_m: f64,
+    pub coulomb_friction_n: f64,
+    pub max_speed_mm_s: f64,
+    pub encoder_counts_per_rev: f64,
+    pub lead_mm: f64,
+    pub lead_error_um: f64,
+    pub kp: [f64; 6],
+    pub ki: [f64; 6],
+    pub kd: [f64; 6],
+}
+
+/// `[sim.winches]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimWinchesSection {
+    pub drum_radius_mm: f64,
+    pub gear_ratio: f64,
+    pub encoder_lines_per_rev: f64,
+    pub quadrature: f64,
+    pub max_motor_rpm: f64,
+    pub position_gain_per_s: f64,
+    pub velocity_feed_forward: f64,
+    pub velocity_time_constant_ms: f64,
+    pub max_acceleration_m_s2: f64,
+}
+
+/// `[sim.wind]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimWindSection {
+    pub mean_speed_m_s: f64,
+    pub direction_towards_deg: f64,
+    pub turbulence_intensity: f64,
+    pub length_scale_m: f64,
+    pub air_density_kg_m3: f64,
+    pub cabin_drag_horizontal: f64,
+    pub cabin_drag_vertical: f64,
+    pub cable_drag: f64,
+    pub cable_diameter_mm: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gust: Option<SimGustSection>,
+}
+
+/// `[sim.wind.gust]`: an optional 1 − cos gust along the mean direction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimGustSection {
+    pub start_s: f64,
+    pub duration_s: f64,
+    pub peak_m_s: f64,
+}
+
+/// `[sim.tracker]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimTrackerSection {
+    pub rate_hz: f64,
+    pub latency_ms: f64,
+    pub station_m: [f64; 3],
+    pub lateral_sigma_um_per_m: f64,
+    pub range_sigma_um: f64,
+    pub angle_sigma_urad: f64,
+    pub dropout_probability: f64,
+}
+
+/// `[sim.dynamics]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimDynamicsSection {
+    pub cable_damping_ms: f64,
+    pub max_substep_ms: f64,
+}
+
+impl Profile {
+    pub(super) fn sim_problems(&self, sim: &SimSection, p: &mut Checker) {
+        let c = &sim.calibration;
+        p.positive("sim.calibration.cable_modulus_ratio", c.cable_modulus_ratio);
+        p.positive("sim.calibration.cable_weight_ratio", c.cable_weight_ratio);
+        p.positive("sim.calibration.drum_radius_ratio", c.drum_radius_ratio);
+        for (k, v) in c.cable_zero_offset_mm.iter().enumerate() {
+            p.finite(&format!("sim.calibration.cable_zero_offset_mm[{k}]"), *v);
+        }
+        for (key, vs) in [
+            ("anchor_offset_mm", &c.anchor_offset_mm),
+            ("attachment_offset_mm", &c.attachment_offset_mm),
+            ("stewart_base_offset_mm", &c.stewart_base_offset_mm),
+            ("stewart_platform_offset_mm", &c.stewart_platform_offset_mm),
+        ] {
+            for (k, v) in vs.iter().enumerate() {
+                for (i, x) in v.iter().enumerate() {
+                    p.finite(&format!("sim.calibration.{key}[{k}][{i}]"), *x);
+                }
+            }
+        }
+        p.non_negative("sim.calibration.tower_lead_m", c.tower_lead_m);
+
+        let cab = &sim.cabin;
+        p.positive("sim.cabin.shell_radius_m", cab.shell_radius_m);
+        let h = self.cabin.centre_of_mass_height_m;
+        if cab.shell_radius_m.is_finite() && cab.shell_radius_m > 0.0 && h.is_finite() {
+            let hi = 0.5 * cab.shell_radius_m;
+            if !(0.0..hi).contains(&h) {
+                p.push(
+                    "cabin.centre_of_mass_height_m",
+                    format!(
+                        "the simulated cabin (a shell on a floor disc) needs it within [0, sim.cabin.shell_radius_m / 2) = [0, {hi}), is {h}"
+                    ),
+                );
+            }
+        }
+
+        let pl = &sim.platform;
+        p.positive("sim.platform.plate_mass_kg", pl.plate_mass_kg);
+        let gross = self.cabin.platform_mass_kg;
+        if pl.plate_mass_kg.is_finite() && gross.is_finite() && pl.plate_mass_kg > gross {
+            p.push(
+                "sim.platform.plate_mass_kg",
+                format!(
+                    "must not exceed cabin.platform_mass_kg = {gross} kg (the legs share the rest), is {}",
+                    pl.plate_mass_kg
+                ),
+            );
+        }
+        p.finite(
+            "sim.platform.plate_centre_of_mass_z_mm",
+            pl.plate_centre_of_mass_z_mm,
+        );
+        p.non_negative("sim.platform.plate_radius_mm", pl.plate_radius_mm);
+
+        let a = &sim.actuators;
+        p.positive("sim.actuators.reflected_mass_kg", a.reflected_mass_kg);
+        p.non_negative(
+            "sim.actuators.viscous_friction_n_s_m",
+            a.viscous_friction_n_s_m,
+        );
+        p.non_negative("sim.actuators.coulomb_friction_n", a.coulomb_friction_n);
+        p.positive("sim.actuators.max_speed_mm_s", a.max_speed_mm_s);
+        p.at_least(
+            "sim.actuators.encoder_counts_per_rev",
+            a.encoder_counts_per_rev,
+            1.0,
+        );
+        p.positive("sim.actuators.lead_mm", a.lead_mm);
+        p.non_negative("sim.actuators.lead_error_um", a.lead_error_um);
+        for k in 0..6 {
+            p.positive(&format!("sim.actuators.kp[{k}]"), a.kp[k]);
+            p.non_negative(&format!("sim.actuators.ki[{k}]"), a.ki[k]);
+            p.non_negative(&format!("sim.actuators.kd[{k}]"), a.kd[k]);
+        }
+
+        let w = &sim.winches;
+        p.positive("sim.winches.drum_radius_mm", w.drum_radius_mm);
+        p.positive("sim.winches.gear_ratio", w.gear_ratio);
+        p.at_least(
+            "sim.winches.encoder_lines_per_rev",
+            w.encoder_lines_per_rev,
+            1.0,
+        );
+        p.at_least("sim.winches.quadrature", w.quadrature, 1.0);
+        p.positive("sim.winches.max_motor_rpm", w.max_motor_rpm);
+        p.positive("sim.winches.position_gain_per_s", w.position_gain_per_s);
+        p.range(
+            "sim.winches.velocity_feed_forward",
+            w.velocity_feed_forward,
+            0.0,
+            2.0,
+        );
+        p.positive(
+            "sim.winches.velocity_time_constant_ms",
+            w.velocity_time_constant_ms,
+        );
+        p.positive("sim.winches.max_acceleration_m_s2", w.max_acceleration_m_s2);
+
+        let wi = &sim.wind;
+        p.non_negative("sim.wind.mean_speed_m_s", wi.mean_speed_m_s);
+        p.range(
+            "sim.wind.direction_towards_deg",
+            wi.direction_towards_deg,
+            -360.0,
+            360.0,
+        );
+        p.range(
+            "sim.wind.turbulence_intensity",
+            wi.turbulence_intensity,
+            0.0,
+            1.0,
+        );
+        p.positive("sim.wind.length_scale_m", wi.length_scale_m);
+        p.non_negative("sim.wind.air_density_kg_m3", wi.air_density_kg_m3);
+        p.non_negative("sim.wind.cabin_drag_horizontal", wi.cabin_drag_horizontal);
+        p.non_negative("sim.wind.cabin_drag_vertical", wi.cabin_drag_vertical);
+        p.non_negative("sim.wind.cable_drag", wi.cable_drag);
+        p.non_negative("sim.wind.cable_diameter_mm", wi.cable_diameter_mm);
+        if let Some(g) = &wi.gust {
+            p.finite("sim.wind.gust.start_s", g.start_s);
+            p.positive("sim.wind.gust.duration_s", g.duration_s);
+            p.finite("sim.wind.gust.peak_m_s", g.peak_m_s);
+        }
+
+        let t = &sim.tracker;
+        p.positive("sim.tracker.rate_hz", t.rate_hz);
+        p.non_negative("sim.tracker.latency_ms", t.latency_ms);
+        for (i, x) in t.station_m.iter().enumerate() {
+            p.finite(&format!("sim.tracker.station_m[{i}]"), *x);
+        }
+        p.non_negative(
+            "sim.tracker.lateral_sigma_um_per_m",
+            t.lateral_sigma_um_per_m,
+        );
+        p.non_negative("sim.tracker.range_sigma_um", t.range_sigma_um);
+        p.non_negative("sim.tracker.angle_sigma_urad", t.angle_sigma_urad);
+        p.range(
+            "sim.tracker.dropout_probability",
+            t.dropout_probability,
+            0.0,
+            0.999,
+        );
+
+        let d = &sim.dynamics;
+        p.non_negative("sim.dynamics.cable_damping_ms", d.cable_damping_ms);
+        p.positive("sim.dynamics.max_substep_ms", d.max_substep_ms);
+    }
+
+    /// The simulated plant the profile describes: the controller's cable and Stewart
+    /// models ([`Profile::controller_config`]) with `[sim]`'s calibration errors, the
+    /// cabin and platform masses of `[cabin]`, and `[sim]`'s devices. Call after
+    /// [`Profile::problems`] came back empty; it refuses what the simulator would.
+    pub fn plant_config(&self) -> anyhow::Result<PlantConfig> {
+        let sim = self
+            .sim
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("the profile has no [sim] section"))?;
+        let controller = self.controller_config()?;
+        let model = controller.cables;
+        // Scalars are divided (correctly rounded: 13 µm gives the same number as
+        // 0.013e-3), vectors scaled as `Calibration::fifty_metre_model` writes them, so
+        // the shipped profile simulates the field model bit for bit.
+        let mm = |v: [f64; 3]| Vector3::from(v) * 1e-3;
+        let c = &sim.calibration;
+        let calibration = Calibration {
+            cable_modulus_ratio: c.cable_modulus_ratio,
+            cable_weight_ratio: c.cable_weight_ratio,
+            drum_radius_ratio: c.drum_radius_ratio,
+            cable_zero_offset_m: c.cable_zero_offset_mm.map(|x| x / 1e3),
+            anchor_offset_m: c.anchor_offset_mm.map(mm),
+            attachment_offset_m: c.attachment_offset_mm.map(mm),
+            tower_lead_m: c.tower_lead_m,
+            stewart_base_offset_m: c.stewart_base_offset_mm.map(mm),
+            stewart_platform_offset_m: c.stewart_platform_offset_mm.map(mm),
+        };
+        let cabin = CabinBody::shell_on_floor(
+            self.cabin.mass_kg,
+            sim.cabin.shell_radius_m,
+            self.cabin.centre_of_mass_height_m,
+        );
+        let pl = &sim.platform;
+        let plate_mass_kg = pl.plate_mass_kg;
+        let plate_r2 = (pl.plate_radius_mm / 1e3).powi(2);
+        let platform = PlatformBody {
+            leg_mass_kg: (self.cabin.platform_mass_kg - plate_mass_kg) / 6.0,
+            plate_mass_kg,
+            plate_centre_of_mass_m: Point3::new(0.0, 0.0, pl.plate_centre_of_mass_z_mm / 1e3),
+            // A uniform disc.
+            plate_inertia_kg_m2: Matrix3::from_diagonal(&Vector3::new(
+                0.25 * plate_mass_kg * plate_r2,
+                0.25 * plate_mass_kg * plate_r2,
+                0.5 * plate_mass_kg * plate_r2,
+            )),
+        };
+        let a = &sim.actuators;
+        let lead_m = a.lead_mm / 1e3;
+        let counts_per_metre = a.encoder_counts_per_rev / lead_m;
+        let scaling = ServoScaling {
+            counts_per_metre,
+            ..ServoScaling::default()
+        };
+        let (kvff, kaff) = matched_feed_forward(ASSUMED_MASS, ASSUMED_FRICTION, &scaling);
+        let actuators = ActuatorConfig {
+            reflected_mass_kg: a.reflected_mass_kg,
+            viscous_friction_n_s_per_m: a.viscous_friction_n_s_m,
+            coulomb_friction_n: a.coulomb_friction_n,
+            stroke_m: self.stewart.stroke_m,
+            max_speed_m_per_s: a.max_speed_mm_s / 1e3,
+            counts_per_metre,
+            lead_error_m: a.lead_error_um / 1e6,
+            lead_m,
+            scaling,
+            gains: std::array::from_fn(|k| ServoGains {
+                kp: a.kp[k],
+                ki: a.ki[k],
+                kd: a.kd[k],
+                kvff,
+                kaff,
+            }),
+        };
+        let w = &sim.winches;
+        let winches = WinchConfig {
+            model_drum_radius_m: w.drum_radius_mm / 1e3,
+            gear_ratio: w.gear_ratio,
+            encoder_lines_per_rev: w.encoder_lines_per_rev,
+            quadrature: w.quadrature,
+            max_motor_rpm: w.max_motor_rpm,
+            position_gain_per_s: w.position_gain_per_s,
+            velocity_feed_forward: w.velocity_feed_forward,
+            velocity_time_constant_s: w.velocity_time_constant_ms / 1e3,
+            max_acceleration_m_per_s2: w.max_acceleration_m_s2,
+        };
+        let wi = &sim.wind;
+        let r2 = sim.cabin.shell_radius_m.powi(2);
+        let wind = WindConfig {
+            mean_speed_m_per_s: wi.mean_speed_m_s,
+            direction_rad: wi.direction_towards_deg.to_radians(),
+            turbulence_intensity: wi.turbulence_intensity,
+            length_scale_m: wi.length_scale_m,
+            gust: wi.gust.map(|g| Gust {
+                start_s: g.start_s,
+                duration_s: g.duration_s,
+                peak_m_per_s: g.peak_m_s,
+            }),
+            air_density_kg_per_m3: wi.air_density_kg_m3,
+            cabin_drag_horizontal: wi.cabin_drag_horizontal,
+            // The dome seen from the side is a half disc, from above a disc.
+            cabin_area_horizontal_m2: std::f64::consts::PI * r2 / 2.0,
+            cabin_drag_vertical: wi.cabin_drag_vertical,
+            cabin_area_vertical_m2: std::f64::consts::PI * r2,
+            cable_drag: wi.cable_drag,
+            cable_diameter_m: wi.cable_diameter_mm / 1e3,
+        };
+        let t = &sim.tracker;
+        let tracker = TrackerConfig {
+            rate_hz: t.rate_hz,
+            latency_s: t.latency_ms / 1e3,
+            station_m: Point3::from(t.station_m),
+            lateral_sigma_per_m: t.lateral_sigma_um_per_m / 1e6,
+            range_sigma_m: t.range_sigma_um / 1e6,
+            angle_sigma_rad: t.angle_sigma_urad / 1e6,
+            dropout_probability: t.dropout_probability,
+        };
+        let d = &sim.dynamics;
+        let dynamics = DynamicsConfig {
+            cable_damping_s: d.cable_damping_ms / 1e3,
+            max_substep_s: d.max_substep_ms / 1e3,
+            ..DynamicsConfig::fifty_metre_model()
+        };
+        let plant = PlantConfig {
+            gravity_m_per_s2: model.load.gravity_m_per_s2,
+            model,
+            calibration,
+            cabin,
+            stewart: controller.stewart,
+            platform,
+            actuators,
+            winches,
+            wind,
+            tracker,
+            dynamics,
+        };
+        plant.validate()?;
+        Ok(plant)
+    }
+}
