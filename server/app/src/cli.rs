@@ -21,6 +21,8 @@ pub struct Cli {
 
 #[derive(Subcommand)]
 pub enum Command {
+    /// Start the console service (REST under /api/v1) on a hardware profile.
+    Serve(ServeArgs),
     /// Run one observation on the simulated plant as fast as the CPU allows.
     Simulate(SimulateArgs),
     /// Run the paper's comparisons on the same seeded plant.
@@ -33,6 +35,17 @@ pub enum Command {
         #[command(subcommand)]
         action: ProfileAction,
     },
+}
+
+/// Options of `feedtrack serve`.
+#[derive(Args, Debug, Clone)]
+pub struct ServeArgs {
+    /// Hardware profile (TOML); default: the built-in simulated 50 m model.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Address to listen on; port 0 picks a free one (the address is printed).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub listen: std::net::SocketAddr,
 }
 
 #[derive(Subcommand)]
@@ -172,6 +185,7 @@ pub struct ExperimentArgs {
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Serve(args) => serve(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Experiment {
             which: ExperimentKind::Paper(args),
@@ -191,6 +205,30 @@ pub fn run() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn serve(args: &ServeArgs) -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let profile = match &args.profile {
+        Some(path) => profile::Profile::load(path)?,
+        None => profile::Profile::default_sim(),
+    };
+    let problems = profile.problems();
+    if let Some(first) = problems.first() {
+        anyhow::bail!(
+            "profile {:?} is invalid ({} problem(s); `feedtrack profile check` lists them): {first}",
+            profile.name,
+            problems.len()
+        );
+    }
+    let runtime = tokio::runtime::Runtime::new()?;
+    runtime.block_on(crate::service::serve(profile, args.listen))
 }
 
 fn check_profile(file: &std::path::Path) -> anyhow::Result<()> {

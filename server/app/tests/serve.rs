@@ -1,0 +1,140 @@
+//! `feedtrack serve` as the real binary on a free loopback port: it prints its address,
+//! answers health, profile and OpenAPI requests, refuses unknown paths with a JSON 404,
+//! and stops cleanly on SIGTERM.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+
+struct Server {
+    child: Child,
+    base: String,
+}
+
+impl Server {
+    fn start(args: &[&str]) -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+            .args(["serve", "--listen", "127.0.0.1:0"])
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("the binary starts");
+        let mut line = String::new();
+        BufReader::new(child.stdout.as_mut().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let start = line
+            .find("http://")
+            .unwrap_or_else(|| panic!("no address in {line:?}"));
+        let base = line[start..].split_whitespace().next().unwrap().to_string();
+        Server { child, base }
+    }
+
+    fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+#[tokio::test]
+async fn health_profile_and_openapi_answer_and_unknown_paths_are_json_404s() {
+    let server = Server::start(&[]);
+    assert!(server.base.ends_with("/api/v1/"), "{}", server.base);
+    let client = reqwest::Client::new();
+    let health: serde_json::Value = client
+        .get(server.url("health"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(health["status"], "ok");
+    assert_eq!(health["profile"], "sim-50m");
+    assert_eq!(health["simulated"], true);
+
+    let profile: serde_json::Value = client
+        .get(server.url("profile"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(profile["stewart"]["stroke_m"], 0.254);
+    assert_eq!(profile["drivers"]["tracker"]["kind"], "sim");
+
+    let doc: serde_json::Value = client
+        .get(server.url("openapi.json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
+    assert!(doc["paths"]["/health"]["get"].is_object(), "{doc}");
+    assert!(doc["paths"]["/profile"]["get"].is_object());
+    assert_eq!(doc["servers"][0]["url"], "/api/v1");
+
+    let missing = client
+        .get(server.url("no/such/thing"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(missing.status(), 404);
+    let body: serde_json::Value = missing.json().await.unwrap();
+    assert!(
+        body["error"]
+            .as_str()
+            .unwrap()
+            .contains("/api/v1/no/such/thing")
+    );
+}
+
+#[test]
+fn sigterm_stops_the_service_cleanly() {
+    let mut server = Server::start(&[]);
+    let pid = server.child.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = server.child.wait().unwrap();
+    assert!(status.success(), "exit status {status:?} after SIGTERM");
+}
+
+#[test]
+fn an_invalid_profile_is_refused_before_listening() {
+    let dir = std::env::temp_dir().join(format!("feedtrack-test-{}-serve", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = concat!(env!("CARGO_MANIFEST_DIR"), "/../profiles/sim-50m.toml");
+    let bad = std::fs::read_to_string(good)
+        .unwrap()
+        .replace("rate_hz = 1000.0", "rate_hz = -5.0");
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, bad).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+        .args([
+            "serve",
+            "--listen",
+            "127.0.0.1:0",
+            "--profile",
+            path.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("control.rate_hz"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
