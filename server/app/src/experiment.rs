@@ -13,8 +13,8 @@ use crate::sim::csv::CsvWriter;
 use crate::sim::metrics::Metrics;
 use crate::sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITION_MM};
 use crate::sim::svg::{PALETTE, Plot, Reference, Series};
-use crate::sim::{self, Outcome, PredictorKindName, RunSettings, RunSummary};
-use crate::simulate::{configs, load_profile, observation, progress_bar};
+use crate::sim::{Outcome, PredictorKindName, RunSettings, RunSummary};
+use crate::simulate::{configs, load_profile, observation, run_observation};
 use feedtrack_control::predictor::PredictorKind;
 
 /// One variant of the experiment.
@@ -60,9 +60,6 @@ const VARIANTS: [Variant; 5] = [
         supervisor: true,
     },
 ];
-
-/// Points kept per figure curve.
-const PLOT_POINTS: u64 = 3000;
 
 struct VariantResult {
     variant: Variant,
@@ -110,9 +107,6 @@ fn run_variant(
 ) -> anyhow::Result<VariantResult> {
     let (controller, plant) = configs(profile)?;
     let settings = settings_of(profile, args, variant)?;
-    let track = settings.observation.track(profile.site())?;
-    let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
-    let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
     let mut csv = if args.telemetry {
         let path = out
             .lock()
@@ -122,24 +116,14 @@ fn run_variant(
     } else {
         None
     };
-    let bar = progress_bar(variant.key);
-    let summary = sim::run(
-        profile.site(),
-        &controller,
-        &plant,
+    let (summary, series) = run_observation(
+        profile,
+        (&controller, &plant),
         &settings,
-        |s| {
-            series.push(s);
-            match csv.as_mut() {
-                Some(c) => c.push(s.values()),
-                None => Ok(()),
-            }
-        },
-        |f| bar.set_position((f * 1000.0) as u64),
+        variant.key,
+        csv.as_mut(),
     )
     .with_context(|| format!("variant {}", variant.key))?;
-    bar.finish_and_clear();
-    series.finish();
     if let Some(c) = csv {
         c.finish()?;
     }

@@ -12,7 +12,7 @@ use crate::cli::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
 use crate::profile::Profile;
 use crate::sim::csv::CsvWriter;
 use crate::sim::report::{ErrorSeries, OutputDir, Report, plots};
-use crate::sim::{self, Observation, Outcome, PredictorKindName, RunSettings};
+use crate::sim::{self, Observation, Outcome, PredictorKindName, RunSettings, RunSummary};
 
 /// A run that ended in a fault: its results are written, and the exit code says so.
 #[derive(Debug, thiserror::Error)]
@@ -79,6 +79,38 @@ pub fn progress_bar(label: &str) -> ProgressBar {
     bar
 }
 
+/// Runs one observation with a progress bar, keeping the plots' series and, if given,
+/// writing every tick to `csv`.
+pub fn run_observation(
+    profile: &Profile,
+    (controller, plant): (&ControllerConfig, &PlantConfig),
+    settings: &RunSettings,
+    label: &str,
+    mut csv: Option<&mut CsvWriter>,
+) -> anyhow::Result<(RunSummary, ErrorSeries)> {
+    let track = settings.observation.track(profile.site())?;
+    let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
+    let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
+    let bar = progress_bar(label);
+    let summary = sim::run(
+        profile.site(),
+        controller,
+        plant,
+        settings,
+        |s| {
+            series.push(s);
+            match csv.as_mut() {
+                Some(c) => c.push(s.values()),
+                None => Ok(()),
+            }
+        },
+        |f| bar.set_position((f * 1000.0) as u64),
+    )?;
+    bar.finish_and_clear();
+    series.finish();
+    Ok((summary, series))
+}
+
 /// Runs the command.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let profile = load_profile(&args.track)?;
@@ -100,26 +132,17 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         settle_s: args.track.settle_s,
     };
     // Refuse a bad track before touching the output folder.
-    let track = settings.observation.track(profile.site())?;
+    settings.observation.track(profile.site())?;
     let mut out = OutputDir::create(&args.out)?;
     let mut csv = CsvWriter::create(&out.stage("telemetry.csv"))?;
-    let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
-    let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
-    let bar = progress_bar("simulating");
-    let summary = sim::run(
-        profile.site(),
-        &controller,
-        &plant,
+    let (summary, series) = run_observation(
+        &profile,
+        (&controller, &plant),
         &settings,
-        |s| {
-            series.push(s);
-            csv.push(s.values())
-        },
-        |f| bar.set_position((f * 1000.0) as u64),
+        "simulating",
+        Some(&mut csv),
     )?;
-    bar.finish_and_clear();
     csv.finish()?;
-    series.finish();
     for (name, svg) in plots(&series) {
         out.write(name, svg.as_bytes())?;
     }

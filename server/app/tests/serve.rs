@@ -42,42 +42,31 @@ impl Drop for Server {
     }
 }
 
+async fn get_json(client: &reqwest::Client, url: &str) -> serde_json::Value {
+    let response = client.get(url).send().await.unwrap();
+    assert!(
+        response.status().is_success(),
+        "{url}: {}",
+        response.status()
+    );
+    response.json().await.unwrap()
+}
+
 #[tokio::test]
 async fn health_profile_and_openapi_answer_and_unknown_paths_are_json_404s() {
     let server = Server::start(&[]);
     assert!(server.base.ends_with("/api/v1/"), "{}", server.base);
     let client = reqwest::Client::new();
-    let health: serde_json::Value = client
-        .get(server.url("health"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let health = get_json(&client, &server.url("health")).await;
     assert_eq!(health["status"], "ok");
     assert_eq!(health["profile"], "sim-50m");
     assert_eq!(health["simulated"], true);
 
-    let profile: serde_json::Value = client
-        .get(server.url("profile"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let profile = get_json(&client, &server.url("profile")).await;
     assert_eq!(profile["stewart"]["stroke_m"], 0.254);
     assert_eq!(profile["drivers"]["tracker"]["kind"], "sim");
 
-    let doc: serde_json::Value = client
-        .get(server.url("openapi.json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let doc = get_json(&client, &server.url("openapi.json")).await;
     assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
     assert!(doc["paths"]["/health"]["get"].is_object(), "{doc}");
     assert!(doc["paths"]["/profile"]["get"].is_object());
