@@ -1,0 +1,326 @@
+//! What crosses the queues between the real-time loop and the rest of the program:
+//! commands in, replies and events out. Every type here is plain data with no heap, so
+//! moving one through a queue on the real-time thread neither allocates nor frees.
+
+use feedtrack_control::Legs;
+use feedtrack_control::aipid::{AipidConfig, AipidError};
+use feedtrack_control::cable_robot::Wrench;
+use feedtrack_control::controller::{Controller, ControllerConfig, Fault};
+use feedtrack_control::stewart::Stewart;
+use feedtrack_control::trajectory::Track;
+
+use crate::preflight;
+
+/// Mode of the loop as a small number, for atomics, telemetry and the API.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum ModeKind {
+    /// Holding still, ready for an observation.
+    Idle = 0,
+    /// Following a run's track (including its approach and settling).
+    Tracking = 1,
+    /// A controlled ramp of the platform back to home; then idle.
+    Stopping = 2,
+    /// A latched fault; a controlled stop runs, then the machine holds until a reset.
+    Fault = 3,
+    /// Commands frozen; only a reset leaves.
+    EStopped = 4,
+}
+
+impl ModeKind {
+    /// The API name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeKind::Idle => "idle",
+            ModeKind::Tracking => "tracking",
+            ModeKind::Stopping => "stopping",
+            ModeKind::Fault => "fault",
+            ModeKind::EStopped => "estopped",
+        }
+    }
+
+    /// The mode of a number from [`ModeKind`]'s `repr`, if it is one.
+    pub fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => ModeKind::Idle,
+            1 => ModeKind::Tracking,
+            2 => ModeKind::Stopping,
+            3 => ModeKind::Fault,
+            4 => ModeKind::EStopped,
+            _ => return None,
+        })
+    }
+}
+
+impl std::fmt::Display for ModeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why the loop latched a fault.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FaultReason {
+    /// The controller refused to go on.
+    #[error("controller: {0}")]
+    Controller(Fault),
+}
+
+/// An observation ready to run: preflighted, with its controller built off the
+/// real-time thread (construction allocates; the tick does not).
+#[derive(Debug, Clone)]
+pub struct StartRequest {
+    /// The run's identifier, chosen by the caller (the recorder's row id).
+    pub run_id: u64,
+    /// The controller for the run's track.
+    pub controller: Controller,
+    /// The leg commands the controller was built from, m: the loop refuses the start
+    /// when its held commands have moved since (the controller's shaper starts there).
+    pub initial_legs: Legs,
+    /// Unstretched cable lengths at the track's start, m (the controller's own first
+    /// command): the approach ramps the winches there before settling.
+    pub start_cables_m: Legs,
+    /// Fastest cable speed of the approach, m/s.
+    pub approach_speed_m_s: f64,
+    /// Time the controller runs at the track's start before its clock starts, s.
+    pub settle_s: f64,
+}
+
+/// Cable speed of the approach to a track's start, m/s: a fraction of the winches'
+/// 0.70 m/s, so the cabin arrives with little swing for the platform to take up.
+pub const DEFAULT_APPROACH_SPEED_M_S: f64 = 0.05;
+
+impl StartRequest {
+    /// Preflights `track` (cable workspace and winch speed at `max_cable_speed_m_s`)
+    /// and builds its controller with the legs at `legs` (m). Runs off the real-time
+    /// thread; allocates.
+    pub fn prepare(
+        run_id: u64,
+        config: ControllerConfig,
+        track: Track,
+        legs: Legs,
+        max_cable_speed_m_s: f64,
+        settle_s: f64,
+    ) -> anyhow::Result<Self> {
+        if !(settle_s.is_finite() && settle_s >= 0.0) {
+            anyhow::bail!("settle time must be a non-negative number of seconds, got {settle_s}");
+        }
+        preflight::check(&track, &config, max_cable_speed_m_s)?;
+        let stewart = Stewart::new(&config.stewart);
+        let start = track.nominal_cabin_pose_at(0.0, &stewart.home);
+        let start_cables_m = if config.sag_compensation {
+            config
+                .cables
+                .sag_compensated(&start, &Wrench::zeros(), None)
+                .map_err(|e| anyhow::anyhow!("cable statics at the start: {e}"))?
+                .unstretched_m
+        } else {
+            config.cables.straight_lengths(&start)
+        };
+        let controller = Controller::new(config, track, &legs)
+            .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
+        Ok(StartRequest {
+            run_id,
+            controller,
+            initial_legs: legs,
+            start_cables_m,
+            approach_speed_m_s: DEFAULT_APPROACH_SPEED_M_S,
+            settle_s,
+        })
+    }
+}
+
+/// A command for the loop.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // Inline on purpose: no box to free on the RT thread.
+pub enum Command {
+    /// Start an observation (from idle only).
+    Start(StartRequest),
+    /// Controlled stop of the run.
+    Stop,
+    /// Freeze every command now.
+    EStop,
+    /// Leave a latched fault or an E-stop.
+    Reset,
+    /// Replace the supervisor's configuration (gains, clamps, γ, on/off) at the next
+    /// tick boundary; the adaptation restarts from the new initial gains.
+    SetGains(AipidConfig),
+    /// Switch the supervisor on or off, keeping its gains.
+    SetSupervisorEnabled(bool),
+    /// Stop in a controlled way if tracking, then end the loop.
+    Shutdown,
+}
+
+impl Command {
+    /// The command's kind, for replies and events.
+    pub fn kind(&self) -> CommandKind {
+        match self {
+            Command::Start(_) => CommandKind::Start,
+            Command::Stop => CommandKind::Stop,
+            Command::EStop => CommandKind::EStop,
+            Command::Reset => CommandKind::Reset,
+            Command::SetGains(_) => CommandKind::SetGains,
+            Command::SetSupervisorEnabled(_) => CommandKind::SetSupervisorEnabled,
+            Command::Shutdown => CommandKind::Shutdown,
+        }
+    }
+}
+
+/// A command without its payload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CommandKind {
+    /// [`Command::Start`].
+    Start,
+    /// [`Command::Stop`].
+    Stop,
+    /// [`Command::EStop`].
+    EStop,
+    /// [`Command::Reset`].
+    Reset,
+    /// [`Command::SetGains`].
+    SetGains,
+    /// [`Command::SetSupervisorEnabled`].
+    SetSupervisorEnabled,
+    /// [`Command::Shutdown`].
+    Shutdown,
+}
+
+/// A command with the number its reply will carry.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// Chosen by the sender, echoed in the reply.
+    pub id: u64,
+    /// The command.
+    pub command: Command,
+}
+
+/// Why a command was refused. Nothing changed.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Refusal {
+    /// Only an idle machine starts a run.
+    #[error("start while {mode}")]
+    NotIdle {
+        /// The mode at the time.
+        mode: ModeKind,
+    },
+    /// The command acts on a run and there is none.
+    #[error("no run to act on while {mode}")]
+    NotTracking {
+        /// The mode at the time.
+        mode: ModeKind,
+    },
+    /// The held leg commands moved since the start was prepared.
+    #[error("legs moved {moved_m:.6} m since the start was prepared")]
+    LegsMoved {
+        /// Largest difference, m.
+        moved_m: f64,
+    },
+    /// No fresh cabin measurement: the run would fault at once.
+    #[error("no fresh cabin measurement")]
+    TrackerStale,
+    /// Reset while nothing is latched.
+    #[error("nothing to reset while {mode}")]
+    NothingToReset {
+        /// The mode at the time.
+        mode: ModeKind,
+    },
+    /// The controlled stop after the fault is still running.
+    #[error("the controlled stop is still running")]
+    StopInProgress,
+    /// The fault's cause is still there.
+    #[error("the cause persists: {0}")]
+    CausePersists(FaultReason),
+    /// The supervisor refused the configuration.
+    #[error("gains: {0}")]
+    InvalidGains(AipidError),
+    /// The loop is shutting down.
+    #[error("shutting down")]
+    ShuttingDown,
+}
+
+/// The outcome of one command.
+pub type CommandResult = Result<(), Refusal>;
+
+/// The answer to one [`Request`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reply {
+    /// The request's id.
+    pub id: u64,
+    /// What it was.
+    pub kind: CommandKind,
+    /// Accepted, or refused with the reason.
+    pub result: CommandResult,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunOutcome {
+    /// The whole track was followed.
+    Completed,
+    /// An operator (or a shutdown) stopped it.
+    Stopped,
+    /// A fault stopped it.
+    Faulted(FaultReason),
+    /// An E-stop froze it.
+    EStopped,
+}
+
+/// Something that happened in the loop, with the tick it happened at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event {
+    /// The mode changed.
+    ModeChanged {
+        /// Loop tick.
+        tick: u64,
+        /// Before.
+        from: ModeKind,
+        /// After.
+        to: ModeKind,
+    },
+    /// A fault was latched.
+    Faulted {
+        /// Loop tick.
+        tick: u64,
+        /// Why.
+        reason: FaultReason,
+    },
+    /// Alarms appeared (bits of `feedtrack_control::controller::Alarms`).
+    AlarmsRaised {
+        /// Loop tick.
+        tick: u64,
+        /// The new bits.
+        bits: u16,
+    },
+    /// Alarms absent for the hold time ([`super::mode::ALARM_HOLD_S`]).
+    AlarmsCleared {
+        /// Loop tick.
+        tick: u64,
+        /// The cleared bits.
+        bits: u16,
+    },
+    /// A command was handled.
+    Command {
+        /// Loop tick.
+        tick: u64,
+        /// The reply sent.
+        reply: Reply,
+    },
+    /// A run began (its approach to the track's start).
+    RunStarted {
+        /// Loop tick.
+        tick: u64,
+        /// The run.
+        run_id: u64,
+    },
+    /// A run ended and its controlled stop, if any, finished.
+    RunEnded {
+        /// Loop tick.
+        tick: u64,
+        /// The run.
+        run_id: u64,
+        /// How.
+        outcome: RunOutcome,
+    },
+}

@@ -1,0 +1,108 @@
+//! The hardware seam: one small trait per device role, chosen by `kind` in the
+//! profile's `[drivers]`. The loop sees only these traits, so it cannot tell the
+//! simulator from hardware.
+//!
+//! Every method is called on the real-time thread once per tick and must return at
+//! once: no allocation, no lock, no blocking I/O. A network driver does its I/O on a
+//! thread of its own and hands the newest data over lock-free.
+//!
+//! Times are seconds on the loop's clock: tick `k` happens at `k · period`.
+//!
+//! To add a kind (e.g. `zenoh`): write `rt/<kind>_drivers.rs` implementing the three
+//! traits, and add one arm per role to [`build`].
+
+use feedtrack_control::controller::CabinSample;
+use feedtrack_control::{Legs, Pose};
+
+use crate::profile::Profile;
+
+/// The laser tracker: the cabin's pose.
+pub trait TrackerDriver {
+    /// The newest cabin sample that arrived since the last call (its `t_s` is when it
+    /// was measured, loop clock), or `None`.
+    fn newest(&mut self) -> Option<CabinSample>;
+}
+
+/// Leg lengths as the actuators' encoders report them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegReading {
+    /// When they were read, s (loop clock).
+    pub t_s: f64,
+    /// Joint-to-joint lengths, m.
+    pub lengths_m: Legs,
+}
+
+/// The six linear actuators of the Stewart platform.
+pub trait ActuatorDriver {
+    /// The latest leg lengths.
+    fn read(&mut self) -> LegReading;
+    /// Sets the six leg-length set-points, m (where each leg should be one period on).
+    fn command(&mut self, lengths_m: &Legs);
+}
+
+/// The six winches of the cable robot.
+pub trait WinchDriver {
+    /// Sets the unstretched cable lengths, m (the controller's model's lengths).
+    fn command(&mut self, unstretched_m: &Legs);
+    /// The last lengths the winches hold, m, if the drives report them.
+    fn read_back(&mut self) -> Option<Legs>;
+}
+
+/// What a simulator knows and hardware does not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    /// The true feed-platform pose, global frame.
+    pub feed: Pose,
+    /// The true cabin pose, global frame.
+    pub cabin: Pose,
+}
+
+/// The simulated machine behind sim drivers, advanced by the loop.
+pub trait Simulation {
+    /// Advances the simulated machine by `dt_s`, s (one control period per tick).
+    fn advance(&mut self, dt_s: f64);
+    /// The true poses now.
+    fn truth(&self) -> Truth;
+}
+
+/// One driver per role, plus the simulation behind them if there is one.
+pub struct Drivers {
+    /// The cabin tracker.
+    pub tracker: Box<dyn TrackerDriver>,
+    /// The Stewart actuators.
+    pub actuators: Box<dyn ActuatorDriver>,
+    /// The winches.
+    pub winches: Box<dyn WinchDriver>,
+    /// The simulator, when any role is simulated: the loop advances it once per tick
+    /// and fills the telemetry's true poses from it.
+    pub simulation: Option<Box<dyn Simulation>>,
+}
+
+/// Builds the drivers on the thread that will use them (sim drivers share their plant
+/// through an `Rc`, so the set is not `Send`). Runs at start-up and may allocate.
+pub type DriverFactory = Box<dyn FnOnce() -> anyhow::Result<Drivers> + Send>;
+
+/// The factory for the drivers `profile` names: today `sim` for every role.
+/// `options` sets the simulator (seed, park pose, fault switches).
+pub fn build(
+    profile: &Profile,
+    options: super::sim_drivers::SimOptions,
+) -> anyhow::Result<DriverFactory> {
+    let d = &profile.drivers;
+    for (role, kind) in [
+        ("tracker", &d.tracker.kind),
+        ("actuators", &d.actuators.kind),
+        ("winches", &d.winches.kind),
+    ] {
+        if kind != "sim" {
+            anyhow::bail!("drivers.{role}.kind: unknown driver kind {kind:?} (known: sim)");
+        }
+    }
+    let plant = profile.plant_config()?;
+    let controller = profile.controller_config()?;
+    let site = profile.site();
+    Ok(Box::new(move || {
+        super::sim_drivers::SimMachine::new(&plant, &controller, site, options)
+            .map(super::sim_drivers::SimMachine::into_drivers)
+    }))
+}

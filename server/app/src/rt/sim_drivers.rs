@@ -1,0 +1,187 @@
+//! The `sim` drivers: the three roles served by one simulated [`Plant`], which the loop
+//! advances by one period per tick, so the simulated machine runs in real time behind
+//! the loop.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use feedtrack_control::cable_robot::Wrench;
+use feedtrack_control::controller::{CabinSample, ControllerConfig};
+use feedtrack_control::frames::Site;
+use feedtrack_control::stewart::Stewart;
+use feedtrack_control::trajectory::{Track, TrackRate};
+use feedtrack_control::{Legs, Pose};
+use feedtrack_plant::{Plant, PlantConfig};
+
+use super::drivers::{
+    ActuatorDriver, Drivers, LegReading, Simulation, TrackerDriver, Truth, WinchDriver,
+};
+
+/// Switches that make the simulated devices misbehave, for tests and drills. Shared
+/// with the loop's thread; set from anywhere.
+#[derive(Debug, Default)]
+pub struct SimFaults {
+    /// The laser beam is blocked: the tracker delivers nothing.
+    pub tracker_blocked: AtomicBool,
+}
+
+/// How the simulated machine starts.
+#[derive(Debug, Clone)]
+pub struct SimOptions {
+    /// Seed of every noise source of the plant.
+    pub seed: u64,
+    /// Where the cabin hangs at start-up (global frame), with the platform at home;
+    /// `None` parks it under the zenith.
+    pub park_cabin: Option<Pose>,
+    /// Fault switches.
+    pub faults: Arc<SimFaults>,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            seed: 1,
+            park_cabin: None,
+            faults: Arc::new(SimFaults::default()),
+        }
+    }
+}
+
+/// The nominal cabin pose with the feed under a source at the zenith: the park
+/// position, the middle of the cable workspace.
+pub fn zenith_park_pose(site: Site, config: &ControllerConfig) -> anyhow::Result<Pose> {
+    let home = Stewart::new(&config.stewart).home;
+    // A source whose declination is the latitude passes the zenith at hour angle 0.
+    let track = Track::new(site, site.latitude_rad, 0.0, 1e-3, TrackRate::Sidereal)
+        .map_err(|e| anyhow::anyhow!("park pose: {e}"))?;
+    Ok(track.nominal_cabin_pose_at(0.0, &home))
+}
+
+/// The simulated plant with its three drivers.
+pub struct SimMachine {
+    plant: Rc<RefCell<Plant>>,
+    faults: Arc<SimFaults>,
+    park_cables_m: Legs,
+}
+
+impl SimMachine {
+    /// A plant at rest with the cabin at the park pose, the winches holding the
+    /// controller model's sag-compensated lengths for it and the legs at home.
+    pub fn new(
+        plant: &PlantConfig,
+        controller: &ControllerConfig,
+        site: Site,
+        options: SimOptions,
+    ) -> anyhow::Result<Self> {
+        let park = match options.park_cabin {
+            Some(p) => p,
+            None => zenith_park_pose(site, controller)?,
+        };
+        let stewart = Stewart::new(&controller.stewart);
+        let legs = stewart.geometry.inverse(&stewart.home);
+        let cables = controller
+            .cables
+            .sag_compensated(&park, &Wrench::zeros(), None)
+            .map_err(|e| anyhow::anyhow!("cable statics at the park pose: {e}"))?
+            .unstretched_m;
+        let plant = Plant::new(plant, options.seed, &cables, &legs, &park)
+            .map_err(|e| anyhow::anyhow!("plant: {e}"))?;
+        Ok(SimMachine {
+            plant: Rc::new(RefCell::new(plant)),
+            faults: options.faults,
+            park_cables_m: cables,
+        })
+    }
+
+    /// The three drivers and the simulation, sharing the plant.
+    pub fn into_drivers(self) -> Drivers {
+        let cables = Some(self.park_cables_m);
+        Drivers {
+            tracker: Box::new(SimTracker {
+                plant: self.plant.clone(),
+                faults: self.faults,
+            }),
+            actuators: Box::new(SimActuators {
+                plant: self.plant.clone(),
+            }),
+            winches: Box::new(SimWinches {
+                plant: self.plant.clone(),
+                last: cables,
+            }),
+            simulation: Some(Box::new(SimClock { plant: self.plant })),
+        }
+    }
+}
+
+// The plant's clock and the loop's coincide: both start at zero and the loop advances
+// the plant by one period at the end of every tick, so plant time is loop time.
+
+struct SimTracker {
+    plant: Rc<RefCell<Plant>>,
+    faults: Arc<SimFaults>,
+}
+
+impl TrackerDriver for SimTracker {
+    fn newest(&mut self) -> Option<CabinSample> {
+        // Taken even when blocked, so a sample from behind the block never arrives late.
+        let sample = self.plant.borrow_mut().take_tracker_sample();
+        if self.faults.tracker_blocked.load(Ordering::Relaxed) {
+            None
+        } else {
+            sample
+        }
+    }
+}
+
+struct SimActuators {
+    plant: Rc<RefCell<Plant>>,
+}
+
+impl ActuatorDriver for SimActuators {
+    fn read(&mut self) -> LegReading {
+        let plant = self.plant.borrow();
+        LegReading {
+            t_s: plant.time_s(),
+            lengths_m: plant.leg_feedback(),
+        }
+    }
+    fn command(&mut self, lengths_m: &Legs) {
+        self.plant.borrow_mut().command_legs(lengths_m);
+    }
+}
+
+struct SimWinches {
+    plant: Rc<RefCell<Plant>>,
+    last: Option<Legs>,
+}
+
+impl WinchDriver for SimWinches {
+    fn command(&mut self, unstretched_m: &Legs) {
+        self.plant.borrow_mut().command_winches(unstretched_m);
+        self.last = Some(*unstretched_m);
+    }
+    fn read_back(&mut self) -> Option<Legs> {
+        // Before the first command: the model's lengths for the park pose, which the
+        // plant started from (the true spans differ by the calibration errors).
+        self.last
+    }
+}
+
+struct SimClock {
+    plant: Rc<RefCell<Plant>>,
+}
+
+impl Simulation for SimClock {
+    fn advance(&mut self, dt_s: f64) {
+        self.plant.borrow_mut().step(dt_s);
+    }
+    fn truth(&self) -> Truth {
+        let plant = self.plant.borrow();
+        Truth {
+            feed: plant.feed_true(),
+            cabin: plant.cabin_true(),
+        }
+    }
+}
