@@ -1,0 +1,52 @@
+//! Lateness of the loop over ten seconds with the real-time policy (SCHED_FIFO and
+//! pinning where permitted) while a run tracks. Measured, not asserted beyond sanity:
+//! run it by hand with `cargo test -p feedtrack --release --test rt_lateness -- --ignored --nocapture`.
+
+mod rt_common;
+
+use std::time::Duration;
+
+use feedtrack::rt::lateness::summarise;
+use feedtrack::rt::{LoopConfig, SimOptions};
+use rt_common::*;
+
+#[test]
+#[ignore = "ten seconds of wall clock; a measurement, run by hand"]
+fn lateness_over_ten_seconds_of_tracking() {
+    let track = short_track(0.5);
+    let rt = spawn(&track, LoopConfig::default(), SimOptions::default());
+    println!("policy: {}", rt.obtained());
+    let mut telemetry = rt.take_telemetry().unwrap();
+    let mut events = rt.take_events().unwrap();
+    let (mut samples, mut seen) = (Vec::new(), Vec::new());
+    wait_for_tracker(&rt);
+    rt.start(
+        rt.prepare_start(1, *rt.controller_config(), track, 0.5)
+            .unwrap(),
+    )
+    .unwrap();
+    for _ in 0..100 {
+        pump(
+            &mut telemetry,
+            &mut events,
+            &mut samples,
+            &mut seen,
+            Duration::from_millis(100),
+        );
+        samples.clear();
+    }
+    let c = rt.counters();
+    let report = rt.shutdown().unwrap();
+    let s = summarise(&report.lateness);
+    println!(
+        "ticks {} missed {} p50 {:.1} µs p99 {:.1} µs p99.9 {:.1} µs max {:.1} µs; telemetry dropped {}",
+        s.ticks,
+        report.missed_deadlines,
+        s.p50_us,
+        s.p99_us,
+        s.p999_us,
+        s.max_us,
+        c.telemetry_dropped
+    );
+    assert!(s.ticks > 9000);
+}
