@@ -240,6 +240,11 @@ pub(super) fn run(
             };
             let kind = request.command.kind();
             let result = machine.command(request.command, k, now_s, &mut sink);
+            // Before the reply, so whoever reads the reply sees the mode it produced.
+            counters.mode.store(machine.mode() as u8, Ordering::Relaxed);
+            counters
+                .run_id
+                .store(machine.run_id().unwrap_or(u64::MAX), Ordering::Relaxed);
             let reply = Reply {
                 id: request.id,
                 kind,

@@ -420,3 +420,50 @@ fn a_leg_ramp_from_rest_at_the_target_is_done() {
     assert!(LegRamp::new(l, Legs::zeros(), l).done());
     assert!(!LegRamp::new(l, Legs::repeat(0.01), l).done());
 }
+
+#[test]
+fn the_approach_ramps_the_cables_to_the_start_within_its_speed_then_settles() {
+    let mut b = Bench::home();
+    let start_cables = Legs::repeat(20.0);
+    let mut from = start_cables;
+    from[0] += 0.02;
+    from[3] -= 0.01;
+    b.m.cable_cmd = Some(from);
+    assert_eq!(b.start(5), Ok(()));
+    let dt = b.cfg.period_s;
+    let legs = b.legs;
+    let mut prev = from;
+    let mut ticks = 0;
+    let mut fastest: f64 = 0.0;
+    loop {
+        let s = b.step();
+        let cables = s.cables.unwrap();
+        fastest = fastest.max((cables - prev).amax() / dt);
+        prev = cables;
+        if cables == start_cables {
+            break;
+        }
+        assert_eq!(s.legs, legs, "the legs hold during the approach");
+        assert!(s.sample.hour_angle_rad.is_nan(), "no controller tick yet");
+        ticks += 1;
+        assert!(ticks < 2000, "the approach never arrived");
+    }
+    assert!(
+        fastest <= 0.05 * (1.0 + 1e-6) && fastest > 0.04,
+        "{fastest} m/s"
+    );
+    // π/2 · 20 mm / 50 mm/s.
+    let expected = std::f64::consts::FRAC_PI_2 * 0.02 / 0.05 / dt;
+    assert!((ticks as f64 - expected).abs() < 3.0, "{ticks} ticks");
+    b.run(5);
+    assert_eq!(b.m.mode(), ModeKind::Tracking);
+    assert!(b.last.unwrap().sample.hour_angle_rad.is_finite());
+}
+
+#[test]
+fn a_command_fits_a_queue_slot_of_modest_size() {
+    // Commands travel inline (no box to free on the loop's thread); keep an eye on it.
+    let size = std::mem::size_of::<Command>();
+    println!("Command: {size} bytes");
+    assert!(size < 64 * 1024, "{size} bytes");
+}
