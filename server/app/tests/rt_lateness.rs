@@ -13,8 +13,18 @@ use rt_common::*;
 #[test]
 #[ignore = "ten seconds of wall clock; a measurement, run by hand"]
 fn lateness_over_ten_seconds_of_tracking() {
+    measure(LoopConfig::default());
+}
+
+#[test]
+#[ignore = "ten seconds of wall clock; a measurement, run by hand"]
+fn lateness_over_ten_seconds_of_tracking_with_ordinary_scheduling() {
+    measure(test_config());
+}
+
+fn measure(config: LoopConfig) {
     let track = short_track(0.5);
-    let rt = spawn(&track, LoopConfig::default(), SimOptions::default());
+    let rt = spawn(&track, config, SimOptions::default());
     println!("policy: {}", rt.obtained());
     let mut telemetry = rt.take_telemetry().unwrap();
     let mut events = rt.take_events().unwrap();
@@ -47,6 +57,11 @@ fn lateness_over_ten_seconds_of_tracking() {
         s.p999_us,
         s.max_us,
         c.telemetry_dropped
+    );
+    let t = summarise(&report.compute);
+    println!(
+        "tick duration (with the plant step): p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
+        t.p50_us, t.p99_us, t.max_us
     );
     assert!(s.ticks > 9000);
 }

@@ -106,6 +106,9 @@ pub struct Counters {
     pub missed_deadlines: AtomicU64,
     /// Largest lateness so far, ns.
     pub max_late_ns: AtomicU64,
+    /// Longest tick so far from its wake-up to its end (the simulator's step
+    /// included), ns.
+    pub max_compute_ns: AtomicU64,
     /// [`ModeKind`] as its number.
     pub mode: AtomicU8,
     /// The run in progress, [`u64::MAX`] for none.
@@ -129,6 +132,8 @@ pub struct CountersSnapshot {
     pub missed_deadlines: u64,
     /// Largest lateness, ns.
     pub max_late_ns: u64,
+    /// Longest tick, ns.
+    pub max_compute_ns: u64,
     /// Mode.
     pub mode: ModeKind,
     /// Run in progress.
@@ -149,6 +154,7 @@ impl Counters {
             replies_dropped: r(&self.replies_dropped),
             missed_deadlines: r(&self.missed_deadlines),
             max_late_ns: r(&self.max_late_ns),
+            max_compute_ns: r(&self.max_compute_ns),
             mode: ModeKind::from_u8(self.mode.load(Ordering::Relaxed)).unwrap_or(ModeKind::Idle),
             run_id: (run != u64::MAX).then_some(run),
             running: self.running.load(Ordering::Relaxed),
@@ -167,6 +173,8 @@ pub struct LoopReport {
     pub missed_deadlines: u64,
     /// Lateness of every tick, ns.
     pub lateness: Histogram<u64>,
+    /// Duration of every tick from wake-up to end, ns.
+    pub compute: Histogram<u64>,
 }
 
 struct QueueSink<'a> {
@@ -209,6 +217,8 @@ pub(super) fn run(
     let start = Instant::now() + Duration::from_nanos(period_ns);
     let mut missed = 0u64;
     let mut max_late_ns = 0u64;
+    let mut max_compute_ns = 0u64;
+    let mut compute = super::lateness::new_histogram();
     let mut k: u64 = 0;
     loop {
         // Absolute deadlines from the tick count: an overrun does not shift the ones
@@ -216,9 +226,8 @@ pub(super) fn run(
         // because the controller's filters and the simulator assume one period a tick.
         let deadline = start + Duration::from_nanos(period_ns.saturating_mul(k));
         wait_until(deadline, spin);
-        let late_ns = Instant::now()
-            .saturating_duration_since(deadline)
-            .as_nanos() as u64;
+        let woke = Instant::now();
+        let late_ns = woke.saturating_duration_since(deadline).as_nanos() as u64;
         ends.lateness.record(late_ns as i64);
         if late_ns > period_ns {
             missed += 1;
@@ -312,6 +321,12 @@ pub(super) fn run(
         if let Some(sim) = drivers.simulation.as_mut() {
             sim.advance(period_s);
         }
+        let compute_ns = woke.elapsed().as_nanos() as u64;
+        compute.saturating_record(compute_ns);
+        if compute_ns > max_compute_ns {
+            max_compute_ns = compute_ns;
+            counters.max_compute_ns.store(compute_ns, Ordering::Relaxed);
+        }
         k += 1;
         if machine.shutting_down() && machine.at_rest() {
             break;
@@ -324,5 +339,6 @@ pub(super) fn run(
         ticks: k,
         missed_deadlines: missed,
         lateness: ends.lateness.histogram().clone(),
+        compute,
     }
 }
