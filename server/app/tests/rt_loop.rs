@@ -280,3 +280,16 @@ fn a_consumer_that_never_drains_costs_drops_not_ticks() {
     let report = rt.shutdown().unwrap();
     assert_eq!(report.ticks, rt.counters().ticks);
 }
+
+#[test]
+fn a_profile_naming_an_unknown_driver_kind_is_refused() {
+    let mut profile = feedtrack::profile::Profile::default_sim();
+    profile.drivers.winches.kind = "carrier-pigeon".into();
+    let err = feedtrack::rt::RtHandle::spawn(&profile, test_config(), SimOptions::default())
+        .err()
+        .expect("refused");
+    assert!(
+        format!("{err:#}").contains("drivers.winches.kind"),
+        "{err:#}"
+    );
+}
