@@ -136,6 +136,7 @@ impl RtHandle {
             events: event_tx,
             status: status_tx,
             lateness: recorder,
+            compute: super::lateness::new_histogram(),
             counters: counters.clone(),
         };
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();

@@ -198,6 +198,8 @@ pub(super) struct Ends {
     pub events: rtrb::Producer<Event>,
     pub status: triple_buffer::Input<Status>,
     pub lateness: LatenessRecorder,
+    /// Tick durations, ns; preallocated with the rest.
+    pub compute: Histogram<u64>,
     pub counters: Arc<Counters>,
 }
 
@@ -218,7 +220,6 @@ pub(super) fn run(
     let mut missed = 0u64;
     let mut max_late_ns = 0u64;
     let mut max_compute_ns = 0u64;
-    let mut compute = super::lateness::new_histogram();
     let mut k: u64 = 0;
     loop {
         // Absolute deadlines from the tick count: an overrun does not shift the ones
@@ -322,7 +323,7 @@ pub(super) fn run(
             sim.advance(period_s);
         }
         let compute_ns = woke.elapsed().as_nanos() as u64;
-        compute.saturating_record(compute_ns);
+        ends.compute.saturating_record(compute_ns);
         if compute_ns > max_compute_ns {
             max_compute_ns = compute_ns;
             counters.max_compute_ns.store(compute_ns, Ordering::Relaxed);
@@ -339,6 +340,6 @@ pub(super) fn run(
         ticks: k,
         missed_deadlines: missed,
         lateness: ends.lateness.histogram().clone(),
-        compute,
+        compute: ends.compute,
     }
 }
