@@ -9,7 +9,8 @@
 //! Times are seconds on the loop's clock: tick `k` happens at `k · period`.
 //!
 //! To add a kind (e.g. `zenoh`): write `rt/<kind>_drivers.rs` implementing the three
-//! traits, and add one arm per role to [`build`].
+//! traits (its I/O on a thread of its own), add its name to `profile::DRIVER_KINDS`,
+//! and add an arm to the `match` in [`build`] that returns a factory building it.
 
 use feedtrack_control::controller::CabinSample;
 use feedtrack_control::{Legs, Pose};
@@ -89,20 +90,29 @@ pub fn build(
     options: super::sim_drivers::SimOptions,
 ) -> anyhow::Result<DriverFactory> {
     let d = &profile.drivers;
-    for (role, kind) in [
-        ("tracker", &d.tracker.kind),
-        ("actuators", &d.actuators.kind),
-        ("winches", &d.winches.kind),
-    ] {
-        if kind != "sim" {
-            anyhow::bail!("drivers.{role}.kind: unknown driver kind {kind:?} (known: sim)");
+    let kinds = (
+        d.tracker.kind.as_str(),
+        d.actuators.kind.as_str(),
+        d.winches.kind.as_str(),
+    );
+    match kinds {
+        ("sim", "sim", "sim") => {
+            let plant = profile.plant_config()?;
+            let controller = profile.controller_config()?;
+            let site = profile.site();
+            Ok(Box::new(move || {
+                super::sim_drivers::SimMachine::new(&plant, &controller, site, options)
+                    .map(super::sim_drivers::SimMachine::into_drivers)
+            }))
+        }
+        // The simulated roles share one plant, so they come as a set.
+        (t, a, w) => {
+            for (role, kind) in [("tracker", t), ("actuators", a), ("winches", w)] {
+                if kind != "sim" {
+                    anyhow::bail!("drivers.{role}.kind: unknown driver kind {kind:?} (known: sim)");
+                }
+            }
+            unreachable!("three sim kinds are matched above")
         }
     }
-    let plant = profile.plant_config()?;
-    let controller = profile.controller_config()?;
-    let site = profile.site();
-    Ok(Box::new(move || {
-        super::sim_drivers::SimMachine::new(&plant, &controller, site, options)
-            .map(super::sim_drivers::SimMachine::into_drivers)
-    }))
 }
