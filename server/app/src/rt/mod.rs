@@ -10,6 +10,27 @@
 //! - [`realtime_thread`]: SCHED_FIFO, pinning, sleep-then-spin.
 //! - [`lateness`]: the lateness histogram and its snapshots.
 //! - [`handle`]: [`RtHandle`], what the service holds.
+//!
+//! ```no_run
+//! use feedtrack::profile::Profile;
+//! use feedtrack::rt::{LoopConfig, RtHandle, SimOptions};
+//! use feedtrack_control::trajectory::Track;
+//!
+//! let profile = Profile::default_sim();
+//! let rt = RtHandle::spawn(&profile, LoopConfig::default(), SimOptions::default())?;
+//! let mut telemetry = rt.take_telemetry().unwrap(); // drain it on a thread of its own
+//! // Preflight and controller construction happen here, off the loop's thread.
+//! let start = rt.prepare_start(1, *rt.controller_config(), Track::paper(), 5.0)?;
+//! rt.start(start)?; // Err(RequestError::Refused(..)) says why not
+//! while let Ok(sample) = telemetry.pop() {
+//!     let _ = (sample.mode, sample.run_id, sample.sample.hour_angle_rad);
+//! }
+//! println!("{:?} {:?}", rt.counters(), rt.lateness());
+//! rt.stop()?;
+//! let report = rt.shutdown(); // controlled stop, then join
+//! # let _ = report;
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 pub mod commands;
 pub mod drivers;
