@@ -5,6 +5,7 @@ pub mod cli;
 pub mod experiment;
 pub mod preflight;
 pub mod profile;
+pub mod rt;
 pub mod service;
 pub mod sim;
 pub mod simulate;
