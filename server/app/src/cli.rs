@@ -46,6 +46,22 @@ pub struct ServeArgs {
     /// Address to listen on; port 0 picks a free one (the address is printed).
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub listen: std::net::SocketAddr,
+    /// Where the simulated cabin hangs at start-up: under the zenith, or at the start of
+    /// the paper's track (its observation then starts without an approach).
+    #[arg(long, value_enum, default_value_t = SimParkArg::Zenith)]
+    pub sim_park: SimParkArg,
+    /// Seed of the simulated plant's noise sources.
+    #[arg(long, default_value_t = 1)]
+    pub sim_seed: u64,
+}
+
+/// Where the simulated cabin starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SimParkArg {
+    /// Under a source at the zenith.
+    Zenith,
+    /// At the start of the paper's track.
+    PaperStart,
 }
 
 #[derive(Subcommand)]
@@ -228,7 +244,16 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         );
     }
     let runtime = tokio::runtime::Runtime::new()?;
-    runtime.block_on(crate::service::serve(profile, args.listen))
+    let park = match args.sim_park {
+        SimParkArg::Zenith => crate::service::SimPark::Zenith,
+        SimParkArg::PaperStart => crate::service::SimPark::PaperStart,
+    };
+    runtime.block_on(crate::service::serve(
+        profile,
+        args.listen,
+        park,
+        args.sim_seed,
+    ))
 }
 
 fn check_profile(file: &std::path::Path) -> anyhow::Result<()> {

@@ -17,8 +17,14 @@ pub struct ErrorBody {
 /// An error a handler returns.
 #[derive(Debug)]
 pub enum ApiError {
+    /// 400: the request could not be read (malformed JSON, unknown field, wrong type).
+    BadRequest(String),
     /// 404: no such resource.
     NotFound(String),
+    /// 409: the request conflicts with the machine's state (e.g. a second start).
+    Conflict(String),
+    /// 422: well-formed but not acceptable (an unreachable track, NaN).
+    Unprocessable(String),
     /// 500: something failed inside; the message is logged, not sent.
     Internal(anyhow::Error),
 }
@@ -26,7 +32,10 @@ pub enum ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let (status, message) = match self {
+            ApiError::BadRequest(m) => (StatusCode::BAD_REQUEST, m),
             ApiError::NotFound(m) => (StatusCode::NOT_FOUND, m),
+            ApiError::Conflict(m) => (StatusCode::CONFLICT, m),
+            ApiError::Unprocessable(m) => (StatusCode::UNPROCESSABLE_ENTITY, m),
             ApiError::Internal(e) => {
                 tracing::error!("internal error: {e:#}");
                 (

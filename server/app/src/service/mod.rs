@@ -3,12 +3,15 @@
 //! [`app`] builds the router from a [`AppState`] so tests can drive it without a socket;
 //! [`serve`] binds, prints the address, and shuts down cleanly on SIGINT or SIGTERM.
 
+mod control_api;
 mod error;
 mod health;
 mod profile_api;
+mod pump;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
+use std::sync::atomic::AtomicU64;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -20,6 +23,7 @@ use utoipa_axum::router::OpenApiRouter;
 pub use error::ApiError;
 
 use crate::profile::Profile;
+use crate::rt::{LoopConfig, RtHandle, SimOptions};
 
 /// What every handler shares.
 #[derive(Clone)]
@@ -28,6 +32,23 @@ pub struct AppState {
     pub profile: Arc<Profile>,
     /// When the service started.
     pub started: Instant,
+    /// The real-time loop.
+    pub rt: Arc<RtHandle>,
+    /// What the telemetry pump keeps.
+    pub pumped: Arc<pump::Pumped>,
+    /// The next run's id.
+    pub next_run_id: Arc<AtomicU64>,
+}
+
+/// How the simulated hardware starts, for `feedtrack serve`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SimPark {
+    /// Under a source at the zenith, the middle of the workspace.
+    #[default]
+    Zenith,
+    /// At the start of the paper's track (σ = 30°, H = −8°), so its observation
+    /// starts without an approach: for demonstrations and tests.
+    PaperStart,
 }
 
 #[derive(OpenApi)]
@@ -42,6 +63,7 @@ pub fn app(state: AppState) -> Router {
     let (api, mut doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(health::router())
         .merge(profile_api::router())
+        .merge(control_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     // Paths are written relative to the prefix they are served under.
@@ -60,12 +82,45 @@ pub fn app(state: AppState) -> Router {
 }
 
 /// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
-pub async fn serve(profile: Profile, listen: SocketAddr) -> anyhow::Result<()> {
+pub async fn serve(
+    profile: Profile,
+    listen: SocketAddr,
+    park: SimPark,
+    seed: u64,
+) -> anyhow::Result<()> {
     let simulated = profile.drivers.any_sim();
     let name = profile.name.clone();
+    let park_cabin = match park {
+        SimPark::Zenith => None,
+        SimPark::PaperStart => {
+            let config = profile.controller_config()?;
+            let home = feedtrack_control::stewart::Stewart::new(&config.stewart).home;
+            let track = crate::sim::Observation {
+                declination_deg: 30.0,
+                hour_angle_start_deg: -8.0,
+                hour_angle_end_deg: 8.0,
+                feed_speed_mm_s: Some(5.0),
+            }
+            .track(profile.site())?;
+            Some(track.nominal_cabin_pose_at(0.0, &home))
+        }
+    };
+    let rt = Arc::new(RtHandle::spawn(
+        &profile,
+        LoopConfig::default(),
+        SimOptions {
+            seed,
+            park_cabin,
+            ..SimOptions::default()
+        },
+    )?);
+    let pump = pump::Pump::start(&rt)?;
     let state = AppState {
         profile: Arc::new(profile),
         started: Instant::now(),
+        rt: rt.clone(),
+        pumped: pump.shared.clone(),
+        next_run_id: Arc::new(AtomicU64::new(1)),
     };
     let listener = tokio::net::TcpListener::bind(listen)
         .await
@@ -84,6 +139,16 @@ pub async fn serve(profile: Profile, listen: SocketAddr) -> anyhow::Result<()> {
         .with_graceful_shutdown(shutdown)
         .await
         .context("the HTTP server stopped")?;
+    // A controlled stop of the machine, then the loop's thread ends.
+    let report = tokio::task::spawn_blocking(move || rt.shutdown()).await?;
+    drop(pump);
+    if let Some(r) = report {
+        tracing::info!(
+            ticks = r.ticks,
+            missed_deadlines = r.missed_deadlines,
+            "real-time loop ended"
+        );
+    }
     println!("feedtrack: stopped");
     Ok(())
 }

@@ -1,0 +1,197 @@
+//! Observations over REST against the real binary with the simulated plant: a start
+//! tracks with the hour angle advancing, bad requests get a clear 4xx and change nothing,
+//! a second start is a conflict, stop returns to idle, E-stop freezes and reset clears.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+
+struct Server {
+    child: Child,
+    base: String,
+}
+
+impl Server {
+    fn start() -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+            .args([
+                "serve",
+                "--listen",
+                "127.0.0.1:0",
+                "--sim-park",
+                "paper-start",
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("the binary starts");
+        let mut line = String::new();
+        BufReader::new(child.stdout.as_mut().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let start = line
+            .find("http://")
+            .unwrap_or_else(|| panic!("no address in {line:?}"));
+        let base = line[start..].split_whitespace().next().unwrap().to_string();
+        Server { child, base }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+async fn status(c: &reqwest::Client, s: &Server) -> Value {
+    c.get(format!("{}status", s.base))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+async fn post(c: &reqwest::Client, s: &Server, path: &str, body: Option<&str>) -> (u16, Value) {
+    let mut r = c.post(format!("{}{path}", s.base));
+    if let Some(b) = body {
+        r = r
+            .header("content-type", "application/json")
+            .body(b.to_string());
+    }
+    let response = r.send().await.unwrap();
+    let code = response.status().as_u16();
+    let text = response.text().await.unwrap();
+    (code, serde_json::from_str(&text).unwrap_or(Value::Null))
+}
+
+/// Polls the status until `done` holds or `within` passes.
+async fn wait_for(
+    c: &reqwest::Client,
+    s: &Server,
+    within: Duration,
+    done: impl Fn(&Value) -> bool,
+) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let st = status(c, s).await;
+        if done(&st) || t0.elapsed() > within {
+            return st;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+#[tokio::test]
+async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
+    let server = Server::start();
+    let c = reqwest::Client::new();
+    let st = status(&c, &server).await;
+    assert_eq!(st["mode"], "idle");
+    assert_eq!(st["simulated"], true);
+
+    let paper =
+        json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0,
+        "feed_speed_mm_s": 5.0, "label": "rest test"})
+        .to_string();
+    let (code, body) = post(&c, &server, "observations", Some(&paper)).await;
+    assert_eq!(code, 201, "{body}");
+    let run_id = body["run_id"].as_u64().unwrap();
+
+    // 5 s of settling at the track's start, then the hour angle runs.
+    let st = wait_for(&c, &server, Duration::from_secs(15), |st| {
+        st["hour_angle_deg"].as_f64().is_some_and(|h| h > -7.999)
+    })
+    .await;
+    assert_eq!(st["mode"], "tracking", "{st}");
+    assert_eq!(st["run_id"], run_id);
+    let h1 = st["hour_angle_deg"].as_f64().unwrap();
+    assert!(st["feed_pos_err_mm"].as_f64().unwrap() < 4.0, "{st}");
+    assert!(
+        st["cabin_pos_err_mm"].as_f64().unwrap() > 1.0,
+        "the cabin misses by millimetres to centimetres: {st}"
+    );
+
+    // Each bad request: a 4xx with a reason, and the run goes on untouched.
+    let bad: [(&str, u16, &str); 7] = [
+        ("{\"declination_deg\": 30", 400, ""),
+        (
+            r#"{"declination_deg": 30, "hour_angle_start_deg": -8, "hour_angle_end_deg": 8, "bogus": 1}"#,
+            400,
+            "bogus",
+        ),
+        (
+            r#"{"declination_deg": 30, "hour_angle_start_deg": -8, "hour_angle_end_deg": NaN}"#,
+            400,
+            "",
+        ),
+        (
+            r#"{"declination_deg": 30, "hour_angle_start_deg": -8}"#,
+            400,
+            "hour_angle_end_deg",
+        ),
+        (
+            r#"{"declination_deg": 30, "hour_angle_start_deg": -8, "hour_angle_end_deg": 200}"#,
+            422,
+            "hour angle",
+        ),
+        (
+            r#"{"declination_deg": 30, "hour_angle_start_deg": -8, "hour_angle_end_deg": 8, "feed_speed_mm_s": -5}"#,
+            422,
+            "feed speed",
+        ),
+        (
+            r#"{"declination_deg": 30, "hour_angle_start_deg": -8, "hour_angle_end_deg": 8, "predictor": "magic"}"#,
+            422,
+            "magic",
+        ),
+    ];
+    for (body, expected, needle) in bad {
+        let (code, answer) = post(&c, &server, "observations", Some(body)).await;
+        assert_eq!(code, expected, "{body} -> {answer}");
+        let reason = answer["error"].as_str().unwrap_or_default();
+        assert!(
+            !reason.is_empty() && reason.contains(needle),
+            "{body} -> {answer}"
+        );
+    }
+    let (code, answer) = post(&c, &server, "observations", Some(&paper)).await;
+    assert_eq!(code, 409, "a second start: {answer}");
+    let st = status(&c, &server).await;
+    assert_eq!(st["mode"], "tracking");
+    assert_eq!(st["run_id"], run_id, "nothing changed");
+    assert!(st["hour_angle_deg"].as_f64().unwrap() >= h1);
+
+    // Stop: a controlled ramp, then idle; a second stop has nothing to act on.
+    let (code, _) = post(&c, &server, "observations/stop", None).await;
+    assert_eq!(code, 200);
+    let st = wait_for(&c, &server, Duration::from_secs(10), |st| {
+        st["mode"] == "idle"
+    })
+    .await;
+    assert_eq!(st["mode"], "idle", "{st}");
+    let (code, _) = post(&c, &server, "observations/stop", None).await;
+    assert_eq!(code, 409);
+
+    // E-stop freezes; reset clears it.
+    let (code, _) = post(&c, &server, "estop", None).await;
+    assert_eq!(code, 200);
+    assert_eq!(status(&c, &server).await["mode"], "estopped");
+    let (code, answer) = post(&c, &server, "observations", Some(&paper)).await;
+    assert_eq!(code, 409, "no start while e-stopped: {answer}");
+    let (code, answer) = post(&c, &server, "faults/reset", None).await;
+    assert_eq!(code, 200, "{answer}");
+    assert_eq!(status(&c, &server).await["mode"], "idle");
+    let (code, _) = post(&c, &server, "faults/reset", None).await;
+    assert_eq!(code, 409, "nothing to reset");
+
+    let st = status(&c, &server).await;
+    assert_eq!(
+        st["loop_health"]["telemetry_dropped"], 0,
+        "the pump keeps up: {st}"
+    );
+}
