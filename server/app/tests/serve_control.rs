@@ -195,3 +195,80 @@ async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
         "the pump keeps up: {st}"
     );
 }
+
+type Ws =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+async fn next_message(ws: &mut Ws) -> Value {
+    use futures_util::StreamExt;
+    let m = tokio::time::timeout(Duration::from_secs(5), ws.next())
+        .await
+        .expect("a message in time");
+    let text = m.unwrap().unwrap().into_text().unwrap();
+    serde_json::from_str(text.as_str()).unwrap()
+}
+
+#[tokio::test]
+async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms_no_one() {
+    let server = Server::start();
+    let ws_url = server.base.replace("http://", "ws://") + "stream";
+    // A client that connects and never reads.
+    let (_stalled, _) = tokio_tungstenite::connect_async(&ws_url).await.unwrap();
+    let (mut ws, _) = tokio_tungstenite::connect_async(&ws_url).await.unwrap();
+
+    // About 30 snapshots a second.
+    let t0 = Instant::now();
+    let mut snapshots = 0;
+    while t0.elapsed() < Duration::from_secs(1) {
+        let m = next_message(&mut ws).await;
+        if m["type"] == "status" {
+            assert_eq!(m["status"]["mode"], "idle");
+            snapshots += 1;
+        }
+    }
+    assert!(
+        (15..=45).contains(&snapshots),
+        "{snapshots} snapshots in 1 s"
+    );
+
+    let c = reqwest::Client::new();
+    let paper =
+        json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0,
+        "feed_speed_mm_s": 5.0})
+        .to_string();
+    let (code, body) = post(&c, &server, "observations", Some(&paper)).await;
+    assert_eq!(code, 201, "{body}");
+    let run_id = body["run_id"].clone();
+    let (mut started, mut tracking, mut first_h, mut last_h) = (false, false, None, None);
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(12) {
+        let m = next_message(&mut ws).await;
+        match m["type"].as_str() {
+            Some("event") if m["event"]["kind"] == "run_started" => {
+                assert_eq!(m["event"]["run_id"], run_id);
+                started = true;
+            }
+            Some("status") if m["status"]["mode"] == "tracking" => {
+                tracking = true;
+                let h = m["status"]["hour_angle_deg"].as_f64();
+                first_h = first_h.or(h);
+                last_h = h.or(last_h);
+            }
+            _ => {}
+        }
+        if started && last_h.zip(first_h).is_some_and(|(l, f)| l > f + 0.001) {
+            break;
+        }
+    }
+    assert!(started, "a run_started event");
+    assert!(tracking, "tracking snapshots");
+    let (f, l) = (first_h.unwrap(), last_h.unwrap());
+    assert!(
+        l > f + 0.001,
+        "the hour angle advances in the stream: {f} → {l}"
+    );
+    assert_eq!(
+        status(&c, &server).await["loop_health"]["telemetry_dropped"],
+        0
+    );
+}

@@ -96,6 +96,11 @@ fn finite(v: f64) -> Option<f64> {
 /// The loop's mode, run, errors and health.
 #[utoipa::path(get, path = "/status", tag = "control", responses((status = OK, body = StatusBody)))]
 async fn status(State(state): State<AppState>) -> Json<StatusBody> {
+    Json(status_body(&state))
+}
+
+/// The status as `GET /status` and the stream show it.
+pub(super) fn status_body(state: &AppState) -> StatusBody {
     let rt = &state.rt;
     let status = rt.status();
     let counters = rt.counters();
@@ -105,7 +110,7 @@ async fn status(State(state): State<AppState>) -> Json<StatusBody> {
     let pick = |f: fn(&feedtrack_control::telemetry::TelemetrySample) -> f64| {
         s.as_ref().filter(|_| tracking).and_then(|s| finite(f(s)))
     };
-    Json(StatusBody {
+    StatusBody {
         mode: status.mode.name(),
         run_id: status.run_id,
         fault: status.fault.map(|f| f.to_string()),
@@ -123,7 +128,7 @@ async fn status(State(state): State<AppState>) -> Json<StatusBody> {
             late_p99_us: lateness.p99_us,
             late_max_us: lateness.max_us,
         },
-    })
+    }
 }
 
 fn refused(e: RequestError) -> ApiError {

@@ -8,6 +8,7 @@ mod error;
 mod health;
 mod profile_api;
 mod pump;
+mod stream;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -38,6 +39,8 @@ pub struct AppState {
     pub pumped: Arc<pump::Pumped>,
     /// The next run's id.
     pub next_run_id: Arc<AtomicU64>,
+    /// What `/api/v1/stream` clients receive.
+    pub stream: stream::StreamSender,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -69,7 +72,7 @@ pub fn app(state: AppState) -> Router {
     // Paths are written relative to the prefix they are served under.
     doc.servers = Some(vec![utoipa::openapi::Server::new("/api/v1")]);
     let doc = Arc::new(doc);
-    let api = api.route(
+    let api = api.route("/stream", get(stream::stream)).route(
         "/openapi.json",
         get(move || {
             let doc = doc.clone();
@@ -114,14 +117,17 @@ pub async fn serve(
             ..SimOptions::default()
         },
     )?);
-    let pump = pump::Pump::start(&rt)?;
+    let stream = stream::channel();
+    let pump = pump::Pump::start(&rt, stream.clone())?;
     let state = AppState {
         profile: Arc::new(profile),
         started: Instant::now(),
         rt: rt.clone(),
         pumped: pump.shared.clone(),
         next_run_id: Arc::new(AtomicU64::new(1)),
+        stream,
     };
+    let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let listener = tokio::net::TcpListener::bind(listen)
         .await
         .with_context(|| format!("cannot listen on {listen}"))?;
@@ -139,6 +145,7 @@ pub async fn serve(
         .with_graceful_shutdown(shutdown)
         .await
         .context("the HTTP server stopped")?;
+    publisher.abort();
     // A controlled stop of the machine, then the loop's thread ends.
     let report = tokio::task::spawn_blocking(move || rt.shutdown()).await?;
     drop(pump);

@@ -35,7 +35,7 @@ pub struct Pump {
 
 impl Pump {
     /// Starts draining `rt`'s queues.
-    pub fn start(rt: &RtHandle) -> anyhow::Result<Pump> {
+    pub fn start(rt: &RtHandle, stream: super::stream::StreamSender) -> anyhow::Result<Pump> {
         let mut telemetry = rt
             .take_telemetry()
             .ok_or_else(|| anyhow::anyhow!("the loop's telemetry is already taken"))?;
@@ -60,6 +60,8 @@ impl Pump {
                     }
                     let mut recent = s.events.lock().expect("no panic holds the lock");
                     while let Ok(event) = events.pop() {
+                        // No client listening is not an error.
+                        let _ = stream.send(super::stream::event_message(&event).into());
                         if recent.len() == RECENT_EVENTS {
                             recent.pop_front();
                         }
