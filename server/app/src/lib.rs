@@ -5,5 +5,6 @@ pub mod cli;
 pub mod experiment;
 pub mod preflight;
 pub mod profile;
+pub mod recorder;
 pub mod sim;
 pub mod simulate;
