@@ -1,0 +1,115 @@
+//! The telemetry CSV of a run (`GET /runs/{id}/telemetry.csv`): the header of
+//! `telemetry::COLUMNS`, one row per stored tick, the decoded values in their shortest
+//! round-trip form, unknown values empty — the format of `sim::csv`, which does the
+//! formatting. The export streams chunk by chunk, so a run of an hour never sits in
+//! memory whole.
+
+use std::io::Write;
+
+use super::codec::{self, CodecError, Row};
+use super::store::{RunId, Store, StoreError};
+use crate::sim::csv::{format_row, write_header};
+
+/// Chunks read from the database per query.
+const CHUNKS_PER_QUERY: i64 = 8;
+
+/// Decodes one stored chunk and appends its CSV rows to `out`; returns the rows.
+/// `rows` is scratch space, reused between calls.
+pub fn format_chunk(
+    blob: &[u8],
+    rows: &mut Vec<Row>,
+    out: &mut Vec<u8>,
+    buffer: &mut ryu::Buffer,
+) -> Result<usize, CodecError> {
+    rows.clear();
+    codec::decode_into(blob, rows)?;
+    for row in rows.iter() {
+        format_row(row, out, buffer);
+    }
+    Ok(rows.len())
+}
+
+/// A run's CSV, block by block: the header first, then one block per stored chunk.
+pub struct CsvExport {
+    store: Store,
+    run: RunId,
+    header_sent: bool,
+    next_seq: i64,
+    queue: std::collections::VecDeque<(i64, Vec<u8>)>,
+    done: bool,
+    rows: Vec<Row>,
+    buffer: ryu::Buffer,
+    /// Data rows produced so far.
+    pub rows_written: u64,
+}
+
+impl CsvExport {
+    /// Starts the export of a run; [`StoreError::NoRun`] if there is none.
+    pub async fn new(store: &Store, run: RunId) -> Result<CsvExport, StoreError> {
+        if !store.run_exists(run).await? {
+            return Err(StoreError::NoRun(run));
+        }
+        Ok(CsvExport {
+            store: store.clone(),
+            run,
+            header_sent: false,
+            next_seq: 0,
+            queue: Default::default(),
+            done: false,
+            rows: Vec::new(),
+            buffer: ryu::Buffer::new(),
+            rows_written: 0,
+        })
+    }
+
+    /// The next block of CSV text, `None` at the end. A run still being recorded is
+    /// exported up to its last committed chunk.
+    pub async fn next_block(&mut self) -> Result<Option<Vec<u8>>, StoreError> {
+        if !self.header_sent {
+            self.header_sent = true;
+            let mut out = Vec::with_capacity(2048);
+            write_header(&mut out).expect("writing to a Vec cannot fail");
+            return Ok(Some(out));
+        }
+        if self.queue.is_empty() && !self.done {
+            let page = self
+                .store
+                .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
+                .await?;
+            match page.last() {
+                Some(&(last, _)) => self.next_seq = last + 1,
+                None => self.done = true,
+            }
+            self.queue.extend(page);
+        }
+        let Some((seq, blob)) = self.queue.pop_front() else {
+            return Ok(None);
+        };
+        // About 1 kB per row: sized once, no regrowth while formatting.
+        let mut out = Vec::with_capacity(1_200_000);
+        let n =
+            format_chunk(&blob, &mut self.rows, &mut out, &mut self.buffer).map_err(|source| {
+                StoreError::Chunk {
+                    run: self.run,
+                    seq,
+                    source,
+                }
+            })?;
+        self.rows_written += n as u64;
+        Ok(Some(out))
+    }
+}
+
+/// Writes a run's whole CSV to `out`; returns the data rows written.
+pub async fn export_csv(
+    store: &Store,
+    run: RunId,
+    out: &mut impl Write,
+) -> Result<u64, StoreError> {
+    let mut export = CsvExport::new(store, run).await?;
+    while let Some(block) = export.next_block().await? {
+        out.write_all(&block).map_err(StoreError::Export)?;
+    }
+    out.flush().map_err(StoreError::Export)?;
+    Ok(export.rows_written)
+}

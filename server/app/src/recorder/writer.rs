@@ -1,0 +1,323 @@
+//! The recorder task: receives telemetry samples and events through a bounded
+//! channel, batches samples into chunks of `chunk_ticks` and writes each chunk in one
+//! transaction, so a crash loses at most the chunk being filled.
+//!
+//! It runs on the tokio runtime, never on the real-time thread: the loop (or the
+//! thread draining its lock-free queue) hands samples over with
+//! [`Recorder::try_append`], which never waits; when the channel is full the sample is
+//! counted as dropped. A failing disk does not stop the task either: the chunk is
+//! lost, counted, and the error kept in [`RecorderStats::last_error`] for the service
+//! to raise an alarm.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use feedtrack_control::telemetry::TelemetrySample;
+use tokio::sync::{mpsc, oneshot};
+use tokio::task::JoinHandle;
+
+use super::codec::{self, Row};
+use super::store::{NewEvent, NewRun, Outcome, RunId, Store, StoreError};
+
+/// How the recorder batches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecorderConfig {
+    /// Ticks per chunk: one second at the control rate (1000 at 1 kHz).
+    pub chunk_ticks: usize,
+    /// Messages the channel holds before [`Recorder::try_append`] drops: a few
+    /// seconds of samples absorb a slow disk.
+    pub queue_capacity: usize,
+}
+
+impl Default for RecorderConfig {
+    fn default() -> Self {
+        RecorderConfig {
+            chunk_ticks: 1000,
+            queue_capacity: 8192,
+        }
+    }
+}
+
+/// Why a recorder request failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecorderError {
+    /// The recorder task has stopped.
+    #[error("the recorder has stopped")]
+    Stopped,
+    /// The store refused.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// Counters of the recorder, for `/metrics` and alarms.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct RecorderStats {
+    /// Samples refused because the channel was full.
+    pub samples_dropped: u64,
+    /// Chunks committed.
+    pub chunks_written: u64,
+    /// Ticks committed.
+    pub ticks_written: u64,
+    /// Chunks lost to a write error.
+    pub chunks_failed: u64,
+    /// Events lost to a write error.
+    pub events_failed: u64,
+    /// The latest write error, for the operator.
+    pub last_error: Option<String>,
+}
+
+#[derive(Default)]
+struct Shared {
+    samples_dropped: AtomicU64,
+    chunks_written: AtomicU64,
+    ticks_written: AtomicU64,
+    chunks_failed: AtomicU64,
+    events_failed: AtomicU64,
+    last_error: Mutex<Option<String>>,
+}
+
+impl Shared {
+    fn fail(&self, counter: &AtomicU64, e: &StoreError) {
+        counter.fetch_add(1, Ordering::Relaxed);
+        *self.last_error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e.to_string());
+    }
+}
+
+type Reply<T> = oneshot::Sender<Result<T, StoreError>>;
+
+// Samples travel by value: boxing them would allocate on the sending side for every
+// tick.
+#[allow(clippy::large_enum_variant)]
+enum Msg {
+    Create(NewRun, Reply<RunId>),
+    Sample(RunId, TelemetrySample),
+    Event(RunId, NewEvent),
+    Finish(RunId, Outcome, serde_json::Value, Reply<()>),
+    Flush(Reply<()>),
+}
+
+/// A handle to the recorder task; cheap to clone.
+#[derive(Clone)]
+pub struct Recorder {
+    tx: mpsc::Sender<Msg>,
+    shared: Arc<Shared>,
+}
+
+impl Recorder {
+    /// Starts the recorder task on the current tokio runtime. The task ends when every
+    /// handle is dropped, after writing what it holds.
+    pub fn start(store: Store, config: RecorderConfig) -> (Recorder, JoinHandle<()>) {
+        let (tx, rx) = mpsc::channel(config.queue_capacity.max(1));
+        let shared = Arc::new(Shared::default());
+        let task = Task {
+            store,
+            chunk_ticks: config.chunk_ticks.max(1),
+            pending: HashMap::new(),
+            shared: shared.clone(),
+        };
+        let join = tokio::spawn(task.run(rx));
+        (Recorder { tx, shared }, join)
+    }
+
+    async fn ask<T>(&self, msg: impl FnOnce(Reply<T>) -> Msg) -> Result<T, RecorderError> {
+        let (reply, answer) = oneshot::channel();
+        self.tx
+            .send(msg(reply))
+            .await
+            .map_err(|_| RecorderError::Stopped)?;
+        Ok(answer.await.map_err(|_| RecorderError::Stopped)??)
+    }
+
+    /// Creates a run (state `running`); returns its id.
+    pub async fn create_run(&self, run: NewRun) -> Result<RunId, RecorderError> {
+        self.ask(|r| Msg::Create(run, r)).await
+    }
+
+    /// Hands one sample over without waiting; `false` (and a dropped-sample count) when
+    /// the channel is full or the recorder has stopped.
+    pub fn try_append(&self, run: RunId, sample: &TelemetrySample) -> bool {
+        let sent = self.tx.try_send(Msg::Sample(run, *sample)).is_ok();
+        if !sent {
+            self.shared.samples_dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        sent
+    }
+
+    /// Hands one sample over, waiting for room (for batch runs, which may wait).
+    pub async fn append(&self, run: RunId, sample: &TelemetrySample) -> Result<(), RecorderError> {
+        self.tx
+            .send(Msg::Sample(run, *sample))
+            .await
+            .map_err(|_| RecorderError::Stopped)
+    }
+
+    /// Records an event, after the samples handed over before it. A write error is
+    /// counted in [`RecorderStats::events_failed`].
+    pub async fn append_event(&self, run: RunId, event: NewEvent) -> Result<(), RecorderError> {
+        self.tx
+            .send(Msg::Event(run, event))
+            .await
+            .map_err(|_| RecorderError::Stopped)
+    }
+
+    /// Writes the run's last partial chunk and closes it with its outcome and metrics.
+    pub async fn finish_run(
+        &self,
+        run: RunId,
+        outcome: Outcome,
+        metrics: serde_json::Value,
+    ) -> Result<(), RecorderError> {
+        self.ask(|r| Msg::Finish(run, outcome, metrics, r)).await
+    }
+
+    /// Writes every partial chunk now (each becomes a short chunk of its own).
+    pub async fn flush(&self) -> Result<(), RecorderError> {
+        self.ask(Msg::Flush).await
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> RecorderStats {
+        let s = &self.shared;
+        RecorderStats {
+            samples_dropped: s.samples_dropped.load(Ordering::Relaxed),
+            chunks_written: s.chunks_written.load(Ordering::Relaxed),
+            ticks_written: s.ticks_written.load(Ordering::Relaxed),
+            chunks_failed: s.chunks_failed.load(Ordering::Relaxed),
+            events_failed: s.events_failed.load(Ordering::Relaxed),
+            last_error: s
+                .last_error
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .clone(),
+        }
+    }
+}
+
+struct Pending {
+    next_seq: i64,
+    rows: Vec<Row>,
+}
+
+struct Task {
+    store: Store,
+    chunk_ticks: usize,
+    pending: HashMap<RunId, Pending>,
+    shared: Arc<Shared>,
+}
+
+impl Task {
+    async fn run(mut self, mut rx: mpsc::Receiver<Msg>) {
+        while let Some(msg) = rx.recv().await {
+            match msg {
+                Msg::Create(run, reply) => {
+                    let r = self.store.create_run(&run).await;
+                    if let Ok(id) = r {
+                        self.pending.insert(
+                            id,
+                            Pending {
+                                next_seq: 0,
+                                rows: Vec::with_capacity(self.chunk_ticks),
+                            },
+                        );
+                    }
+                    let _ = reply.send(r);
+                }
+                Msg::Sample(run, sample) => self.sample(run, &sample).await,
+                Msg::Event(run, event) => {
+                    if let Err(e) = self.store.append_event(run, &event).await {
+                        self.shared.fail(&self.shared.events_failed, &e);
+                    }
+                }
+                Msg::Finish(run, outcome, metrics, reply) => {
+                    // The run is closed even when its last chunk could not be
+                    // written, so that it does not stay `running`.
+                    let flushed = self.write_pending(run).await;
+                    self.pending.remove(&run);
+                    let finished = self.store.finish_run(run, outcome, &metrics).await;
+                    let _ = reply.send(finished.and(flushed));
+                }
+                Msg::Flush(reply) => {
+                    let runs: Vec<RunId> = self.pending.keys().copied().collect();
+                    let mut result = Ok(());
+                    for run in runs {
+                        if let Err(e) = self.write_pending(run).await {
+                            result = Err(e);
+                        }
+                    }
+                    let _ = reply.send(result);
+                }
+            }
+        }
+        // Every handle is gone: keep what was handed over.
+        let runs: Vec<RunId> = self.pending.keys().copied().collect();
+        for run in runs {
+            let _ = self.write_pending(run).await;
+        }
+    }
+
+    async fn sample(&mut self, run: RunId, sample: &TelemetrySample) {
+        if !self.pending.contains_key(&run) {
+            // A run this task did not create (the service restarted its recorder):
+            // continue after its last stored chunk.
+            let next_seq = match self.store.next_seq(run).await {
+                Ok(s) => s,
+                Err(e) => {
+                    self.shared.fail(&self.shared.chunks_failed, &e);
+                    return;
+                }
+            };
+            self.pending.insert(
+                run,
+                Pending {
+                    next_seq,
+                    rows: Vec::with_capacity(self.chunk_ticks),
+                },
+            );
+        }
+        let p = self.pending.get_mut(&run).expect("inserted above");
+        p.rows.push(sample.values());
+        if p.rows.len() >= self.chunk_ticks {
+            let _ = self.write_pending(run).await;
+        }
+    }
+
+    /// Encodes and commits the run's pending rows as its next chunk. On failure the
+    /// rows are dropped (counted): holding them would grow memory without bound while
+    /// the disk stays full.
+    async fn write_pending(&mut self, run: RunId) -> Result<(), StoreError> {
+        let Some(p) = self.pending.get_mut(&run) else {
+            return Ok(());
+        };
+        if p.rows.is_empty() {
+            return Ok(());
+        }
+        let rows = std::mem::replace(&mut p.rows, Vec::with_capacity(self.chunk_ticks));
+        let seq = p.next_seq;
+        p.next_seq += 1;
+        let ticks = rows.len();
+        let first_t_s = rows[0][0];
+        // Deflating a second of telemetry takes milliseconds: off the async workers.
+        let blob = tokio::task::spawn_blocking(move || codec::encode(&rows))
+            .await
+            .expect("encoding does not panic");
+        match self
+            .store
+            .write_chunk(run, seq, first_t_s, ticks, &blob)
+            .await
+        {
+            Ok(()) => {
+                self.shared.chunks_written.fetch_add(1, Ordering::Relaxed);
+                self.shared
+                    .ticks_written
+                    .fetch_add(ticks as u64, Ordering::Relaxed);
+                Ok(())
+            }
+            Err(e) => {
+                self.shared.fail(&self.shared.chunks_failed, &e);
+                Err(e)
+            }
+        }
+    }
+}
