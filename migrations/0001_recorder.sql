@@ -38,3 +38,10 @@ CREATE TABLE events (
 );
 
 CREATE INDEX events_by_run ON events (run_id, id);
+
+-- Facts about the database itself. The start-up writes `last_opened_at_ms`, so that a
+-- file that cannot be written is found out then, not at the first chunk of a run.
+CREATE TABLE store_meta (
+    key TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);

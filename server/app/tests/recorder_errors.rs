@@ -64,7 +64,16 @@ async fn a_read_only_database_file_is_refused_with_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("runs.db");
     let store = Store::open(&path).await.unwrap();
-    store.create_run(&run()).await.unwrap();
+    let id = store.create_run(&run()).await.unwrap();
+    // No run left open: the open itself must find out that it cannot write.
+    store
+        .finish_run(
+            id,
+            feedtrack::recorder::Outcome::Completed,
+            &serde_json::json!({}),
+        )
+        .await
+        .unwrap();
     store.close().await;
     // Without the WAL's side files the next open must write to the file itself.
     for side in ["runs.db-wal", "runs.db-shm"] {

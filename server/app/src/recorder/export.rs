@@ -4,7 +4,10 @@
 //! formatting. The export streams chunk by chunk, so a run of an hour never sits in
 //! memory whole.
 
+use std::collections::VecDeque;
 use std::io::Write;
+
+use tokio::task::JoinHandle;
 
 use super::codec::{self, CodecError, Row};
 use super::store::{RunId, Store, StoreError};
@@ -29,16 +32,24 @@ pub fn format_chunk(
     Ok(rows.len())
 }
 
+/// A chunk being decoded and formatted on the blocking pool: its sequence number and
+/// the CSV text with its row count.
+type InFlight = (i64, JoinHandle<Result<(Vec<u8>, usize), CodecError>>);
+
 /// A run's CSV, block by block: the header first, then one block per stored chunk.
+///
+/// Decoding and formatting cost about 4 µs a row, close to the budget of one core, so
+/// the next chunks are formatted on the blocking pool while the current one is sent:
+/// the export uses every core and stays in order.
 pub struct CsvExport {
     store: Store,
     run: RunId,
     header_sent: bool,
     next_seq: i64,
-    queue: std::collections::VecDeque<(i64, Vec<u8>)>,
+    queue: VecDeque<(i64, Vec<u8>)>,
+    in_flight: VecDeque<InFlight>,
+    parallel: usize,
     done: bool,
-    rows: Vec<Row>,
-    buffer: ryu::Buffer,
     /// Data rows produced so far.
     pub rows_written: u64,
 }
@@ -49,15 +60,16 @@ impl CsvExport {
         if !store.run_exists(run).await? {
             return Err(StoreError::NoRun(run));
         }
+        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
         Ok(CsvExport {
             store: store.clone(),
             run,
             header_sent: false,
             next_seq: 0,
-            queue: Default::default(),
+            queue: VecDeque::new(),
+            in_flight: VecDeque::new(),
+            parallel: cores.clamp(2, 4),
             done: false,
-            rows: Vec::new(),
-            buffer: ryu::Buffer::new(),
             rows_written: 0,
         })
     }
@@ -71,29 +83,42 @@ impl CsvExport {
             write_header(&mut out).expect("writing to a Vec cannot fail");
             return Ok(Some(out));
         }
-        if self.queue.is_empty() && !self.done {
-            let page = self
-                .store
-                .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
-                .await?;
-            match page.last() {
-                Some(&(last, _)) => self.next_seq = last + 1,
-                None => self.done = true,
+        while self.in_flight.len() < self.parallel {
+            if self.queue.is_empty() && !self.done {
+                let page = self
+                    .store
+                    .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
+                    .await?;
+                match page.last() {
+                    Some(&(last, _)) => self.next_seq = last + 1,
+                    None => self.done = true,
+                }
+                self.queue.extend(page);
             }
-            self.queue.extend(page);
+            let Some((seq, blob)) = self.queue.pop_front() else {
+                break;
+            };
+            self.in_flight.push_back((
+                seq,
+                tokio::task::spawn_blocking(move || {
+                    // About 1 kB per row: sized once, no regrowth while formatting.
+                    let mut out = Vec::with_capacity(1_200_000);
+                    let n =
+                        format_chunk(&blob, &mut Vec::new(), &mut out, &mut ryu::Buffer::new())?;
+                    Ok((out, n))
+                }),
+            ));
         }
-        let Some((seq, blob)) = self.queue.pop_front() else {
+        let Some((seq, job)) = self.in_flight.pop_front() else {
             return Ok(None);
         };
-        // About 1 kB per row: sized once, no regrowth while formatting.
-        let mut out = Vec::with_capacity(1_200_000);
-        let n =
-            format_chunk(&blob, &mut self.rows, &mut out, &mut self.buffer).map_err(|source| {
-                StoreError::Chunk {
-                    run: self.run,
-                    seq,
-                    source,
-                }
+        let (out, n) = job
+            .await
+            .expect("formatting a chunk does not panic")
+            .map_err(|source| StoreError::Chunk {
+                run: self.run,
+                seq,
+                source,
             })?;
         self.rows_written += n as u64;
         Ok(Some(out))

@@ -6,7 +6,7 @@
 //! | columns | step | instrument resolution it is compared with |
 //! | --- | --- | --- |
 //! | `t_s` | 1 ns | tick times are whole multiples of the period |
-//! | `hour_angle_deg` | 1e-9 deg | 0.3 µm of feed travel on the 18.8 m focal sphere |
+//! | `hour_angle_deg` | 1e-9 deg | 0.3 nm of feed travel on the 18.8 m focal sphere |
 //! | pose positions `*_x_m`, `*_y_m`, `*_z_m` | 0.1 µm | tracker noise 61 µm; leg encoder 0.61 µm through the feed's forward kinematics |
 //! | pose quaternion components `*_qw` … `*_qz` | 1e-9 | tracker 50 µrad; a component step of 1e-9 is ~2 nrad |
 //! | `leg*_cmd_m`, `leg*_act_m` | 0.01 µm | leg encoder 0.61 µm per count |

@@ -414,8 +414,11 @@ impl Store {
     }
 
     /// Marks every `running` run `aborted` (a crash cut it short) and records why.
+    ///
+    /// It writes even when no run is open (the time of opening), so that a database
+    /// that cannot be written is refused here, at start-up, and not at the first chunk.
     async fn abort_open_runs(&self) -> Result<u64, StoreError> {
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let open: Vec<i64> = sqlx::query("SELECT id FROM runs WHERE outcome = 'running'")
             .fetch_all(&mut *tx)
             .await?
@@ -423,6 +426,13 @@ impl Store {
             .map(|r| r.get::<i64, _>(0))
             .collect();
         let now = now_ms();
+        sqlx::query(
+            "INSERT INTO store_meta (key, value) VALUES ('last_opened_at_ms', ?) \
+             ON CONFLICT (key) DO UPDATE SET value = excluded.value",
+        )
+        .bind(now.to_string())
+        .execute(&mut *tx)
+        .await?;
         for id in &open {
             sqlx::query("UPDATE runs SET outcome = 'aborted', ended_at_ms = ? WHERE id = ?")
                 .bind(now)
