@@ -94,6 +94,11 @@ async fn a_run_is_recorded_listed_exported_and_deleted() {
         .unwrap();
     let stats = recorder.stats();
     assert_eq!(stats.samples_dropped, 0);
+    // A late sample does not reopen the finished run.
+    assert!(recorder.try_append(id, &samples[0]));
+    recorder.flush().await.unwrap();
+    let stats = recorder.stats();
+    assert_eq!(stats.samples_dropped, 1);
     assert_eq!(stats.ticks_written, samples.len() as u64);
     assert_eq!(
         stats.chunks_written, 4,

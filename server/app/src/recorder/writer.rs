@@ -9,7 +9,7 @@
 //! lost, counted, and the error kept in [`RecorderStats::last_error`] for the service
 //! to raise an alarm.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -54,7 +54,7 @@ pub enum RecorderError {
 /// Counters of the recorder, for `/metrics` and alarms.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct RecorderStats {
-    /// Samples refused because the channel was full.
+    /// Samples refused because the channel was full, or sent for a finished run.
     pub samples_dropped: u64,
     /// Chunks committed.
     pub chunks_written: u64,
@@ -115,6 +115,7 @@ impl Recorder {
             store,
             chunk_ticks: config.chunk_ticks.max(1),
             pending: HashMap::new(),
+            closed: HashSet::new(),
             shared: shared.clone(),
         };
         let join = tokio::spawn(task.run(rx));
@@ -204,6 +205,9 @@ struct Task {
     store: Store,
     chunk_ticks: usize,
     pending: HashMap<RunId, Pending>,
+    /// Runs finished through this task: late samples for them are dropped (counted),
+    /// not written after the run's end.
+    closed: HashSet<RunId>,
     shared: Arc<Shared>,
 }
 
@@ -235,6 +239,7 @@ impl Task {
                     // written, so that it does not stay `running`.
                     let flushed = self.write_pending(run).await;
                     self.pending.remove(&run);
+                    self.closed.insert(run);
                     let finished = self.store.finish_run(run, outcome, &metrics).await;
                     let _ = reply.send(finished.and(flushed));
                 }
@@ -258,6 +263,10 @@ impl Task {
     }
 
     async fn sample(&mut self, run: RunId, sample: &TelemetrySample) {
+        if self.closed.contains(&run) {
+            self.shared.samples_dropped.fetch_add(1, Ordering::Relaxed);
+            return;
+        }
         if !self.pending.contains_key(&run) {
             // A run this task did not create (the service restarted its recorder):
             // continue after its last stored chunk.
