@@ -8,6 +8,36 @@
 //! - [`writer`]: the batching task ([`Recorder`]) the service feeds from the
 //!   real-time loop's telemetry queue;
 //! - [`export`]: a run's telemetry as CSV, streamed chunk by chunk.
+//!
+//! The service opens the [`Store`] once (which closes runs a crash left open as
+//! `aborted`), starts one [`Recorder`] on it, and reads through the store:
+//!
+//! ```no_run
+//! # async fn service(samples: Vec<feedtrack_control::telemetry::TelemetrySample>)
+//! # -> anyhow::Result<()> {
+//! use feedtrack::recorder::{NewRun, Outcome, Recorder, RecorderConfig, Store, export_csv};
+//! let store = Store::open("runs.db".as_ref()).await?;
+//! let (recorder, _task) = Recorder::start(store.clone(), RecorderConfig::default());
+//! let run = recorder
+//!     .create_run(NewRun {
+//!         label: "3C 286".into(),
+//!         parameters: serde_json::json!({"declination_deg": 30.0}),
+//!         profile: "sim-50m".into(),
+//!         gains: serde_json::json!({}),
+//!     })
+//!     .await?;
+//! for s in &samples {
+//!     // Never waits: a full channel counts a drop in `recorder.stats()`.
+//!     recorder.try_append(run, s);
+//! }
+//! recorder
+//!     .finish_run(run, Outcome::Completed, serde_json::json!({"feed_pos_err_rms_mm": 0.4}))
+//!     .await?;
+//! let page = store.list_runs(0, 20).await?;
+//! export_csv(&store, page.runs[0].id, &mut std::io::stdout()).await?;
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod codec;
 pub mod export;
