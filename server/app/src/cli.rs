@@ -46,6 +46,9 @@ pub struct ServeArgs {
     /// Address to listen on; port 0 picks a free one (the address is printed).
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub listen: std::net::SocketAddr,
+    /// The run database (SQLite); created if missing.
+    #[arg(long, default_value = "feedtrack.db")]
+    pub db: PathBuf,
     /// Where the simulated cabin hangs at start-up: under the zenith, or at the start of
     /// the paper's track (its observation then starts without an approach).
     #[arg(long, value_enum, default_value_t = SimParkArg::Zenith)]
@@ -251,6 +254,7 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     runtime.block_on(crate::service::serve(
         profile,
         args.listen,
+        &args.db,
         park,
         args.sim_seed,
     ))

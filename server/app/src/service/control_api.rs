@@ -1,8 +1,6 @@
 //! Observations and the loop's modes: `GET /status`, `POST /observations`,
 //! `POST /observations/stop`, `POST /estop`, `POST /faults/reset`.
 
-use std::sync::atomic::Ordering;
-
 use axum::Json;
 use axum::extract::State;
 use axum::extract::rejection::JsonRejection;
@@ -14,6 +12,7 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use super::{ApiError, AppState};
+use crate::recorder::{NewRun, Outcome};
 use crate::rt::{Refusal, RequestError};
 use crate::sim::Observation;
 
@@ -190,14 +189,49 @@ async fn start_observation(
     if let Some(on) = req.supervisor {
         config.supervisor.enabled = on;
     }
-    let run_id = state.next_run_id.fetch_add(1, Ordering::Relaxed);
+    let new_run = NewRun {
+        label: req.label.clone().unwrap_or_default(),
+        parameters: serde_json::json!({
+            "declination_deg": req.declination_deg,
+            "hour_angle_start_deg": req.hour_angle_start_deg,
+            "hour_angle_end_deg": req.hour_angle_end_deg,
+            "feed_speed_mm_s": req.feed_speed_mm_s,
+            "predictor": config.predictor.name(),
+            "supervisor": config.supervisor.enabled,
+        }),
+        profile: state.profile.name.clone(),
+        gains: serde_json::json!({
+            "gamma_per_s": config.supervisor.gamma,
+            "initial": {
+                "kp": config.supervisor.initial.kp,
+                "ki_per_s": config.supervisor.initial.ki,
+                "kd_s": config.supervisor.initial.kd,
+            },
+        }),
+    };
     let rt = state.rt.clone();
-    let prepared =
-        tokio::task::spawn_blocking(move || rt.prepare_start(run_id, config, track, SETTLE_S))
+    let mut prepared =
+        tokio::task::spawn_blocking(move || rt.prepare_start(0, config, track, SETTLE_S))
             .await
             .map_err(|e| ApiError::Internal(e.into()))?
             .map_err(|e| ApiError::Unprocessable(format!("{e:#}")))?;
-    command(&state, move |rt| rt.start(prepared)).await?;
+    // The run exists in the database before its first sample can arrive.
+    let run_id = state
+        .recorder
+        .create_run(new_run)
+        .await
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    prepared.run_id = run_id as u64;
+    if let Err(e) = command(&state, move |rt| rt.start(prepared)).await {
+        // Refused by the loop: the run never happened.
+        let _ = state
+            .recorder
+            .finish_run(run_id, Outcome::Stopped, serde_json::json!({}))
+            .await;
+        let _ = state.store.delete_run(run_id).await;
+        return Err(e);
+    }
+    let run_id = run_id as u64;
     tracing::info!(
         run_id,
         label = req.label.as_deref().unwrap_or(""),

@@ -8,11 +8,11 @@ mod error;
 mod health;
 mod profile_api;
 mod pump;
+mod runs_api;
 mod stream;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::sync::atomic::AtomicU64;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -24,6 +24,7 @@ use utoipa_axum::router::OpenApiRouter;
 pub use error::ApiError;
 
 use crate::profile::Profile;
+use crate::recorder::{Recorder, RecorderConfig, Store};
 use crate::rt::{LoopConfig, RtHandle, SimOptions};
 
 /// What every handler shares.
@@ -37,10 +38,12 @@ pub struct AppState {
     pub rt: Arc<RtHandle>,
     /// What the telemetry pump keeps.
     pub pumped: Arc<pump::Pumped>,
-    /// The next run's id.
-    pub next_run_id: Arc<AtomicU64>,
     /// What `/api/v1/stream` clients receive.
     pub stream: stream::StreamSender,
+    /// The run database.
+    pub store: Store,
+    /// The recorder task writing runs into it.
+    pub recorder: Recorder,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -67,6 +70,7 @@ pub fn app(state: AppState) -> Router {
         .merge(health::router())
         .merge(profile_api::router())
         .merge(control_api::router())
+        .merge(runs_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     // Paths are written relative to the prefix they are served under.
@@ -88,9 +92,15 @@ pub fn app(state: AppState) -> Router {
 pub async fn serve(
     profile: Profile,
     listen: SocketAddr,
+    db: &std::path::Path,
     park: SimPark,
     seed: u64,
 ) -> anyhow::Result<()> {
+    // Opening closes a run a crash left open as aborted.
+    let store = Store::open(db)
+        .await
+        .with_context(|| format!("run database {}", db.display()))?;
+    let (recorder, recorder_task) = Recorder::start(store.clone(), RecorderConfig::default());
     let simulated = profile.drivers.any_sim();
     let name = profile.name.clone();
     let park_cabin = match park {
@@ -118,16 +128,23 @@ pub async fn serve(
         },
     )?);
     let stream = stream::channel();
-    let pump = pump::Pump::start(&rt, stream.clone())?;
+    let pump = pump::Pump::start(
+        &rt,
+        stream.clone(),
+        recorder.clone(),
+        tokio::runtime::Handle::current(),
+    )?;
     let state = AppState {
         profile: Arc::new(profile),
         started: Instant::now(),
         rt: rt.clone(),
         pumped: pump.shared.clone(),
-        next_run_id: Arc::new(AtomicU64::new(1)),
         stream,
+        store: store.clone(),
+        recorder,
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
+    let state_for_shutdown = state.clone();
     let listener = tokio::net::TcpListener::bind(listen)
         .await
         .with_context(|| format!("cannot listen on {listen}"))?;
@@ -149,6 +166,12 @@ pub async fn serve(
     // A controlled stop of the machine, then the loop's thread ends.
     let report = tokio::task::spawn_blocking(move || rt.shutdown()).await?;
     drop(pump);
+    // The last partial chunks reach the database before the process ends.
+    let AppState { recorder, .. } = state_for_shutdown;
+    let _ = recorder.flush().await;
+    drop(recorder);
+    let _ = recorder_task.await;
+    store.close().await;
     if let Some(r) = report {
         tracing::info!(
             ticks = r.ticks,

@@ -1,0 +1,196 @@
+//! Runs stored by the real binary in a temporary SQLite file: a stopped observation is
+//! listed with its metrics, exports every stored tick as CSV with the telemetry columns,
+//! survives a restart, and a SIGKILL mid-run leaves it aborted but readable.
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use feedtrack_control::telemetry::COLUMNS;
+use serde_json::{Value, json};
+
+struct Server {
+    child: Child,
+    base: String,
+}
+
+impl Server {
+    fn start(db: &Path) -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+            .args([
+                "serve",
+                "--listen",
+                "127.0.0.1:0",
+                "--sim-park",
+                "paper-start",
+                "--db",
+            ])
+            .arg(db)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("the binary starts");
+        let mut line = String::new();
+        BufReader::new(child.stdout.as_mut().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let start = line
+            .find("http://")
+            .unwrap_or_else(|| panic!("no address in {line:?}"));
+        let base = line[start..].split_whitespace().next().unwrap().to_string();
+        Server { child, base }
+    }
+
+    fn terminate(mut self) {
+        let pid = self.child.id().to_string();
+        assert!(
+            Command::new("kill")
+                .args(["-TERM", &pid])
+                .status()
+                .unwrap()
+                .success()
+        );
+        assert!(self.child.wait().unwrap().success());
+    }
+
+    fn kill(mut self) {
+        self.child.kill().unwrap();
+        self.child.wait().unwrap();
+    }
+}
+
+async fn get(c: &reqwest::Client, s: &Server, path: &str) -> Value {
+    c.get(format!("{}{path}", s.base))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+async fn start_paper(c: &reqwest::Client, s: &Server, label: &str) -> i64 {
+    let body = json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0,
+        "feed_speed_mm_s": 5.0, "label": label});
+    let r = c
+        .post(format!("{}observations", s.base))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    r.json::<Value>().await.unwrap()["run_id"].as_i64().unwrap()
+}
+
+async fn wait_mode(c: &reqwest::Client, s: &Server, mode: &str) {
+    let t0 = Instant::now();
+    while get(c, s, "status").await["mode"] != mode {
+        assert!(
+            t0.elapsed() < Duration::from_secs(15),
+            "mode {mode} never came"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+#[tokio::test]
+async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() {
+    let dir = std::env::temp_dir().join(format!("feedtrack-test-{}-runs", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = dir.join("runs.db");
+    let c = reqwest::Client::new();
+
+    let server = Server::start(&db);
+    let run = start_paper(&c, &server, "first").await;
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    let r = c
+        .post(format!("{}observations/stop", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    wait_mode(&c, &server, "idle").await;
+    // The run is closed by the recorder a moment after the loop reports its end.
+    let t0 = Instant::now();
+    let detail = loop {
+        let d = get(&c, &server, &format!("runs/{run}")).await;
+        if d["outcome"] != "running" || t0.elapsed() > Duration::from_secs(5) {
+            break d;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(detail["outcome"], "stopped", "{detail}");
+    assert_eq!(detail["label"], "first");
+    let ticks = detail["ticks"].as_i64().unwrap();
+    assert!(ticks > 2500, "about 3 s at 1 kHz stored: {ticks}");
+    assert!(
+        detail["metrics"]["feed_pos_err_mm"]["rms"]
+            .as_f64()
+            .unwrap()
+            > 0.0,
+        "{detail}"
+    );
+    let bytes = detail["telemetry_bytes"].as_f64().unwrap();
+    assert!(
+        bytes / (ticks as f64) < 200.0,
+        "{} B/tick",
+        bytes / ticks as f64
+    );
+
+    let page = get(&c, &server, "runs?offset=0&limit=10").await;
+    assert_eq!(page["total"], 1);
+    assert_eq!(page["runs"][0]["id"], run);
+    let bad = c
+        .get(format!("{}runs?limit=0", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(bad.status(), 400);
+    let missing = c
+        .get(format!("{}runs/999", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(missing.status(), 404);
+
+    let csv = c
+        .get(format!("{}runs/{run}/telemetry.csv", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(csv.status(), 200);
+    let text = csv.text().await.unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), COLUMNS.join(","));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len() as i64, ticks, "every stored tick exported");
+    for row in rows.iter().step_by(500) {
+        assert_eq!(row.split(',').count(), COLUMNS.len());
+    }
+    server.terminate();
+
+    // A restart finds the run; a crash mid-run leaves it aborted with what was stored.
+    let server = Server::start(&db);
+    assert_eq!(get(&c, &server, "runs").await["total"], 1);
+    let crashed = start_paper(&c, &server, "crashed").await;
+    tokio::time::sleep(Duration::from_secs(4)).await;
+    server.kill();
+    let server = Server::start(&db);
+    let detail = get(&c, &server, &format!("runs/{crashed}")).await;
+    assert_eq!(detail["outcome"], "aborted", "{detail}");
+    assert!(
+        detail["ticks"].as_i64().unwrap() >= 2000,
+        "whole chunks before the kill: {detail}"
+    );
+    let del = c
+        .delete(format!("{}runs/{run}", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(del.status(), 204);
+    assert_eq!(get(&c, &server, "runs").await["total"], 1);
+    server.terminate();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
