@@ -272,3 +272,82 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
         0
     );
 }
+
+#[tokio::test]
+async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
+    let server = Server::start();
+    let c = reqwest::Client::new();
+    let gains_url = format!("{}gains", server.base);
+    let before: Value = c
+        .get(&gains_url)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(before["initial"]["kp"], 0.3);
+    assert!(before["current"].is_null(), "no adapted gains while idle");
+
+    let paper =
+        json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0,
+        "feed_speed_mm_s": 5.0})
+        .to_string();
+    let (code, _) = post(&c, &server, "observations", Some(&paper)).await;
+    assert_eq!(code, 201);
+    wait_for(&c, &server, Duration::from_secs(10), |st| {
+        st["mode"] == "tracking"
+    })
+    .await;
+
+    // γ = 0: fixed gains, so the new initial gain is exactly what the legs run with.
+    let mut change = json!({"enabled": true, "gamma_per_s": 0.0,
+        "initial": {"kp": 0.6, "ki_per_s": 5.0, "kd_s": 0.0},
+        "min": {"kp": 0.0, "ki_per_s": 0.0, "kd_s": 0.0},
+        "max": {"kp": 1.0, "ki_per_s": 30.0, "kd_s": 0.0}});
+    let r = c.put(&gains_url).json(&change).send().await.unwrap();
+    assert_eq!(r.status(), 200);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let now: Value = c
+        .get(&gains_url)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(now["initial"]["kp"], 0.6);
+    let kp1 = now["current"][0]["kp"].as_f64().unwrap();
+    assert!(
+        (kp1 - 0.6).abs() < 0.05,
+        "the running supervisor took the new gain: kp1 = {kp1}"
+    );
+
+    // Refused, and nothing changes.
+    change["gamma_per_s"] = json!(-1.0);
+    let r = c.put(&gains_url).json(&change).send().await.unwrap();
+    assert_eq!(r.status(), 422);
+    change["gamma_per_s"] = json!(0.0);
+    change["initial"]["kp"] = json!(2.0);
+    let r = c.put(&gains_url).json(&change).send().await.unwrap();
+    assert_eq!(r.status(), 422, "initial above its clamp");
+    let r = c
+        .put(&gains_url)
+        .header("content-type", "application/json")
+        .body(r#"{"enabled": true, "gamma_per_s": 0.5, "nonsense": 1}"#)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 400);
+    let after: Value = c
+        .get(&gains_url)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(after["initial"]["kp"], 0.6);
+    assert_eq!(after["gamma_per_s"], 0.0);
+    assert_eq!(after["current"][0]["kp"], 0.6);
+}

@@ -186,6 +186,7 @@ async fn start_observation(
             ))
         })?;
     }
+    config.supervisor = *state.gains.lock().expect("no panic holds the lock");
     if let Some(on) = req.supervisor {
         config.supervisor.enabled = on;
     }

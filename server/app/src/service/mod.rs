@@ -5,6 +5,7 @@
 
 mod control_api;
 mod error;
+mod gains_api;
 mod health;
 mod profile_api;
 mod pump;
@@ -44,6 +45,9 @@ pub struct AppState {
     pub store: Store,
     /// The recorder task writing runs into it.
     pub recorder: Recorder,
+    /// The supervisor settings the next observation starts with (and the running one
+    /// uses, once changed).
+    pub gains: Arc<std::sync::Mutex<feedtrack_control::aipid::AipidConfig>>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -71,6 +75,7 @@ pub fn app(state: AppState) -> Router {
         .merge(profile_api::router())
         .merge(control_api::router())
         .merge(runs_api::router())
+        .merge(gains_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     // Paths are written relative to the prefix they are served under.
@@ -142,6 +147,7 @@ pub async fn serve(
         stream,
         store: store.clone(),
         recorder,
+        gains: Arc::new(std::sync::Mutex::new(rt.controller_config().supervisor)),
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();
