@@ -2,49 +2,12 @@
 //! tracks with the hour angle advancing, bad requests get a clear 4xx and change nothing,
 //! a second start is a conflict, stop returns to idle, E-stop freezes and reset clears.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
+mod common;
+
+use common::Server;
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
-
-struct Server {
-    child: Child,
-    base: String,
-}
-
-impl Server {
-    fn start() -> Server {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
-            .args([
-                "serve",
-                "--listen",
-                "127.0.0.1:0",
-                "--sim-park",
-                "paper-start",
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the binary starts");
-        let mut line = String::new();
-        BufReader::new(child.stdout.as_mut().unwrap())
-            .read_line(&mut line)
-            .unwrap();
-        let start = line
-            .find("http://")
-            .unwrap_or_else(|| panic!("no address in {line:?}"));
-        let base = line[start..].split_whitespace().next().unwrap().to_string();
-        Server { child, base }
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 async fn status(c: &reqwest::Client, s: &Server) -> Value {
     c.get(format!("{}status", s.base))
@@ -88,7 +51,7 @@ async fn wait_for(
 
 #[tokio::test]
 async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
-    let server = Server::start();
+    let server = Server::start(&["--sim-park", "paper-start"]);
     let c = reqwest::Client::new();
     let st = status(&c, &server).await;
     assert_eq!(st["mode"], "idle");
@@ -210,7 +173,7 @@ async fn next_message(ws: &mut Ws) -> Value {
 
 #[tokio::test]
 async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms_no_one() {
-    let server = Server::start();
+    let server = Server::start(&["--sim-park", "paper-start"]);
     let ws_url = server.base.replace("http://", "ws://") + "stream";
     // A client that connects and never reads.
     let (_stalled, _) = tokio_tungstenite::connect_async(&ws_url).await.unwrap();
@@ -275,7 +238,7 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
 
 #[tokio::test]
 async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
-    let server = Server::start();
+    let server = Server::start(&["--sim-park", "paper-start"]);
     let c = reqwest::Client::new();
     let gains_url = format!("{}gains", server.base);
     let before: Value = c

@@ -2,62 +2,17 @@
 //! listed with its metrics, exports every stored tick as CSV with the telemetry columns,
 //! survives a restart, and a SIGKILL mid-run leaves it aborted but readable.
 
-use std::io::{BufRead, BufReader};
+mod common;
+
+use common::Server;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use feedtrack_control::telemetry::COLUMNS;
 use serde_json::{Value, json};
 
-struct Server {
-    child: Child,
-    base: String,
-}
-
-impl Server {
-    fn start(db: &Path) -> Server {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
-            .args([
-                "serve",
-                "--listen",
-                "127.0.0.1:0",
-                "--sim-park",
-                "paper-start",
-                "--db",
-            ])
-            .arg(db)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the binary starts");
-        let mut line = String::new();
-        BufReader::new(child.stdout.as_mut().unwrap())
-            .read_line(&mut line)
-            .unwrap();
-        let start = line
-            .find("http://")
-            .unwrap_or_else(|| panic!("no address in {line:?}"));
-        let base = line[start..].split_whitespace().next().unwrap().to_string();
-        Server { child, base }
-    }
-
-    fn terminate(mut self) {
-        let pid = self.child.id().to_string();
-        assert!(
-            Command::new("kill")
-                .args(["-TERM", &pid])
-                .status()
-                .unwrap()
-                .success()
-        );
-        assert!(self.child.wait().unwrap().success());
-    }
-
-    fn kill(mut self) {
-        self.child.kill().unwrap();
-        self.child.wait().unwrap();
-    }
+fn start(db: &Path) -> Server {
+    Server::start(&["--sim-park", "paper-start", "--db", db.to_str().unwrap()])
 }
 
 async fn get(c: &reqwest::Client, s: &Server, path: &str) -> Value {
@@ -102,7 +57,7 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
     let db = dir.join("runs.db");
     let c = reqwest::Client::new();
 
-    let server = Server::start(&db);
+    let server = start(&db);
     let run = start_paper(&c, &server, "first").await;
     tokio::time::sleep(Duration::from_secs(3)).await;
     let r = c
@@ -172,12 +127,12 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
     server.terminate();
 
     // A restart finds the run; a crash mid-run leaves it aborted with what was stored.
-    let server = Server::start(&db);
+    let server = start(&db);
     assert_eq!(get(&c, &server, "runs").await["total"], 1);
     let crashed = start_paper(&c, &server, "crashed").await;
     tokio::time::sleep(Duration::from_secs(4)).await;
     server.kill();
-    let server = Server::start(&db);
+    let server = start(&db);
     let detail = get(&c, &server, &format!("runs/{crashed}")).await;
     assert_eq!(detail["outcome"], "aborted", "{detail}");
     assert!(
