@@ -82,3 +82,35 @@ fn an_invalid_profile_is_refused_before_listening() {
     assert!(err.contains("control.rate_hz"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[tokio::test]
+async fn metrics_are_in_the_prometheus_text_format() {
+    let server = Server::start(&[]);
+    let root = server.base.trim_end_matches("api/v1/").to_string();
+    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+    let r = reqwest::get(format!("{root}metrics")).await.unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(
+        r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/plain")
+    );
+    let text = r.text().await.unwrap();
+    let value = |name: &str| -> f64 {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(name) && !l.starts_with('#'))
+            .unwrap_or_else(|| panic!("{name} missing in\n{text}"));
+        line.rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    assert!(value("feedtrack_loop_ticks_total") > 100.0, "the loop runs");
+    assert_eq!(value("feedtrack_telemetry_dropped_total"), 0.0);
+    assert_eq!(value("feedtrack_mode"), 0.0, "idle");
+    assert!(value("feedtrack_loop_lateness_seconds{quantile=\"0.5\"}") >= 0.0);
+    assert_eq!(value("feedtrack_runs"), 0.0);
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        let v = line.rsplit(' ').next().unwrap();
+        assert!(v.parse::<f64>().is_ok(), "not a number: {line}");
+    }
+}

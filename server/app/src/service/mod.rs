@@ -7,6 +7,7 @@ mod control_api;
 mod error;
 mod gains_api;
 mod health;
+mod metrics_api;
 mod profile_api;
 mod pump;
 mod runs_api;
@@ -89,6 +90,7 @@ pub fn app(state: AppState) -> Router {
         }),
     );
     Router::new()
+        .route("/metrics", get(metrics_api::metrics))
         .nest("/api/v1", api.fallback(error::not_found))
         .with_state(state)
 }

@@ -15,10 +15,23 @@ pub struct Server {
 
 impl Server {
     /// Starts `feedtrack serve --listen 127.0.0.1:0` with `args` and waits for its address.
+    /// Without a `--db` in `args` the run database is a fresh file of its own.
     pub fn start(args: &[&str]) -> Server {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+        let mut command = Command::new(env!("CARGO_BIN_EXE_feedtrack"));
+        command
             .args(["serve", "--listen", "127.0.0.1:0"])
-            .args(args)
+            .args(args);
+        if !args.contains(&"--db") {
+            static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+            let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let db =
+                std::env::temp_dir().join(format!("feedtrack-test-{}-{n}.db", std::process::id()));
+            for suffix in ["", "-wal", "-shm"] {
+                let _ = std::fs::remove_file(format!("{}{suffix}", db.display()));
+            }
+            command.arg("--db").arg(db);
+        }
+        let mut child = command
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()

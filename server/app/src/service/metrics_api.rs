@@ -1,0 +1,135 @@
+//! `GET /metrics`: the Prometheus text format — the loop's lateness, missed deadlines
+//! and drops, the tracker's samples, stream clients, the recorder and the runs.
+
+use std::fmt::Write;
+use std::sync::atomic::Ordering;
+
+use axum::extract::State;
+use axum::http::header;
+use axum::response::IntoResponse;
+
+use super::AppState;
+
+/// One metric with its help and type lines.
+fn metric(out: &mut String, name: &str, kind: &str, help: &str, value: f64) {
+    let _ = writeln!(
+        out,
+        "# HELP {name} {help}\n# TYPE {name} {kind}\n{name} {value}"
+    );
+}
+
+/// The service's metrics.
+pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
+    let c = state.rt.counters();
+    let l = state.rt.lateness();
+    let r = state.recorder.stats();
+    let runs = state
+        .store
+        .list_runs(0, 1)
+        .await
+        .map(|p| p.total as f64)
+        .unwrap_or(f64::NAN);
+    let mut out = String::new();
+    metric(
+        &mut out,
+        "feedtrack_loop_ticks_total",
+        "counter",
+        "Control ticks run.",
+        c.ticks as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_loop_missed_deadlines_total",
+        "counter",
+        "Ticks that started more than one period late.",
+        c.missed_deadlines as f64,
+    );
+    let _ = writeln!(
+        out,
+        "# HELP feedtrack_loop_lateness_seconds Lateness of the tick start against its deadline.\n# TYPE feedtrack_loop_lateness_seconds summary"
+    );
+    for (q, v) in [
+        ("0.5", l.p50_us),
+        ("0.99", l.p99_us),
+        ("0.999", l.p999_us),
+        ("1", l.max_us),
+    ] {
+        let _ = writeln!(
+            out,
+            "feedtrack_loop_lateness_seconds{{quantile=\"{q}\"}} {}",
+            v * 1e-6
+        );
+    }
+    let _ = writeln!(out, "feedtrack_loop_lateness_seconds_count {}", l.ticks);
+    metric(
+        &mut out,
+        "feedtrack_loop_max_tick_seconds",
+        "gauge",
+        "Longest tick computation.",
+        c.max_compute_ns as f64 * 1e-9,
+    );
+    metric(
+        &mut out,
+        "feedtrack_telemetry_dropped_total",
+        "counter",
+        "Telemetry samples the loop dropped because its queue was full.",
+        c.telemetry_dropped as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_events_dropped_total",
+        "counter",
+        "Events the loop dropped because its queue was full.",
+        c.events_dropped as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_telemetry_samples_total",
+        "counter",
+        "Telemetry samples taken off the loop's queue.",
+        state.pumped.samples.load(Ordering::Relaxed) as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_stream_clients",
+        "gauge",
+        "WebSocket stream clients connected.",
+        state.stream.receiver_count() as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_recorder_ticks_written_total",
+        "counter",
+        "Ticks committed to the run database.",
+        r.ticks_written as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_recorder_samples_dropped_total",
+        "counter",
+        "Samples the recorder could not take.",
+        r.samples_dropped as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_recorder_chunks_failed_total",
+        "counter",
+        "Chunks lost to a write error.",
+        r.chunks_failed as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_runs",
+        "gauge",
+        "Runs in the database.",
+        runs,
+    );
+    metric(
+        &mut out,
+        "feedtrack_mode",
+        "gauge",
+        "0 idle, 1 tracking, 2 stopping, 3 fault, 4 e-stopped.",
+        c.mode as u8 as f64,
+    );
+    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], out)
+}
