@@ -1,0 +1,24 @@
+# feedtrack console on the simulated 50 m profile.
+#   docker build -t feedtrack .
+#   docker run -p 8080:8080 -v feedtrack-data:/data --cap-add SYS_NICE feedtrack
+# SYS_NICE lets the real-time loop take SCHED_FIFO; without it the loop runs with normal
+# scheduling and says so in its log.
+
+FROM rust:1.95-bookworm AS build
+WORKDIR /src
+COPY . .
+RUN cargo build --release --locked -p feedtrack
+
+FROM debian:bookworm-slim
+RUN useradd --system --uid 10001 --home-dir /data feedtrack \
+    && mkdir -p /data && chown feedtrack /data
+COPY --from=build /src/target/release/feedtrack /usr/local/bin/feedtrack
+COPY server/profiles /etc/feedtrack/profiles
+USER feedtrack
+VOLUME /data
+EXPOSE 8080
+# bash's /dev/tcp: no curl in the image.
+HEALTHCHECK --interval=10s --timeout=3s --start-period=10s \
+    CMD bash -c 'exec 3<>/dev/tcp/127.0.0.1/8080 && printf "GET /api/v1/health HTTP/1.0\r\n\r\n" >&3 && grep -q "\"status\":\"ok\"" <&3'
+CMD ["feedtrack", "serve", "--listen", "0.0.0.0:8080", "--db", "/data/feedtrack.db", \
+     "--profile", "/etc/feedtrack/profiles/sim-50m.toml"]
