@@ -236,19 +236,16 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
     );
 }
 
+async fn get_json(c: &reqwest::Client, url: &str) -> Value {
+    c.get(url).send().await.unwrap().json().await.unwrap()
+}
+
 #[tokio::test]
 async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
     let server = Server::start(&["--sim-park", "paper-start"]);
     let c = reqwest::Client::new();
     let gains_url = format!("{}gains", server.base);
-    let before: Value = c
-        .get(&gains_url)
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let before = get_json(&c, &gains_url).await;
     assert_eq!(before["initial"]["kp"], 0.3);
     assert!(before["current"].is_null(), "no adapted gains while idle");
 
@@ -271,14 +268,7 @@ async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
     let r = c.put(&gains_url).json(&change).send().await.unwrap();
     assert_eq!(r.status(), 200);
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let now: Value = c
-        .get(&gains_url)
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let now = get_json(&c, &gains_url).await;
     assert_eq!(now["initial"]["kp"], 0.6);
     let kp1 = now["current"][0]["kp"].as_f64().unwrap();
     assert!(
@@ -302,14 +292,7 @@ async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
         .await
         .unwrap();
     assert_eq!(r.status(), 400);
-    let after: Value = c
-        .get(&gains_url)
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let after = get_json(&c, &gains_url).await;
     assert_eq!(after["initial"]["kp"], 0.6);
     assert_eq!(after["gamma_per_s"], 0.0);
     assert_eq!(after["current"][0]["kp"], 0.6);
