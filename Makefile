@@ -1,14 +1,29 @@
 # The two commands of the README: `make run` builds and starts feedtrack, `make test`
 # runs every check CI runs.
-.PHONY: run test bench
+.PHONY: run test web web-test bench
 
-run:
-	cargo run --release -p feedtrack -- simulate --out out/paper
+run: web
+	cargo run --release -p feedtrack -- serve
 
 test:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets --locked -- -D warnings
 	cargo test --workspace --locked
+	$(MAKE) web-test
+
+# The dashboard, built into web/dist (served by `feedtrack serve` at /).
+web: web/node_modules/.package-lock.json
+	cd web && npm run build
+
+web/node_modules/.package-lock.json: web/package-lock.json web/package.json
+	tools/ensure-web-deps.sh node
+	cd web && npm ci --no-audit --no-fund
+
+# The dashboard in Debian's headless Chromium against the real binary.
+web-test: web
+	tools/ensure-web-deps.sh chromium
+	cargo build -p feedtrack --locked
+	cd web && npm test
 
 bench:
 	cargo bench -p feedtrack-control -p feedtrack-plant

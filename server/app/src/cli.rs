@@ -56,6 +56,22 @@ pub struct ServeArgs {
     /// Seed of the simulated plant's noise sources.
     #[arg(long, default_value_t = 1)]
     pub sim_seed: u64,
+    /// Status snapshots per second on the WebSocket stream (1–200).
+    #[arg(long, default_value_t = 30.0, value_parser = parse_stream_rate)]
+    pub stream_rate_hz: f64,
+    /// The built dashboard (`web/dist`); default: `$FEEDTRACK_WEB_DIR`, else `web/dist`
+    /// of the source tree this binary was built from.
+    #[arg(long)]
+    pub web_dir: Option<PathBuf>,
+}
+
+fn parse_stream_rate(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if (1.0..=200.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside 1–200 snapshots per second"))
+    }
 }
 
 /// Where the simulated cabin starts.
@@ -251,12 +267,22 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         SimParkArg::Zenith => crate::service::SimPark::Zenith,
         SimParkArg::PaperStart => crate::service::SimPark::PaperStart,
     };
+    let web_dir = args
+        .web_dir
+        .clone()
+        .or_else(|| std::env::var_os("FEEDTRACK_WEB_DIR").map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../web/dist")));
     runtime.block_on(crate::service::serve(
         profile,
-        args.listen,
-        &args.db,
-        park,
-        args.sim_seed,
+        crate::service::ServeOptions {
+            listen: args.listen,
+            db: args.db.clone(),
+            park,
+            seed: args.sim_seed,
+            stream_rate_hz: args.stream_rate_hz,
+            web_dir,
+            profile_path: args.profile.clone(),
+        },
     ))
 }
 

@@ -37,6 +37,15 @@ async fn health_profile_and_openapi_answer_and_unknown_paths_are_json_404s() {
     assert!(doc["paths"]["/profile"]["get"].is_object());
     assert_eq!(doc["servers"][0]["url"], "/api/v1");
 
+    // The dashboard's page, or one that says how to build it: HTML either way.
+    let root = client.get(server.root()).send().await.unwrap();
+    assert!(
+        root.status() == 200 || root.status() == 404,
+        "{}",
+        root.status()
+    );
+    assert!(root.text().await.unwrap().contains("feedtrack"));
+
     let missing = client
         .get(server.url("no/such/thing"))
         .send()

@@ -12,8 +12,10 @@ mod profile_api;
 mod pump;
 mod runs_api;
 mod stream;
+mod web;
 
 use std::net::SocketAddr;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -49,6 +51,10 @@ pub struct AppState {
     /// The supervisor settings the next observation starts with (and the running one
     /// uses, once changed).
     pub gains: Arc<std::sync::Mutex<feedtrack_control::aipid::AipidConfig>>,
+    /// Status snapshots per second on the stream.
+    pub stream_rate_hz: f64,
+    /// The profile's file, if it came from one.
+    pub profile_path: Option<Arc<PathBuf>>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -95,14 +101,36 @@ pub fn app(state: AppState) -> Router {
         .with_state(state)
 }
 
+/// How `feedtrack serve` runs, beyond its profile.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    /// Address to listen on (port 0: a free one, printed).
+    pub listen: SocketAddr,
+    /// The run database.
+    pub db: PathBuf,
+    /// Where the simulated cabin starts.
+    pub park: SimPark,
+    /// Seed of the simulated plant.
+    pub seed: u64,
+    /// Status snapshots per second on the stream.
+    pub stream_rate_hz: f64,
+    /// The built dashboard served at `/`.
+    pub web_dir: PathBuf,
+    /// The profile's file, if it came from one.
+    pub profile_path: Option<PathBuf>,
+}
+
 /// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
-pub async fn serve(
-    profile: Profile,
-    listen: SocketAddr,
-    db: &std::path::Path,
-    park: SimPark,
-    seed: u64,
-) -> anyhow::Result<()> {
+pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()> {
+    let ServeOptions {
+        listen,
+        ref db,
+        park,
+        seed,
+        stream_rate_hz,
+        ref web_dir,
+        ref profile_path,
+    } = options;
     // Opening closes a run a crash left open as aborted.
     let store = Store::open(db)
         .await
@@ -150,6 +178,8 @@ pub async fn serve(
         store: store.clone(),
         recorder,
         gains: Arc::new(std::sync::Mutex::new(rt.controller_config().supervisor)),
+        stream_rate_hz,
+        profile_path: profile_path.clone().map(Arc::new),
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();
@@ -159,14 +189,21 @@ pub async fn serve(
     let local = listener.local_addr()?;
     let shutdown = shutdown_signal()?;
     println!(
-        "feedtrack: serving http://{local}/api/v1/ (profile {name}{})",
+        "feedtrack: serving http://{local}/ (dashboard; API under /api/v1, profile {name}{})",
         if simulated {
             ", SIMULATED hardware"
         } else {
             ""
         }
     );
-    axum::serve(listener, app(state))
+    let dashboard = web::Dashboard::new(web_dir);
+    if !dashboard.is_built() {
+        tracing::warn!(
+            dir = %web_dir.display(),
+            "the dashboard is not built (`make web`); / says so, the API works"
+        );
+    }
+    axum::serve(listener, app(state).merge(dashboard.router()))
         .with_graceful_shutdown(shutdown)
         .await
         .context("the HTTP server stopped")?;

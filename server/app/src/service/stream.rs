@@ -15,9 +15,7 @@ use tokio::sync::broadcast;
 
 use super::AppState;
 use crate::rt::commands::Event;
-
-/// Snapshots per second sent to every client.
-pub const STATUS_RATE_HZ: f64 = 30.0;
+use feedtrack_control::telemetry::{COLUMNS, TelemetrySample};
 
 /// Messages a client may fall behind by before it skips.
 const CLIENT_BACKLOG: usize = 256;
@@ -63,9 +61,25 @@ pub fn event_message(e: &Event) -> String {
     json!({"type": "event", "event": body}).to_string()
 }
 
-/// Publishes a status snapshot every 1/[`STATUS_RATE_HZ`] s while the service runs.
+/// The latest telemetry sample as an object keyed by the columns of DESIGN.md §6, in
+/// their units; an unknown value is `null`.
+fn telemetry_object(sample: &TelemetrySample) -> serde_json::Value {
+    let values = sample.values();
+    let map: serde_json::Map<String, serde_json::Value> = COLUMNS
+        .iter()
+        .zip(values)
+        .map(|(name, v)| {
+            let v = serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into);
+            ((*name).to_string(), v)
+        })
+        .collect();
+    serde_json::Value::Object(map)
+}
+
+/// Publishes a status snapshot at the service's stream rate while anyone listens: the
+/// `GET /status` body plus `telemetry`, the loop's latest sample (`null` before the first).
 pub async fn publish_status(state: AppState) {
-    let mut interval = tokio::time::interval(Duration::from_secs_f64(1.0 / STATUS_RATE_HZ));
+    let mut interval = tokio::time::interval(Duration::from_secs_f64(1.0 / state.stream_rate_hz));
     interval.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     loop {
         interval.tick().await;
@@ -73,7 +87,8 @@ pub async fn publish_status(state: AppState) {
             continue;
         }
         let body = super::control_api::status_body(&state);
-        let message = json!({"type": "status", "status": body}).to_string();
+        let telemetry = state.rt.status().sample.as_ref().map(telemetry_object);
+        let message = json!({"type": "status", "status": body, "telemetry": telemetry}).to_string();
         let _ = state.stream.send(message.into());
     }
 }

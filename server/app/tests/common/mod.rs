@@ -43,8 +43,15 @@ impl Server {
         let start = line
             .find("http://")
             .unwrap_or_else(|| panic!("no address in {line:?}"));
-        let base = line[start..].split_whitespace().next().unwrap().to_string();
+        // The service prints its root (the dashboard); the API is under /api/v1/.
+        let root = line[start..].split_whitespace().next().unwrap();
+        let base = format!("{}/api/v1/", root.trim_end_matches('/'));
         Server { child, base }
+    }
+
+    /// The service's root URL, where the dashboard is.
+    pub fn root(&self) -> String {
+        self.base.trim_end_matches("api/v1/").to_string()
     }
 
     /// The URL of `path` under `/api/v1/`.

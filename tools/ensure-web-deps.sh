@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs from Debian's packages what the dashboard needs and the machine lacks:
+# `node` (Node.js and npm, to build it) and `chromium` (for its browser tests).
+# Usage: tools/ensure-web-deps.sh node [chromium]. Fails loudly when it cannot.
+set -euo pipefail
+
+missing=()
+for need in "$@"; do
+    case $need in
+    node)
+        command -v node >/dev/null 2>&1 || missing+=(nodejs)
+        command -v npm >/dev/null 2>&1 || missing+=(npm)
+        ;;
+    chromium) [[ -x /usr/bin/chromium ]] || missing+=(chromium) ;;
+    *)
+        echo "error: unknown requirement $need" >&2
+        exit 2
+        ;;
+    esac
+done
+if ((${#missing[@]} == 0)); then
+    exit 0
+fi
+
+echo "installing Debian packages: ${missing[*]}" >&2
+sudo=()
+if [[ $(id -u) -ne 0 ]]; then
+    if ! command -v sudo >/dev/null 2>&1; then
+        echo "error: need root or sudo to install ${missing[*]}" >&2
+        exit 1
+    fi
+    sudo=(sudo)
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update -qq
+"${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+for p in "${missing[@]}"; do
+    if [[ $p == chromium && ! -x /usr/bin/chromium ]] || [[ $p == nodejs ]] && ! command -v node >/dev/null; then
+        echo "error: $p did not install" >&2
+        exit 1
+    fi
+done

@@ -1,0 +1,90 @@
+// The console's REST API under /api/v1: typed calls, and errors that carry the server's
+// own reason so the page can show it as it is.
+
+export class ApiError extends Error {
+  constructor(
+    readonly status: number,
+    readonly reason: string,
+  ) {
+    super(reason);
+  }
+}
+
+async function call<T>(method: string, path: string, body?: unknown): Promise<T> {
+  const init: RequestInit = { method, headers: {} };
+  if (body !== undefined) {
+    init.body = JSON.stringify(body);
+    (init.headers as Record<string, string>)['content-type'] = 'application/json';
+  }
+  let response: Response;
+  try {
+    response = await fetch(`/api/v1${path}`, init);
+  } catch (e) {
+    throw new ApiError(0, `the console does not answer (${(e as Error).message})`);
+  }
+  const text = await response.text();
+  if (!response.ok) {
+    let reason = text || response.statusText;
+    try {
+      const parsed = JSON.parse(text) as { error?: string };
+      if (parsed.error) reason = parsed.error;
+    } catch {
+      // A plain-text reason is shown as it came.
+    }
+    throw new ApiError(response.status, reason);
+  }
+  return (text ? JSON.parse(text) : undefined) as T;
+}
+
+export const api = {
+  get: <T>(path: string) => call<T>('GET', path),
+  post: <T>(path: string, body?: unknown) => call<T>('POST', path, body ?? {}),
+  put: <T>(path: string, body: unknown) => call<T>('PUT', path, body),
+  del: <T>(path: string) => call<T>('DELETE', path),
+};
+
+/** `GET /status` and the `status` part of every stream snapshot. */
+export interface Status {
+  mode: 'idle' | 'tracking' | 'stopping' | 'fault' | 'estopped' | string;
+  run_id: number | null;
+  fault: string | null;
+  hour_angle_deg: number | null;
+  feed_pos_err_mm: number | null;
+  feed_point_err_deg: number | null;
+  cabin_pos_err_mm: number | null;
+  cabin_point_err_deg: number | null;
+  simulated: boolean;
+  loop_health: {
+    ticks: number;
+    missed_deadlines: number;
+    telemetry_dropped: number;
+    late_p50_us: number;
+    late_p99_us: number;
+    late_max_us: number;
+  };
+}
+
+/** One telemetry sample keyed by the columns of DESIGN.md §6 (null: unknown). */
+export type Telemetry = Record<string, number | null>;
+
+/** A stream event (`kind` names it; the other fields depend on the kind). */
+export interface StreamEvent {
+  kind: string;
+  tick?: number;
+  [field: string]: unknown;
+}
+
+export type StreamMessage =
+  | { type: 'status'; status: Status; telemetry: Telemetry | null }
+  | { type: 'event'; event: StreamEvent };
+
+export interface Health {
+  status: string;
+  version: string;
+  profile: string;
+  simulated: boolean;
+  uptime_s: number;
+}
+
+/** `GET /profile`: the loaded hardware profile as its TOML tables. */
+export type Profile = Record<string, any>;

@@ -1,0 +1,52 @@
+// Boot: load the profile, open the stream, mount the shell and the pages, route by hash
+// (#/live, #/history, #/runs/ID, #/compare/ID,ID,…).
+
+import './style.css';
+import { api, type Health, type Profile } from './api';
+import type { Context, Page } from './context';
+import { createLivePage } from './live';
+import { createHistoryPage, createRunPage, createComparePage } from './history';
+import { mountShell } from './shell';
+import { Stream } from './stream';
+
+function toast(message: string, kind: 'info' | 'error' = 'info'): void {
+  const t = document.getElementById('toast')!;
+  t.textContent = message;
+  t.dataset.kind = kind;
+  t.hidden = false;
+  window.clearTimeout(Number(t.dataset.timer ?? 0));
+  if (kind === 'info') t.dataset.timer = String(window.setTimeout(() => (t.hidden = true), 4000));
+}
+
+async function boot(): Promise<void> {
+  document.getElementById('toast')!.addEventListener('click', (e) => ((e.currentTarget as HTMLElement).hidden = true));
+  const [health, profile] = await Promise.all([api.get<Health>('/health'), api.get<Profile>('/profile')]);
+  const ctx: Context = { stream: new Stream(), profile, health, notify: toast };
+  mountShell(ctx);
+  const section = (id: string) => document.getElementById(`page-${id}`) as HTMLElement;
+  const pages: Record<string, { el: HTMLElement; page: Page }> = {
+    live: { el: section('live'), page: createLivePage(section('live'), ctx) },
+    history: { el: section('history'), page: createHistoryPage(section('history'), ctx) },
+    runs: { el: section('run'), page: createRunPage(section('run'), ctx) },
+    compare: { el: section('compare'), page: createComparePage(section('compare'), ctx) },
+  };
+  let current: string | null = null;
+  const route = () => {
+    const [name = 'live', ...params] = location.hash.replace(/^#\/?/, '').split('/');
+    const target = pages[name] ? name : 'live';
+    if (current && current !== target) {
+      pages[current].page.hide?.();
+      pages[current].el.hidden = true;
+    }
+    current = target;
+    pages[target].el.hidden = false;
+    pages[target].page.show(params.filter((p) => p !== ''));
+    for (const a of document.querySelectorAll<HTMLAnchorElement>('nav a')) {
+      a.classList.toggle('active', a.dataset.nav === (target === 'live' ? 'live' : 'history'));
+    }
+  };
+  window.addEventListener('hashchange', route);
+  route();
+}
+
+boot().catch((e) => toast(`The dashboard could not start: ${e.reason ?? e}`, 'error'));

@@ -1,0 +1,74 @@
+// The WebSocket stream /api/v1/stream, reconnecting by itself: listeners see every
+// message and every change of the connection's state.
+
+import type { StreamMessage } from './api';
+
+export type Connection = 'connecting' | 'open' | 'closed';
+
+type Listener = (m: StreamMessage) => void;
+type StateListener = (c: Connection, detail: string) => void;
+
+export class Stream {
+  private socket: WebSocket | null = null;
+  private listeners: Listener[] = [];
+  private stateListeners: StateListener[] = [];
+  private retryMs = 250;
+  private lastMessage = 0;
+  state: Connection = 'connecting';
+
+  constructor(private readonly url = Stream.defaultUrl()) {
+    this.open();
+    // A socket that goes quiet without closing (a stalled proxy, a sleeping laptop)
+    // is treated as lost.
+    window.setInterval(() => {
+      if (this.state === 'open' && performance.now() - this.lastMessage > 3000) this.socket?.close();
+    }, 1000);
+  }
+
+  static defaultUrl(): string {
+    const scheme = location.protocol === 'https:' ? 'wss:' : 'ws:';
+    return `${scheme}//${location.host}/api/v1/stream`;
+  }
+
+  onMessage(l: Listener): void {
+    this.listeners.push(l);
+  }
+
+  onState(l: StateListener): void {
+    this.stateListeners.push(l);
+    l(this.state, '');
+  }
+
+  private setState(c: Connection, detail: string): void {
+    this.state = c;
+    for (const l of this.stateListeners) l(c, detail);
+  }
+
+  private open(): void {
+    this.setState('connecting', '');
+    const socket = new WebSocket(this.url);
+    this.socket = socket;
+    socket.onopen = () => {
+      this.retryMs = 250;
+      this.lastMessage = performance.now();
+      this.setState('open', '');
+    };
+    socket.onmessage = (e) => {
+      this.lastMessage = performance.now();
+      let m: StreamMessage;
+      try {
+        m = JSON.parse(e.data as string) as StreamMessage;
+      } catch {
+        return;
+      }
+      for (const l of this.listeners) l(m);
+    };
+    socket.onclose = () => {
+      if (this.socket !== socket) return;
+      const wait = this.retryMs;
+      this.retryMs = Math.min(this.retryMs * 2, 5000);
+      this.setState('closed', `retrying in ${(wait / 1000).toFixed(1)} s`);
+      window.setTimeout(() => this.open(), wait);
+    };
+  }
+}
