@@ -4,6 +4,13 @@
 # SYS_NICE lets the real-time loop take SCHED_FIFO; without it the loop runs with normal
 # scheduling and says so in its log.
 
+FROM node:20-bookworm-slim AS web
+WORKDIR /web
+COPY web/package.json web/package-lock.json ./
+RUN npm ci --no-audit --no-fund
+COPY web/ ./
+RUN npm run build
+
 FROM rust:1.95-bookworm AS build
 WORKDIR /src
 COPY . .
@@ -14,6 +21,8 @@ RUN useradd --system --uid 10001 --home-dir /data feedtrack \
     && mkdir -p /data && chown feedtrack /data
 COPY --from=build /src/target/release/feedtrack /usr/local/bin/feedtrack
 COPY server/profiles /etc/feedtrack/profiles
+COPY --from=web /web/dist /usr/share/feedtrack/web
+ENV FEEDTRACK_WEB_DIR=/usr/share/feedtrack/web
 USER feedtrack
 VOLUME /data
 EXPOSE 8080
