@@ -1,8 +1,97 @@
-// The live view: placeholder until its panels land.
+// The live view: where the machine is, what it is doing, how well, and the controls.
+// Stream messages fill the panels' state as they arrive; the DOM and the charts are
+// brought up to date at most once per animation frame.
 
+import type { Profile, Status, Telemetry } from '../api';
 import type { Context, Page } from '../context';
+import { createScene, type SceneView } from '../scene';
+import { Alarms } from './alarms';
+import { Commands } from './commands';
+import { h } from './dom';
+import { Health } from './health';
+import { ObserveForm } from './observe';
+import { Plots } from './plots';
+import { Progress } from './progress';
 
-export function createLivePage(el: HTMLElement, _ctx: Context): Page {
-  el.innerHTML = '<h2>Live</h2>';
-  return { show() {} };
+/** The profile's predictor, wherever its table keeps it. */
+function profilePredictor(p: Profile): string | undefined {
+  for (const table of Object.values(p ?? {})) {
+    if (table && typeof table === 'object' && typeof (table as Record<string, unknown>).predictor === 'string') {
+      return (table as Record<string, string>).predictor;
+    }
+  }
+  return undefined;
+}
+
+export function createLivePage(el: HTMLElement, ctx: Context): Page {
+  const progress = new Progress();
+  const commands = new Commands(ctx.notify);
+  const health = new Health();
+  const alarms = new Alarms();
+  const plots = new Plots();
+  const form = new ObserveForm((id, track) => progress.remember(id, track), ctx.notify, profilePredictor(ctx.profile));
+  const sceneBox = h('div', { class: 'scene-box' });
+  const scenePanel = h('div', { class: 'panel scene', id: 'scene' }, sceneBox);
+
+  el.classList.add('live');
+  el.replaceChildren(
+    h('div', { class: 'live-top' }, progress.el, commands.el, health.el),
+    h('div', { class: 'live-main' }, plots.el, h('div', { class: 'live-side' }, scenePanel, alarms.el, form.el)),
+  );
+  const scene: SceneView = createScene(sceneBox, ctx.profile);
+
+  let status: Status | null = null;
+  let telemetry: Telemetry | null = null;
+  let lastTick = -1;
+  let connected = ctx.stream.state === 'open';
+  let visible = false;
+  let frame = 0;
+
+  const draw = () => {
+    frame = 0;
+    if (!visible) return;
+    const now = Date.now();
+    if (status) {
+      progress.update(status, now);
+      health.update(status);
+    }
+    commands.update(status, connected);
+    form.update(status, connected);
+    alarms.render();
+    plots.draw();
+  };
+  const schedule = () => {
+    if (frame === 0 && visible) frame = requestAnimationFrame(draw);
+  };
+
+  ctx.stream.onState((c) => {
+    connected = c === 'open';
+    schedule();
+  });
+  ctx.stream.onMessage((m) => {
+    const now = Date.now();
+    if (m.type === 'event') {
+      alarms.onEvent(m.event, now);
+    } else {
+      status = m.status;
+      telemetry = m.telemetry;
+      // A snapshot of a loop that has not ticked since the last one adds no point.
+      if (telemetry && status.loop_health.ticks !== lastTick) {
+        lastTick = status.loop_health.ticks;
+        plots.push(now / 1000, telemetry, status);
+        scene.update(telemetry);
+      }
+    }
+    schedule();
+  });
+
+  return {
+    show() {
+      visible = true;
+      schedule();
+    },
+    hide() {
+      visible = false;
+    },
+  };
 }

@@ -1,0 +1,39 @@
+// A few DOM helpers the live panels share.
+
+type Attrs = Record<string, string | number | boolean | undefined>;
+
+/** An element with attributes (`class`, `title`, `data-*`, …) and children. */
+export function h<K extends keyof HTMLElementTagNameMap>(
+  tag: K,
+  attrs: Attrs = {},
+  ...children: (Node | string)[]
+): HTMLElementTagNameMap[K] {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (v === undefined || v === false) continue;
+    e.setAttribute(k, v === true ? '' : String(v));
+  }
+  e.append(...children);
+  return e;
+}
+
+/** Sets an element's text only when it changed (no layout work for equal text). */
+export function setText(e: HTMLElement, text: string): void {
+  if (e.textContent !== text) e.textContent = text;
+}
+
+/** A number with fixed decimals, or a dash when unknown. */
+export function fmt(v: number | null | undefined, digits: number): string {
+  return v === null || v === undefined || !Number.isFinite(v) ? '—' : v.toFixed(digits);
+}
+
+/** Enables or disables a control and says why it is disabled. */
+export function gate(b: HTMLButtonElement, enabled: boolean, why: string, whenEnabled: string): void {
+  b.disabled = !enabled;
+  b.title = enabled ? whenEnabled : why;
+}
+
+/** Local wall-clock time of day, hh:mm:ss. */
+export function clock(ms: number): string {
+  return new Date(ms).toLocaleTimeString([], { hour12: false });
+}

@@ -1,0 +1,141 @@
+// The live view against the real binary: the machine's state, an observation started
+// from the form that moves the hour angle and the charts and is stopped, and a start the
+// console refuses, whose reason the page shows word for word.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { launchBrowser, openPage, rest, screenshot, startServer } from './harness.mjs';
+
+let server;
+let browser;
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+});
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+const points = (page, id) => page.locator(`#plot-${id}`).getAttribute('data-points').then(Number);
+const headerHourAngle = async (page) => {
+  const m = (await page.locator('#ha').innerText()).match(/-?\d+\.\d+/);
+  return m ? Number(m[0]) : NaN;
+};
+
+test('idle: the panels are there, the form holds the paper track, the charts fill', async () => {
+  const { page, context, errors } = await openPage(browser, server.base);
+  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 10_000 });
+  assert.equal(await page.locator('#start-declination_deg').inputValue(), '30');
+  assert.equal(await page.locator('#start-hour_angle_start_deg').inputValue(), '-8');
+  assert.equal(await page.locator('#start-hour_angle_end_deg').inputValue(), '8');
+  assert.equal(await page.locator('#start-feed_speed_mm_s').inputValue(), '5');
+  assert.ok(await page.locator('#start-submit').isEnabled());
+  assert.ok(await page.locator('#stop').isDisabled());
+  assert.match(await page.locator('#stop').getAttribute('title'), /nothing is running/);
+  assert.ok(await page.locator('#fault-reset').isDisabled());
+  // The loop ticks while idle: the health panel counts, the lateness chart fills.
+  await page.waitForFunction(() => Number(document.querySelector('[data-health="ticks"]')?.textContent) > 0);
+  await page.waitForFunction(() => Number(document.querySelector('#plot-lateness')?.dataset.points) > 10);
+  for (const id of ['position', 'pointing', 'legs', 'gains', 'lateness']) {
+    assert.ok(await page.locator(`#plot-${id} canvas`).count() > 0, `${id} chart drawn`);
+  }
+  // The specification lines are on the error charts.
+  assert.ok(await page.locator('#plot-position [data-series="spec 4 mm"]').isVisible());
+  assert.ok(await page.locator('#plot-pointing [data-series="spec 0.0667°"]').isVisible());
+  await screenshot(page, 'live-idle');
+  // The same page on a wall display: the panels keep their places.
+  const wall = await browser.newContext({ viewport: { width: 2560, height: 1440 } });
+  const big = await wall.newPage();
+  await big.goto(server.base + '/');
+  await big.waitForFunction(() => Number(document.querySelector('#plot-lateness')?.dataset.points) > 10);
+  const box = await big.locator('#plot-position').boundingBox();
+  assert.ok(box.width > 1200 && box.height > 250, `position chart ${box.width}×${box.height} on a wall display`);
+  await screenshot(big, 'live-wall');
+  await wall.close();
+  await context.close();
+  assert.deepEqual(errors, []);
+});
+
+test('an observation started from the form tracks: hour angle, progress and error charts advance; stop ends it', async () => {
+  const { page, context, errors } = await openPage(browser, server.base);
+  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 10_000 });
+  await page.fill('#start-hour_angle_start_deg', '-8');
+  await page.fill('#start-hour_angle_end_deg', '-7.8');
+  await page.fill('#start-feed_speed_mm_s', '5');
+  await page.fill('#start-label', 'browser test');
+  await page.click('#start-submit');
+  await page.locator('#live-mode[data-mode="tracking"]').waitFor({ timeout: 15_000 });
+  const status = (await rest(server.base, 'GET', '/status')).body;
+  assert.equal(status.mode, 'tracking');
+  const runId = status.run_id;
+  assert.match(await page.locator('#live-run').innerText(), new RegExp(`run ${runId} · browser test`));
+  assert.ok(await page.locator('#start-submit').isDisabled(), 'no second start while tracking');
+  assert.ok(await page.locator('#stop').isEnabled());
+
+  // The hour angle moves once the settle time is over: read it twice.
+  await page.waitForFunction(() => /\d/.test(document.querySelector('#ha')?.textContent ?? ''));
+  const h1 = await headerHourAngle(page);
+  const p1 = await points(page, 'position');
+  await page.waitForFunction((h) => {
+    const m = (document.querySelector('#ha')?.textContent ?? '').match(/-?\d+\.\d+/);
+    return m && Number(m[0]) > h + 0.002;
+  }, h1, { timeout: 20_000 });
+  const h2 = await headerHourAngle(page);
+  assert.ok(h2 > h1, `hour angle ${h1} → ${h2}`);
+  assert.ok(h2 <= -7.8 + 1e-9, `within the track: ${h2}`);
+  assert.ok(Number(await page.locator('#live-ha').innerText()) > h1, 'the live panel shows it too');
+  // Progress along the track, from the start and end the form sent.
+  await page.waitForFunction(() => parseFloat(document.querySelector('#live-progress')?.textContent ?? '') > 0);
+  // The error charts gain points and show measured values.
+  const p2 = await points(page, 'position');
+  assert.ok(p2 > p1, `position chart points ${p1} → ${p2}`);
+  assert.ok((await points(page, 'pointing')) > 0);
+  const feedErr = await page.locator('#plot-position [data-series="feed |e|"] .num').innerText();
+  assert.ok(Number.isFinite(Number(feedErr)), `feed error readout ${feedErr}`);
+  await page.evaluate(() => window.scrollTo(0, 0));
+  await screenshot(page, 'live-tracking');
+
+  await page.click('#stop');
+  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 15_000 });
+  assert.ok(await page.locator('#stop').isDisabled());
+  const run = (await rest(server.base, 'GET', `/runs/${runId}`)).body;
+  assert.equal(run.outcome, 'stopped');
+  assert.equal(run.label, 'browser test');
+  assert.equal(run.parameters.hour_angle_end_deg, -7.8);
+  await context.close();
+  assert.deepEqual(errors, []);
+});
+
+test('the console refuses a start: its reason appears on the page as it sent it', async () => {
+  const { page, context, errors } = await openPage(browser, server.base);
+  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 10_000 });
+  // A malformed number is caught on the page: marked, and the start says why not.
+  await page.fill('#start-declination_deg', '3o');
+  assert.equal(await page.locator('#start-declination_deg').getAttribute('aria-invalid'), 'true');
+  assert.ok(await page.locator('#start-submit').isDisabled());
+  assert.match(await page.locator('#start-submit').getAttribute('title'), /declination.*not a number/);
+  assert.match(await page.locator('#start-why').innerText(), /not a number/);
+  await page.fill('#start-declination_deg', '30');
+  assert.ok(await page.locator('#start-submit').isEnabled());
+
+  // A range is the console's to judge: 200° goes out, and comes back refused.
+  await page.fill('#start-hour_angle_start_deg', '200');
+  assert.ok(await page.locator('#start-submit').isEnabled());
+  const expected = await rest(server.base, 'POST', '/observations', {
+    declination_deg: 30, hour_angle_start_deg: 200, hour_angle_end_deg: 8, feed_speed_mm_s: 5,
+  });
+  assert.equal(expected.status, 422);
+  await page.click('#start-submit');
+  await page.locator('#start-refusal .reason').waitFor({ timeout: 10_000 });
+  assert.equal(await page.locator('#start-refusal .reason').innerText(), expected.body.error);
+  assert.match(await page.locator('#start-refusal .status').innerText(), /422/);
+  await screenshot(page, 'live-refused');
+  assert.equal((await rest(server.base, 'GET', '/status')).body.mode, 'idle');
+  // Editing the form clears the old refusal.
+  await page.fill('#start-hour_angle_start_deg', '-8');
+  assert.equal(await page.locator('#start-refusal').innerText(), '');
+  await context.close();
+  // The browser logs the refused request itself; nothing else may fail.
+  assert.deepEqual(errors.filter((e) => !/status of 422/.test(e)), []);
+});
