@@ -139,3 +139,32 @@ test('the console refuses a start: its reason appears on the page as it sent it'
   // The browser logs the refused request itself; nothing else may fail.
   assert.deepEqual(errors.filter((e) => !/status of 422/.test(e)), []);
 });
+
+test('E-stop raises a fault alarm; fault reset is offered only then; acknowledged and cleared, it leaves the list', async () => {
+  const { page, context, errors } = await openPage(browser, server.base);
+  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 10_000 });
+  assert.ok(await page.locator('#fault-reset').isDisabled());
+  await page.click('#estop');
+  await page.locator('#live-mode[data-mode="estopped"]').waitFor({ timeout: 10_000 });
+  const alarm = page.locator('#alarm-list li[data-severity="fault"]');
+  await alarm.waitFor({ timeout: 10_000 });
+  assert.match(await alarm.innerText(), /E-stop/);
+  assert.equal(await alarm.getAttribute('data-active'), 'true');
+  assert.match(await alarm.locator('.ack').getAttribute('title'), /this page only/);
+  assert.equal(await page.locator('#alarm-count').getAttribute('data-level'), 'fault');
+  assert.ok(await page.locator('#start-submit').isDisabled());
+  assert.match(await page.locator('#start-submit').getAttribute('title'), /reset it first/);
+  assert.ok(await page.locator('#stop').isDisabled());
+  await page.locator('#fault-reset:not([disabled])').waitFor({ timeout: 5_000 });
+  await screenshot(page, 'live-estopped');
+
+  await page.click('#fault-reset');
+  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 10_000 });
+  await page.locator('#alarm-list li[data-severity="fault"][data-active="false"]').waitFor({ timeout: 5_000 });
+  assert.ok(await page.locator('#fault-reset').isDisabled());
+  await alarm.locator('.ack').click();
+  await page.locator('#alarm-list li[data-severity="fault"]').waitFor({ state: 'detached', timeout: 5_000 });
+  assert.match(await page.locator('#alarm-list').innerText(), /no alarms/);
+  await context.close();
+  assert.deepEqual(errors, []);
+});

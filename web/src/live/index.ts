@@ -12,6 +12,7 @@ import { Health } from './health';
 import { ObserveForm } from './observe';
 import { Plots } from './plots';
 import { Progress } from './progress';
+import { Tuning } from './tuning';
 
 /** The profile's predictor, wherever its table keeps it. */
 function profilePredictor(p: Profile): string | undefined {
@@ -30,6 +31,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   const alarms = new Alarms();
   const plots = new Plots();
   const form = new ObserveForm((id, track) => progress.remember(id, track), ctx.notify, profilePredictor(ctx.profile));
+  const tuning = new Tuning(ctx.notify);
   const sceneBox = h('div', { class: 'scene-box' });
   const scenePanel = h('div', { class: 'panel scene', id: 'scene' }, sceneBox);
 
@@ -37,6 +39,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   el.replaceChildren(
     h('div', { class: 'live-top' }, progress.el, commands.el, health.el),
     h('div', { class: 'live-main' }, plots.el, h('div', { class: 'live-side' }, scenePanel, alarms.el, form.el)),
+    tuning.el,
   );
   const scene: SceneView = createScene(sceneBox, ctx.profile);
 
@@ -57,6 +60,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
     }
     commands.update(status, connected);
     form.update(status, connected);
+    tuning.updateCurrent(telemetry, now);
     alarms.render();
     plots.draw();
   };

@@ -1,0 +1,167 @@
+// The tuning panel: the supervisor's settings as GET /gains returns them, applied with
+// PUT /gains, the console's refusals shown beside them, and an undo stack of what was
+// in force before each change. The adapted gains of the six legs are shown live from
+// the telemetry.
+
+import { api, ApiError, type Telemetry } from '../api';
+import { fmt, gate, h, setText } from './dom';
+import { JsonForm, type Json } from './jsonform';
+
+type Doc = { [key: string]: Json };
+
+/** Keys GET /gains shows that a PUT does not take (the adapted gains). */
+const READ_ONLY_DEFAULT = ['current'];
+
+/** The top-level keys PUT /gains accepts, from the OpenAPI document, if it says. */
+async function putKeys(): Promise<{ keys: Set<string> | null; save: boolean }> {
+  try {
+    const doc = await api.get<any>('/openapi.json');
+    const paths = doc.paths ?? {};
+    const gains = paths['/api/v1/gains'] ?? paths['/gains'];
+    const save = Boolean((paths['/api/v1/gains/save'] ?? paths['/gains/save'])?.post);
+    let schema = gains?.put?.requestBody?.content?.['application/json']?.schema;
+    const ref = schema?.$ref as string | undefined;
+    if (ref?.startsWith('#/components/schemas/')) schema = doc.components?.schemas?.[ref.split('/').pop()!];
+    const props = schema?.properties;
+    return { keys: props ? new Set(Object.keys(props)) : null, save };
+  } catch {
+    return { keys: null, save: false };
+  }
+}
+
+export class Tuning {
+  readonly el: HTMLElement;
+  private readonly form: JsonForm;
+  private readonly body = h('div', { class: 'tuning-body', id: 'gains-form' }, 'loading…');
+  private readonly refusal = h('div', { class: 'refusal', id: 'gains-refusal', role: 'alert' });
+  private readonly why = h('span', { class: 'why', id: 'gains-why' });
+  private readonly apply = h('button', { type: 'button', class: 'primary', id: 'gains-apply' }, 'Apply');
+  private readonly undo = h('button', { type: 'button', id: 'gains-undo' }, 'Undo');
+  private readonly reload = h('button', { type: 'button', id: 'gains-reload', title: 'GET /gains again (discards edits)' }, 'Reload');
+  private readonly save = h('button', { type: 'button', id: 'gains-save', title: 'POST /gains/save: keep these gains in the profile', hidden: true }, 'Save to profile');
+  private readonly current: HTMLElement[][] = [];
+  private readonly readOnly = new Set(READ_ONLY_DEFAULT);
+  private inForce: Doc | null = null;
+  private readonly history: Doc[] = [];
+  private busy = false;
+  private lastCurrentMs = 0;
+
+  constructor(private readonly notify: (m: string, kind?: 'info' | 'error') => void) {
+    this.form = new JsonForm(this.readOnly);
+    const table = h('table', { class: 'current-gains', id: 'current-gains' });
+    table.append(h('thead', {}, h('tr', {}, h('th', {}, 'leg'), ...[1, 2, 3, 4, 5, 6].map((l) => h('th', { class: 'num' }, String(l))))));
+    const tbody = h('tbody');
+    for (const [g, unit] of [['kp', ''], ['ki', '1/s'], ['kd', 's']]) {
+      const cells = [1, 2, 3, 4, 5, 6].map((l) => h('td', { class: 'num', 'data-gain': `${g}${l}` }, '—'));
+      this.current.push(cells);
+      tbody.append(h('tr', {}, h('th', {}, g, unit ? h('span', { class: 'unit' }, ` ${unit}`) : ''), ...cells));
+    }
+    table.append(tbody);
+    this.el = h(
+      'div',
+      { class: 'panel tuning', id: 'tuning' },
+      h('div', { class: 'panel-head' }, h('h3', {}, 'Tuning · AIPID supervisor'), h('div', { class: 'buttons' }, this.apply, this.undo, this.reload, this.save)),
+      h(
+        'div',
+        { class: 'tuning-grid' },
+        h('div', {}, this.body, h('div', { class: 'actions' }, this.why), this.refusal),
+        h('div', { class: 'current' }, h('h4', {}, 'adapted gains now'), table),
+      ),
+    );
+    this.body.addEventListener('input', () => this.check());
+    this.body.addEventListener('change', () => this.check());
+    this.apply.addEventListener('click', () => void this.put(null));
+    this.undo.addEventListener('click', () => void this.put(this.history[this.history.length - 1] ?? null, true));
+    this.reload.addEventListener('click', () => void this.load());
+    this.save.addEventListener('click', () => void this.saveToProfile());
+    void putKeys().then(({ keys, save }) => {
+      this.save.hidden = !save;
+      if (keys) this.keysFromSchema = keys;
+      return this.load();
+    });
+  }
+
+  private keysFromSchema: Set<string> | null = null;
+
+  /** The document as PUT takes it. */
+  private sendable(doc: Doc): Doc {
+    const out: Doc = {};
+    for (const [k, v] of Object.entries(doc)) if (!this.readOnly.has(k)) out[k] = v;
+    return out;
+  }
+
+  private render(doc: Doc): void {
+    if (this.keysFromSchema) for (const k of Object.keys(doc)) if (!this.keysFromSchema.has(k)) this.readOnly.add(k);
+    this.inForce = this.sendable(doc);
+    this.body.replaceChildren(this.form.render(doc));
+    this.check();
+  }
+
+  async load(): Promise<void> {
+    try {
+      this.render(await api.get<Doc>('/gains'));
+      setText(this.refusal, '');
+    } catch (e) {
+      this.showRefusal(e as ApiError);
+    }
+  }
+
+  private check(): Doc | null {
+    const r = this.form.read();
+    let why = '';
+    if ('errors' in r) why = `fix first — ${r.errors.join('; ')}`;
+    else if (!this.form.changed()) why = 'nothing changed';
+    if (this.busy) why = 'applying…';
+    gate(this.apply, why === '', why, 'PUT /gains: applied at the next tick of a running observation and kept for the next ones');
+    setText(this.why, why === 'nothing changed' ? '' : why);
+    const depth = this.history.length;
+    this.undo.textContent = depth ? `Undo (${depth})` : 'Undo';
+    gate(this.undo, depth > 0 && !this.busy, 'nothing applied from this page yet', 'puts back the values in force before the last change');
+    return 'value' in r ? r.value : null;
+  }
+
+  private showRefusal(e: ApiError): void {
+    this.refusal.replaceChildren(h('span', { class: 'status' }, `refused (${e.status})`), ' ', h('span', { class: 'reason' }, e.reason ?? String(e)));
+  }
+
+  /** PUTs the form (or, for undo, the previous values) and shows what the console now holds. */
+  private async put(doc: Doc | null, isUndo = false): Promise<void> {
+    const body = doc ?? this.check();
+    if (!body || !this.inForce) return;
+    const before = this.inForce;
+    this.busy = true;
+    this.check();
+    try {
+      const state = await api.put<Doc>('/gains', body);
+      if (isUndo) this.history.pop();
+      else this.history.push(before);
+      setText(this.refusal, '');
+      this.render(state);
+      this.notify(isUndo ? 'gains: previous values restored' : 'gains applied');
+    } catch (e) {
+      this.showRefusal(e as ApiError);
+    } finally {
+      this.busy = false;
+      this.check();
+    }
+  }
+
+  private async saveToProfile(): Promise<void> {
+    try {
+      await api.post('/gains/save');
+      this.notify('gains saved to the profile');
+    } catch (e) {
+      this.showRefusal(e as ApiError);
+    }
+  }
+
+  /** The adapted gains per leg, at most four times a second. */
+  updateCurrent(t: Telemetry | null, nowMs: number): void {
+    if (!t || nowMs - this.lastCurrentMs < 250) return;
+    this.lastCurrentMs = nowMs;
+    const digits = [3, 3, 4];
+    ['kp', 'ki', 'kd'].forEach((g, r) => {
+      for (let l = 0; l < 6; l++) setText(this.current[r][l], fmt(t[`${g}${l + 1}`], digits[r]));
+    });
+  }
+}
