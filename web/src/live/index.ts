@@ -49,6 +49,8 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   let connected = ctx.stream.state === 'open';
   let visible = false;
   let frame = 0;
+  let nextPlotMs = 0;
+  let pending = false;
 
   const draw = () => {
     frame = 0;
@@ -62,7 +64,19 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
     form.update(status, connected);
     tuning.updateCurrent(telemetry, now);
     alarms.render();
-    plots.draw();
+    // The charts take at most a third of the time: with long windows on a slow machine
+    // they redraw less often rather than fall behind the stream.
+    if (now >= nextPlotMs) {
+      const t0 = performance.now();
+      plots.draw();
+      nextPlotMs = now + 2 * (performance.now() - t0);
+    } else {
+      pending = true;
+    }
+    if (pending && frame === 0) {
+      pending = false;
+      frame = requestAnimationFrame(draw);
+    }
   };
   const schedule = () => {
     if (frame === 0 && visible) frame = requestAnimationFrame(draw);
