@@ -1,6 +1,6 @@
 # The two commands of the README: `make run` builds and starts feedtrack, `make test`
 # runs every check CI runs.
-.PHONY: run test bench
+.PHONY: run test bench loadbench
 
 run:
 	cargo run --release -p feedtrack -- simulate --out out/paper
@@ -12,3 +12,7 @@ test:
 
 bench:
 	cargo bench -p feedtrack-control -p feedtrack-plant
+
+# A minute of the 1 kHz loop without and with load, beside cyclictest (docs/PERFORMANCE.md).
+loadbench:
+	tools/loadbench.sh
