@@ -1,6 +1,6 @@
 # The two commands of the README: `make run` builds and starts feedtrack, `make test`
 # runs every check CI runs.
-.PHONY: run test web web-test bench
+.PHONY: run test web web-test bench loadbench
 
 run: web
 	cargo run --release -p feedtrack -- serve
@@ -27,3 +27,7 @@ web-test: web
 
 bench:
 	cargo bench -p feedtrack-control -p feedtrack-plant
+
+# A minute of the 1 kHz loop without and with load, beside cyclictest (docs/PERFORMANCE.md).
+loadbench:
+	tools/loadbench.sh
