@@ -26,22 +26,22 @@ pub enum TrackError {
     #[error("non-finite track parameter")]
     NonFinite,
     /// Declination outside [−90°, 90°].
-    #[error("declination {0} rad is outside [-pi/2, pi/2]")]
+    #[error("declination {:.4}° is outside −90°…90°", .0.to_degrees())]
     Declination(f64),
     /// Hour angle outside [−180°, 180°].
-    #[error("hour angle {0} rad is outside [-pi, pi]")]
+    #[error("hour angle {:.4}° is outside −180°…180°", .0.to_degrees())]
     HourAngle(f64),
     /// Start and end coincide, or the declination is a pole, so the feed cannot move.
     #[error("the track has zero length")]
     Empty,
     /// The feed speed is not positive.
-    #[error("feed speed {0} m/s is not positive")]
+    #[error("feed speed {} mm/s is not positive", .0 * 1e3)]
     FeedSpeed(f64),
     /// The sidereal rate only moves the hour angle forwards.
     #[error("a sidereal track must run from an earlier to a later hour angle")]
     SiderealBackwards,
     /// The source is below the horizon at the given hour angle (rad).
-    #[error("the source is below the horizon at hour angle {0} rad")]
+    #[error("the source is below the horizon at hour angle {:.4}°", .0.to_degrees())]
     BelowHorizon(f64),
 }
 
