@@ -74,8 +74,10 @@ fn the_loop_thread_allocates_nothing_after_start_up() {
         &mut seen,
         Duration::from_millis(600),
     );
-    let mut gains = rt.controller_config().supervisor;
-    gains.initial.kp = 0.5;
+    let mut gains = rt.initial_gains();
+    gains.supervisor.initial[2].kp = 0.5;
+    gains.executive[1].kp = 50.0;
+    gains.length_td = gains.length_td.with_delta(30.0).unwrap();
     rt.set_gains(gains).unwrap();
     rt.set_supervisor_enabled(false).unwrap();
     pump(

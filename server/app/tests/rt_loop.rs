@@ -42,12 +42,16 @@ fn a_run_tracks_takes_a_gain_change_and_stops_to_idle() {
         Duration::from_millis(1200),
     );
 
-    let mut gains = rt.controller_config().supervisor;
-    gains.initial.kp = 0.8;
-    gains.gamma = 0.0;
+    let mut gains = rt.initial_gains();
+    for g in &mut gains.supervisor.initial {
+        g.kp = 0.8;
+    }
+    gains.supervisor.min.kp = 0.8;
+    gains.supervisor.max.kp = 0.8;
+    gains.supervisor.gamma = 0.0;
     rt.set_gains(gains).unwrap();
     let mut bad = gains;
-    bad.max.kp = f64::NAN;
+    bad.supervisor.max.kp = f64::NAN;
     assert!(matches!(
         rt.set_gains(bad),
         Err(RequestError::Refused(Refusal::InvalidGains(_)))

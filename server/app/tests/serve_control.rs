@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::Server;
+use common::{Server, settings_of};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
@@ -246,7 +246,7 @@ async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
     let c = reqwest::Client::new();
     let gains_url = format!("{}gains", server.base);
     let before = get_json(&c, &gains_url).await;
-    assert_eq!(before["initial"]["kp"], 0.3);
+    assert_eq!(before["initial"][0]["kp"], 0.3);
     assert!(before["current"].is_null(), "no adapted gains while idle");
 
     let paper =
@@ -260,28 +260,27 @@ async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
     })
     .await;
 
-    // γ = 0: fixed gains, so the new initial gain is exactly what the legs run with.
-    let mut change = json!({"enabled": true, "gamma_per_s": 0.0,
-        "initial": {"kp": 0.6, "ki_per_s": 5.0, "kd_s": 0.0},
-        "min": {"kp": 0.0, "ki_per_s": 0.0, "kd_s": 0.0},
-        "max": {"kp": 1.0, "ki_per_s": 30.0, "kd_s": 0.0}});
+    // γ = 0 and the clamps at 0.6: the running supervisor keeps its adapted gains
+    // within the new clamps, so every leg runs at exactly 0.6.
+    let mut change = settings_of(&before);
+    change["gamma_per_s"] = json!(0.0);
+    change["initial"] = json!(vec![json!({"kp": 0.6, "ki_per_s": 5.0, "kd_s": 0.0}); 6]);
+    change["min"]["kp"] = json!(0.6);
+    change["max"]["kp"] = json!(0.6);
     let r = c.put(&gains_url).json(&change).send().await.unwrap();
     assert_eq!(r.status(), 200);
     tokio::time::sleep(Duration::from_millis(300)).await;
     let now = get_json(&c, &gains_url).await;
-    assert_eq!(now["initial"]["kp"], 0.6);
+    assert_eq!(now["initial"][0]["kp"], 0.6);
     let kp1 = now["current"][0]["kp"].as_f64().unwrap();
-    assert!(
-        (kp1 - 0.6).abs() < 0.05,
-        "the running supervisor took the new gain: kp1 = {kp1}"
-    );
+    assert_eq!(kp1, 0.6, "the running supervisor took the new clamp");
 
     // Refused, and nothing changes.
     change["gamma_per_s"] = json!(-1.0);
     let r = c.put(&gains_url).json(&change).send().await.unwrap();
     assert_eq!(r.status(), 422);
     change["gamma_per_s"] = json!(0.0);
-    change["initial"]["kp"] = json!(2.0);
+    change["initial"][0]["kp"] = json!(2.0);
     let r = c.put(&gains_url).json(&change).send().await.unwrap();
     assert_eq!(r.status(), 422, "initial above its clamp");
     let r = c
@@ -293,7 +292,7 @@ async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
         .unwrap();
     assert_eq!(r.status(), 400);
     let after = get_json(&c, &gains_url).await;
-    assert_eq!(after["initial"]["kp"], 0.6);
+    assert_eq!(after["initial"][0]["kp"], 0.6);
     assert_eq!(after["gamma_per_s"], 0.0);
     assert_eq!(after["current"][0]["kp"], 0.6);
 }

@@ -48,9 +48,11 @@ pub enum AipidError {
     /// scale T (s) or ε is not positive.
     #[error("AIPID rates, limits and time constants must be non-negative (T and epsilon positive)")]
     Negative,
-    /// A gain range is empty (min above max) or the initial gain lies outside it.
-    #[error("gain {gain}: need min <= initial <= max")]
+    /// A gain range is empty (min above max) or a leg's initial gain lies outside it.
+    #[error("gain {gain} of leg {}: need min <= initial <= max", leg + 1)]
     GainRange {
+        /// Leg index, 0-based.
+        leg: usize,
         /// Which gain: "kp", "ki" or "kd".
         gain: &'static str,
     },
@@ -82,13 +84,14 @@ impl Gains {
     }
 }
 
-/// Configuration of the six-channel supervisor (shared by the legs).
+/// Configuration of the six-channel supervisor: the initial gains per leg, the rest
+/// shared by the legs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AipidConfig {
     /// Whether the supervisor revises the plan (off: plain feed-forward).
     pub enabled: bool,
-    /// Gains at start and the values the leakage pulls towards.
-    pub initial: Gains,
+    /// Gains of legs 1–6 at start, and the values the leakage pulls each leg towards.
+    pub initial: [Gains; 6],
     /// Lower clamp of each gain.
     pub min: Gains,
     /// Upper clamp of each gain.
@@ -120,11 +123,11 @@ impl Default for AipidConfig {
     fn default() -> Self {
         Self {
             enabled: true,
-            initial: Gains {
+            initial: [Gains {
                 kp: 0.3,
                 ki: 5.0,
                 kd: 0.0,
-            },
+            }; 6],
             min: Gains {
                 kp: 0.0,
                 ki: 0.0,
@@ -158,10 +161,11 @@ impl AipidConfig {
             self.derivative_time_constant,
             self.max_correction,
         ];
-        let gains = [self.initial, self.min, self.max];
         let finite = scalars.iter().all(|v| v.is_finite())
-            && gains
+            && self
+                .initial
                 .iter()
+                .chain([&self.min, &self.max])
                 .all(|g| g.all().iter().all(|(_, v)| v.is_finite()));
         if !finite {
             return Err(AipidError::NonFinite);
@@ -169,17 +173,24 @@ impl AipidConfig {
         if scalars.iter().any(|&v| v < 0.0) || self.time_scale <= 0.0 || self.epsilon <= 0.0 {
             return Err(AipidError::Negative);
         }
-        for ((gain, lo), ((_, init), (_, hi))) in self
-            .min
-            .all()
-            .into_iter()
-            .zip(self.initial.all().into_iter().zip(self.max.all()))
-        {
-            if !(lo <= init && init <= hi) {
-                return Err(AipidError::GainRange { gain });
+        for (leg, initial) in self.initial.iter().enumerate() {
+            for ((gain, lo), ((_, init), (_, hi))) in self
+                .min
+                .all()
+                .into_iter()
+                .zip(initial.all().into_iter().zip(self.max.all()))
+            {
+                if !(lo <= init && init <= hi) {
+                    return Err(AipidError::GainRange { leg, gain });
+                }
             }
         }
         Ok(())
+    }
+
+    /// The same initial gains for every leg.
+    pub fn set_initial_all(&mut self, gains: Gains) {
+        self.initial = [gains; 6];
     }
 }
 
@@ -193,10 +204,10 @@ pub struct Aipid {
 }
 
 impl Aipid {
-    /// A channel at the configuration's initial gains with no history.
-    pub fn new(cfg: &AipidConfig) -> Self {
+    /// A channel at `initial` gains with no history.
+    pub fn new(initial: Gains) -> Self {
         Self {
-            gains: cfg.initial,
+            gains: initial,
             integral: 0.0,
             rate: 0.0,
             last_error: None,
@@ -205,11 +216,13 @@ impl Aipid {
 
     /// One tick (Eqs. 20 and 22): returns the command (m) for the next tick from the plan
     /// for now (m), the measured length now (m), the plan for the next tick (m) and the
-    /// period `dt` (s). Inputs are assumed finite and `cfg` valid ([`Supervisor`] checks).
+    /// period `dt` (s). `init` is this leg's initial gains (what the leakage pulls
+    /// towards). Inputs are assumed finite and `cfg` valid ([`Supervisor`] checks).
     #[inline]
     pub fn update(
         &mut self,
         cfg: &AipidConfig,
+        init: &Gains,
         plan_now: f64,
         measured: f64,
         plan_next: f64,
@@ -241,7 +254,7 @@ impl Aipid {
         let norm = cfg.epsilon + y1 * y1 + (y2 / t).powi(2) + (y3 * t).powi(2);
         let step = 2.0 * cfg.gamma * dt * e / norm;
         let leak = cfg.leakage * dt;
-        let (init, lo, hi) = (cfg.initial, cfg.min, cfg.max);
+        let (lo, hi) = (cfg.min, cfg.max);
         self.gains = Gains {
             kp: (g.kp + step * y1 - leak * (g.kp - init.kp)).clamp(lo.kp, hi.kp),
             ki: (g.ki + step * y2 / (t * t) - leak * (g.ki - init.ki)).clamp(lo.ki, hi.ki),
@@ -259,6 +272,18 @@ impl Aipid {
     pub fn integral(&self) -> f64 {
         self.integral
     }
+
+    /// Keeps the state under a new configuration: the gains clamped into its ranges,
+    /// the integral into its limit; the error history and rate filter unchanged.
+    fn adopt(&mut self, cfg: &AipidConfig) {
+        let (lo, hi) = (cfg.min, cfg.max);
+        self.gains = Gains {
+            kp: self.gains.kp.clamp(lo.kp, hi.kp),
+            ki: self.gains.ki.clamp(lo.ki, hi.ki),
+            kd: self.gains.kd.clamp(lo.kd, hi.kd),
+        };
+        self.integral = self.integral.clamp(-cfg.integral_limit, cfg.integral_limit);
+    }
 }
 
 /// The six-channel AIPID supervisor of Fig. 6.
@@ -274,7 +299,7 @@ impl Supervisor {
         cfg.validate()?;
         Ok(Self {
             cfg,
-            legs: [Aipid::new(&cfg); 6],
+            legs: cfg.initial.map(Aipid::new),
         })
     }
 
@@ -301,7 +326,14 @@ impl Supervisor {
         }
         let mut out = *plan_next;
         for (leg, channel) in self.legs.iter_mut().enumerate() {
-            out[leg] = channel.update(&self.cfg, plan_now[leg], measured[leg], plan_next[leg], dt);
+            out[leg] = channel.update(
+                &self.cfg,
+                &self.cfg.initial[leg],
+                plan_now[leg],
+                measured[leg],
+                plan_next[leg],
+                dt,
+            );
         }
         Ok(out)
     }
@@ -323,7 +355,21 @@ impl Supervisor {
 
     /// Returns every leg to the initial gains with no history.
     pub fn reset(&mut self) {
-        self.legs = [Aipid::new(&self.cfg); 6];
+        self.legs = self.cfg.initial.map(Aipid::new);
+    }
+
+    /// Changes the configuration without restarting the adaptation: each leg keeps its
+    /// adapted gains (clamped into the new ranges), its integral (clamped into the new
+    /// limit) and its error history; the new initial gains are what the leakage pulls
+    /// towards from now on. A configuration [`AipidConfig::validate`] refuses changes
+    /// nothing. Does not allocate.
+    pub fn set_config(&mut self, cfg: AipidConfig) -> Result<(), AipidError> {
+        cfg.validate()?;
+        self.cfg = cfg;
+        for channel in &mut self.legs {
+            channel.adopt(&cfg);
+        }
+        Ok(())
     }
 
     /// The configuration in use.

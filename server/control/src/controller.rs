@@ -214,6 +214,18 @@ pub enum ConfigError {
     Supervisor(AipidError),
 }
 
+/// Why a change of the tuning between ticks was refused; nothing changed.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TuningError {
+    /// The supervisor's settings are invalid.
+    #[error("supervisor: {0}")]
+    Supervisor(AipidError),
+    /// The differentiators' parameters do not fit together.
+    #[error("differentiator: {0}")]
+    Differentiator(crate::td::TdError),
+}
+
 /// What the drivers must write after one tick, and what happened.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TickOutput {
@@ -326,6 +338,29 @@ impl Controller {
     /// The supervisor, for reading and changing its gains between ticks.
     pub fn supervisor_mut(&mut self) -> &mut Supervisor {
         &mut self.supervisor
+    }
+
+    /// Changes the supervisor's configuration and the paper predictor's
+    /// differentiators between ticks, keeping their state
+    /// ([`Supervisor::set_config`], [`CabinPredictor::set_differentiators`]): both or
+    /// neither. Does not allocate.
+    pub fn set_tuning(
+        &mut self,
+        supervisor: crate::aipid::AipidConfig,
+        length_td: crate::td::TdParams,
+        rate_td: crate::td::TdParams,
+    ) -> Result<(), TuningError> {
+        supervisor.validate().map_err(TuningError::Supervisor)?;
+        self.predictor
+            .set_differentiators(length_td, rate_td)
+            .map_err(TuningError::Differentiator)?;
+        self.supervisor
+            .set_config(supervisor)
+            .map_err(TuningError::Supervisor)?;
+        self.config.supervisor = supervisor;
+        self.config.paper_predictor.length_td = length_td;
+        self.config.paper_predictor.rate_td = rate_td;
+        Ok(())
     }
 
     /// Runs one tick.

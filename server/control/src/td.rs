@@ -155,6 +155,12 @@ impl TdParams {
     pub fn delta(&self) -> f64 {
         self.delta
     }
+
+    /// The same step and filter factor with another speed factor `delta`, validated as
+    /// in [`TdParams::new`].
+    pub fn with_delta(&self, delta: f64) -> Result<Self, TdError> {
+        Self::new(self.h, self.h0, delta)
+    }
 }
 
 /// One tracking differentiator (paper Eq. 5): follows a signal and its derivative.
@@ -232,6 +238,12 @@ impl Td {
     /// The parameters.
     pub fn params(&self) -> TdParams {
         self.params
+    }
+
+    /// Changes the parameters and keeps the state (value and rate): a change of δ
+    /// while running is bumpless.
+    pub fn set_params(&mut self, params: TdParams) {
+        self.params = params;
     }
 }
 
@@ -313,6 +325,17 @@ impl SerialTd {
     /// The second (rate) stage.
     pub fn second(&self) -> &Td {
         &self.second
+    }
+
+    /// Changes both stages' parameters and keeps their state; both must have the same
+    /// step h, or nothing changes.
+    pub fn set_params(&mut self, first: TdParams, second: TdParams) -> Result<(), TdError> {
+        if first.h != second.h {
+            return Err(TdError::StepMismatch(first.h, second.h));
+        }
+        self.first.set_params(first);
+        self.second.set_params(second);
+        Ok(())
     }
 }
 

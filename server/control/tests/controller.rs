@@ -194,7 +194,7 @@ fn supervisor_off_passes_the_plan_through() {
     let mut previous: Option<Legs> = None;
     run_closed_loop(&mut c, 500, Vector3::zeros(), 2, |_, out, _| {
         // Gains frozen at their initial values when the supervisor is off.
-        let initial = ControllerConfig::fifty_metre_model().supervisor.initial;
+        let initial = ControllerConfig::fifty_metre_model().supervisor.initial[0];
         assert!(out.telemetry.kp.iter().all(|&k| k == initial.kp));
         previous = Some(out.leg_cmd);
     });

@@ -15,7 +15,7 @@
 //! once-per-revolution lead error, which the motor encoder cannot see.
 
 use feedtrack_control::Legs;
-use feedtrack_control::executive::ExecutiveServo;
+use feedtrack_control::executive::{ExecutiveServo, ServoGains};
 
 use crate::config::ActuatorConfig;
 
@@ -126,6 +126,18 @@ impl Drives {
     /// Leg speeds, m/s.
     pub(crate) fn speeds(&self) -> Legs {
         Legs::from_fn(|i, _| self.speed[i])
+    }
+
+    /// The drives' filter gains, legs 1–6.
+    pub(crate) fn servo_gains(&self) -> [ServoGains; 6] {
+        self.servo.map(|s| *s.gains())
+    }
+
+    /// Replaces the drives' filter gains, keeping their integrators and error history.
+    pub(crate) fn set_servo_gains(&mut self, gains: &[ServoGains; 6]) {
+        for (servo, g) in self.servo.iter_mut().zip(gains) {
+            servo.set_gains(*g);
+        }
     }
 
     /// Thrusts of the last servo sample, N.

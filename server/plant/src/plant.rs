@@ -379,6 +379,17 @@ impl Plant {
         self.jacobian_inverse.transpose() * wrench
     }
 
+    /// The Stewart drives' executive filter gains, legs 1–6.
+    pub fn servo_gains(&self) -> [feedtrack_control::executive::ServoGains; 6] {
+        self.drives.servo_gains()
+    }
+
+    /// Changes the Stewart drives' executive filter gains at once (from the next servo
+    /// sample), as a drive takes new gains: integrators and error history are kept.
+    pub fn set_servo_gains(&mut self, gains: &[feedtrack_control::executive::ServoGains; 6]) {
+        self.drives.set_servo_gains(gains);
+    }
+
     /// Simulated time since the start, s (whole servo samples).
     pub fn time_s(&self) -> f64 {
         self.ticks as f64 * self.servo_period_s

@@ -85,7 +85,7 @@ impl Profile {
         };
         let supervisor = AipidConfig {
             enabled: sup.enabled,
-            initial: gains(sup.initial),
+            initial: sup.initial.per_leg().map(gains),
             min: gains(sup.min),
             max: gains(sup.max),
             gamma: sup.gamma_per_s,

@@ -32,10 +32,12 @@ use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 mod control;
+mod save;
 mod sim;
 #[cfg(test)]
 mod tests;
 
+pub use save::{GainKeys, SaveError, save_gains};
 pub use sim::*;
 
 /// The built-in default profile: the paper's 50 m field model with simulated devices.
@@ -70,6 +72,10 @@ pub struct Profile {
     /// The simulated plant; required when any driver is `sim`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sim: Option<SimSection>,
+    /// The file it was loaded from (`None`: parsed from text, e.g. the built-in one).
+    /// Not a key of the file.
+    #[serde(skip)]
+    pub source: Option<std::path::PathBuf>,
 }
 
 /// `[site]`
@@ -154,7 +160,8 @@ pub struct PredictorSection {
 pub struct SupervisorSection {
     pub enabled: bool,
     pub gamma_per_s: f64,
-    pub initial: GainsSection,
+    /// One set for every leg, or six (legs 1–6).
+    pub initial: InitialGains,
     pub min: GainsSection,
     pub max: GainsSection,
     pub epsilon_mm: f64,
@@ -172,6 +179,37 @@ pub struct GainsSection {
     pub kp: f64,
     pub ki_per_s: f64,
     pub kd_s: f64,
+}
+
+/// `supervisor.initial`: one gains table for all six legs, or an array of six.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "one gains table { kp, ki_per_s, kd_s } for every leg, or an array of six"
+)]
+pub enum InitialGains {
+    /// The same gains for every leg.
+    All(GainsSection),
+    /// Legs 1–6.
+    PerLeg([GainsSection; 6]),
+}
+
+impl InitialGains {
+    /// The gains of legs 1–6.
+    pub fn per_leg(&self) -> [GainsSection; 6] {
+        match *self {
+            InitialGains::All(g) => [g; 6],
+            InitialGains::PerLeg(g) => g,
+        }
+    }
+
+    /// The key path of leg `k`'s (0-based) gains in the file.
+    fn path(&self, k: usize) -> String {
+        match self {
+            InitialGains::All(_) => "supervisor.initial".into(),
+            InitialGains::PerLeg(_) => format!("supervisor.initial[{k}]"),
+        }
+    }
 }
 
 /// `[limits]`
@@ -244,7 +282,10 @@ impl Profile {
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read profile {}", path.display()))?;
-        Self::parse(&text).with_context(|| format!("profile {}", path.display()))
+        let mut profile =
+            Self::parse(&text).with_context(|| format!("profile {}", path.display()))?;
+        profile.source = Some(path.to_path_buf());
+        Ok(profile)
     }
 
     /// Every semantic problem: ranges, signs, non-finite values, unknown names, and
@@ -367,26 +408,42 @@ impl Profile {
         p.positive("predictor.max_gap_ms", pr.max_gap_ms);
         let sup = &self.supervisor;
         p.non_negative("supervisor.gamma_per_s", sup.gamma_per_s);
-        for (name, g) in [("initial", sup.initial), ("min", sup.min), ("max", sup.max)] {
-            p.finite(&format!("supervisor.{name}.kp"), g.kp);
-            p.finite(&format!("supervisor.{name}.ki_per_s"), g.ki_per_s);
-            p.finite(&format!("supervisor.{name}.kd_s"), g.kd_s);
+        let initial = sup.initial.per_leg();
+        let mut sets: Vec<(String, GainsSection)> = vec![
+            ("supervisor.min".into(), sup.min),
+            ("supervisor.max".into(), sup.max),
+        ];
+        // One table for every leg is reported once.
+        let legs = if matches!(sup.initial, InitialGains::All(_)) {
+            1
+        } else {
+            6
+        };
+        for (k, g) in initial.iter().enumerate().take(legs) {
+            sets.push((sup.initial.path(k), *g));
         }
-        for (key, lo, init, hi) in [
-            ("kp", sup.min.kp, sup.initial.kp, sup.max.kp),
-            (
-                "ki_per_s",
-                sup.min.ki_per_s,
-                sup.initial.ki_per_s,
-                sup.max.ki_per_s,
-            ),
-            ("kd_s", sup.min.kd_s, sup.initial.kd_s, sup.max.kd_s),
-        ] {
-            if !(lo <= init && init <= hi) {
-                p.push(
-                    &format!("supervisor.initial.{key}"),
-                    format!("must lie within [supervisor.min.{key}, supervisor.max.{key}] = [{lo}, {hi}], is {init}"),
-                );
+        for (path, g) in &sets {
+            p.finite(&format!("{path}.kp"), g.kp);
+            p.finite(&format!("{path}.ki_per_s"), g.ki_per_s);
+            p.finite(&format!("{path}.kd_s"), g.kd_s);
+        }
+        for (k, init) in initial.iter().enumerate().take(legs) {
+            for (key, lo, init, hi) in [
+                ("kp", sup.min.kp, init.kp, sup.max.kp),
+                (
+                    "ki_per_s",
+                    sup.min.ki_per_s,
+                    init.ki_per_s,
+                    sup.max.ki_per_s,
+                ),
+                ("kd_s", sup.min.kd_s, init.kd_s, sup.max.kd_s),
+            ] {
+                if !(lo <= init && init <= hi) {
+                    p.push(
+                        &format!("{}.{key}", sup.initial.path(k)),
+                        format!("must lie within [supervisor.min.{key}, supervisor.max.{key}] = [{lo}, {hi}], is {init}"),
+                    );
+                }
             }
         }
         p.positive("supervisor.epsilon_mm", sup.epsilon_mm);

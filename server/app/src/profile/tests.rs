@@ -540,7 +540,11 @@ fn every_problem_is_reported_not_just_the_first() {
     let mut p = Profile::default_sim();
     p.site.latitude_deg = 120.0;
     p.stewart.stroke_m = f64::NAN;
-    p.supervisor.initial.kp = 5.0;
+    p.supervisor.initial = InitialGains::All(GainsSection {
+        kp: 5.0,
+        ki_per_s: 5.0,
+        kd_s: 0.0,
+    });
     p.limits.max_velocity_mm_s = -1.0;
     let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
     for key in [
@@ -554,4 +558,29 @@ fn every_problem_is_reported_not_just_the_first() {
             "{key} missing from {paths:?}"
         );
     }
+}
+
+#[test]
+fn initial_gains_are_one_table_or_six() {
+    let six = DEFAULT_PROFILE_TOML.replace(
+        "initial = { kp = 0.3, ki_per_s = 5.0, kd_s = 0.0 }",
+        "initial = [\n  { kp = 0.1, ki_per_s = 5.0, kd_s = 0.0 },\n  { kp = 0.2, ki_per_s = 5.0, kd_s = 0.0 },\n  \
+         { kp = 0.3, ki_per_s = 5.0, kd_s = 0.0 },\n  { kp = 0.4, ki_per_s = 5.0, kd_s = 0.0 },\n  \
+         { kp = 0.5, ki_per_s = 5.0, kd_s = 0.0 },\n  { kp = 1.5, ki_per_s = 5.0, kd_s = 0.0 },\n]",
+    );
+    assert_ne!(six, DEFAULT_PROFILE_TOML);
+    let p = Profile::parse(&six).unwrap();
+    let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
+    assert_eq!(paths, ["supervisor.initial[5].kp"]);
+    let fixed = six.replace("kp = 1.5", "kp = 0.6");
+    let config = Profile::parse(&fixed).unwrap().controller_config().unwrap();
+    let kp: Vec<f64> = config.supervisor.initial.iter().map(|g| g.kp).collect();
+    assert_eq!(kp, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]);
+
+    let five = DEFAULT_PROFILE_TOML.replace(
+        "initial = { kp = 0.3, ki_per_s = 5.0, kd_s = 0.0 }",
+        "initial = [{ kp = 0.3, ki_per_s = 5.0, kd_s = 0.0 }]",
+    );
+    let e = format!("{:#}", Profile::parse(&five).unwrap_err());
+    assert!(e.contains("array of six"), "{e}");
 }

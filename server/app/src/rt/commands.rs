@@ -3,10 +3,12 @@
 //! moving one through a queue on the real-time thread neither allocates nor frees.
 
 use feedtrack_control::Legs;
-use feedtrack_control::aipid::{AipidConfig, AipidError};
+use feedtrack_control::aipid::AipidConfig;
 use feedtrack_control::cable_robot::Wrench;
-use feedtrack_control::controller::{Controller, ControllerConfig, Fault};
+use feedtrack_control::controller::{Controller, ControllerConfig, Fault, TuningError};
+use feedtrack_control::executive::{ServoGains, ServoScaling};
 use feedtrack_control::stewart::Stewart;
+use feedtrack_control::td::TdParams;
 use feedtrack_control::trajectory::Track;
 
 use crate::preflight;
@@ -131,6 +133,58 @@ impl StartRequest {
     }
 }
 
+/// Everything an operator tunes live, as one plain value: the AIPID supervisor, the
+/// paper predictor's two tracking differentiators and the drives' executive filters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GainSet {
+    /// The supervisor (per-leg initial gains, clamps, γ, on/off, …).
+    pub supervisor: AipidConfig,
+    /// The first differentiator (leg length; δ in m/s²).
+    pub length_td: TdParams,
+    /// The second differentiator (leg velocity; δ in m/s³).
+    pub rate_td: TdParams,
+    /// The six drives' executive filters (Table I units).
+    pub executive: [ServoGains; 6],
+}
+
+impl GainSet {
+    /// The gains of a controller configuration, with the executive filters `executive`.
+    pub fn of(config: &ControllerConfig, executive: [ServoGains; 6]) -> Self {
+        GainSet {
+            supervisor: config.supervisor,
+            length_td: config.paper_predictor.length_td,
+            rate_td: config.paper_predictor.rate_td,
+            executive,
+        }
+    }
+
+    /// Table I with feed-forward matched to the assumed leg, for loops whose drives
+    /// report no gains.
+    pub fn table_i_executive() -> [ServoGains; 6] {
+        std::array::from_fn(|i| ServoGains::table_i(i, &ServoScaling::default()))
+    }
+
+    /// Puts the supervisor and differentiators into `config` (for a run about to start).
+    pub fn apply_to(&self, config: &mut ControllerConfig) {
+        config.supervisor = self.supervisor;
+        config.paper_predictor.length_td = self.length_td;
+        config.paper_predictor.rate_td = self.rate_td;
+    }
+
+    /// Checks what the loop would refuse, so a bad set is refused before it is sent.
+    pub fn validate(&self) -> Result<(), TuningError> {
+        self.supervisor
+            .validate()
+            .map_err(TuningError::Supervisor)?;
+        if self.length_td.h() != self.rate_td.h() {
+            return Err(TuningError::Differentiator(
+                feedtrack_control::td::TdError::StepMismatch(self.length_td.h(), self.rate_td.h()),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A command for the loop.
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // Inline on purpose: no box to free on the RT thread.
@@ -143,9 +197,11 @@ pub enum Command {
     EStop,
     /// Leave a latched fault or an E-stop.
     Reset,
-    /// Replace the supervisor's configuration (gains, clamps, γ, on/off) at the next
-    /// tick boundary; the adaptation restarts from the new initial gains.
-    SetGains(AipidConfig),
+    /// Change every tuned value at the next tick boundary, together: the drives'
+    /// executive filters in any mode; while tracking also the run's supervisor (its
+    /// adapted gains and integrators are kept, clamped into the new limits) and its
+    /// differentiators (their state kept).
+    SetGains(GainSet),
     /// Switch the supervisor on or off, keeping its gains.
     SetSupervisorEnabled(bool),
     /// Stop in a controlled way if tracking, then end the loop.
@@ -184,6 +240,21 @@ pub enum CommandKind {
     SetSupervisorEnabled,
     /// [`Command::Shutdown`].
     Shutdown,
+}
+
+impl CommandKind {
+    /// The name in events and the run's log.
+    pub fn name(self) -> &'static str {
+        match self {
+            CommandKind::Start => "start",
+            CommandKind::Stop => "stop",
+            CommandKind::EStop => "estop",
+            CommandKind::Reset => "fault_reset",
+            CommandKind::SetGains => "set_gains",
+            CommandKind::SetSupervisorEnabled => "set_supervisor_enabled",
+            CommandKind::Shutdown => "shutdown",
+        }
+    }
 }
 
 /// A command with the number its reply will carry.
@@ -232,9 +303,9 @@ pub enum Refusal {
     /// The fault's cause is still there.
     #[error("the cause persists: {0}")]
     CausePersists(FaultReason),
-    /// The supervisor refused the configuration.
+    /// The supervisor or the differentiators refused the configuration.
     #[error("gains: {0}")]
-    InvalidGains(AipidError),
+    InvalidGains(TuningError),
     /// The loop is shutting down.
     #[error("shutting down")]
     ShuttingDown,
@@ -269,6 +340,8 @@ pub enum RunOutcome {
 
 /// Something that happened in the loop, with the tick it happened at.
 #[derive(Debug, Clone, Copy, PartialEq)]
+// Gains travel inline (about 0.6 kB): the queue is preallocated, nothing to free.
+#[allow(clippy::large_enum_variant)]
 pub enum Event {
     /// The mode changed.
     ModeChanged {
@@ -306,6 +379,15 @@ pub enum Event {
         tick: u64,
         /// The reply sent.
         reply: Reply,
+    },
+    /// A [`Command::SetGains`] took effect at the boundary before this tick.
+    GainsChanged {
+        /// Loop tick.
+        tick: u64,
+        /// The gains in force from this tick on.
+        gains: GainSet,
+        /// The run whose controller took them too (`None`: only the drives did).
+        run_id: Option<u64>,
     },
     /// A run began (its approach to the track's start).
     RunStarted {

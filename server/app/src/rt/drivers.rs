@@ -13,6 +13,7 @@
 //! and add an arm to the `match` in [`build`] that returns a factory building it.
 
 use feedtrack_control::controller::CabinSample;
+use feedtrack_control::executive::ServoGains;
 use feedtrack_control::{Legs, Pose};
 
 use crate::profile::Profile;
@@ -39,6 +40,10 @@ pub trait ActuatorDriver {
     fn read(&mut self) -> LegReading;
     /// Sets the six leg-length set-points, m (where each leg should be one period on).
     fn command(&mut self, lengths_m: &Legs);
+    /// The drives' executive filter gains (Table I units), legs 1–6.
+    fn servo_gains(&mut self) -> [ServoGains; 6];
+    /// Changes the drives' executive filter gains from the next servo sample on.
+    fn set_servo_gains(&mut self, gains: &[ServoGains; 6]);
 }
 
 /// The six winches of the cable robot.

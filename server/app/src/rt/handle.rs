@@ -11,12 +11,11 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use feedtrack_control::aipid::AipidConfig;
 use feedtrack_control::controller::ControllerConfig;
 use feedtrack_control::frames::Site;
 use feedtrack_control::trajectory::Track;
 
-use super::commands::{Command, Event, Refusal, Reply, Request, StartRequest};
+use super::commands::{Command, Event, GainSet, Refusal, Reply, Request, StartRequest};
 use super::drivers::{self, DriverFactory};
 use super::lateness::{LatenessReader, LatenessSummary, lateness_channel};
 use super::mode::{Machine, MachineConfig};
@@ -64,6 +63,7 @@ pub struct RtHandle {
     join: Mutex<Option<JoinHandle<LoopReport>>>,
     obtained: Obtained,
     controller: ControllerConfig,
+    initial_gains: GainSet,
     site: Site,
     max_cable_speed_m_s: f64,
 }
@@ -153,8 +153,9 @@ impl RtHandle {
                 };
                 let legs = drivers.actuators.read().lengths_m;
                 let cables = drivers.winches.read_back();
+                let executive = drivers.actuators.servo_gains();
                 let machine = Machine::new(machine_config, legs, cables);
-                let _ = ready_tx.send(Ok(obtained.clone()));
+                let _ = ready_tx.send(Ok((obtained.clone(), executive)));
                 if let Some(init) = config.thread_init {
                     init();
                 }
@@ -162,7 +163,7 @@ impl RtHandle {
                     drivers, machine, ends, &config, period_s, obtained,
                 ))
             })?;
-        let obtained = match ready_rx.recv() {
+        let (obtained, executive) = match ready_rx.recv() {
             Ok(Ok(o)) => o,
             Ok(Err(e)) => {
                 let _ = join.join();
@@ -190,6 +191,7 @@ impl RtHandle {
             counters,
             join: Mutex::new(Some(join)),
             obtained,
+            initial_gains: GainSet::of(&controller, executive),
             controller,
             site,
             max_cable_speed_m_s,
@@ -279,13 +281,13 @@ impl RtHandle {
     pub fn reset(&self) -> Result<(), RequestError> {
         self.request(Command::Reset)
     }
-    /// Replaces the supervisor's configuration at the next tick boundary. Validated here
-    /// first, so a bad one is refused without a round trip.
-    pub fn set_gains(&self, config: AipidConfig) -> Result<(), RequestError> {
-        config
+    /// Changes every tuned value at the next tick boundary ([`Command::SetGains`]).
+    /// Validated here first, so a bad set is refused without a round trip.
+    pub fn set_gains(&self, gains: GainSet) -> Result<(), RequestError> {
+        gains
             .validate()
             .map_err(|e| RequestError::Refused(Refusal::InvalidGains(e)))?;
-        self.request(Command::SetGains(config))
+        self.request(Command::SetGains(gains))
     }
     /// Switches the supervisor on or off.
     pub fn set_supervisor_enabled(&self, on: bool) -> Result<(), RequestError> {
@@ -322,6 +324,12 @@ impl RtHandle {
     /// What the loop's thread obtained of the real-time policy.
     pub fn obtained(&self) -> &Obtained {
         &self.obtained
+    }
+
+    /// The gains the loop started with: the profile's supervisor and differentiators,
+    /// the drives' executive filters as they reported them.
+    pub fn initial_gains(&self) -> GainSet {
+        self.initial_gains
     }
 
     /// The profile's controller configuration, the base of each run's.

@@ -41,7 +41,7 @@ pub mod realtime_thread;
 pub mod runner;
 pub mod sim_drivers;
 
-pub use commands::{Command, Event, ModeKind, Refusal, RunOutcome, StartRequest};
+pub use commands::{Command, Event, GainSet, ModeKind, Refusal, RunOutcome, StartRequest};
 pub use handle::{RequestError, RtHandle};
 pub use runner::{CountersSnapshot, LoopConfig, RtSample, Status};
 pub use sim_drivers::{SimFaults, SimOptions};

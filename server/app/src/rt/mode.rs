@@ -6,7 +6,6 @@
 //! Nothing here allocates after construction: the run's controller arrives built, the
 //! ramps are fixed-size, and events go to a caller's [`EventSink`].
 
-use feedtrack_control::aipid::Supervisor;
 use feedtrack_control::controller::{
     Alarms, CabinSample, Controller, ControllerConfig, Fault, TickInput,
 };
@@ -412,14 +411,21 @@ impl Machine {
                 }
                 _ => Err(Refusal::NothingToReset { mode }),
             },
-            Command::SetGains(config) => match &mut self.state {
-                State::Tracking(run) => {
-                    let supervisor = Supervisor::new(config).map_err(Refusal::InvalidGains)?;
-                    *run.controller.supervisor_mut() = supervisor;
-                    Ok(())
+            Command::SetGains(gains) => {
+                gains.validate().map_err(Refusal::InvalidGains)?;
+                if let State::Tracking(run) = &mut self.state {
+                    run.controller
+                        .set_tuning(gains.supervisor, gains.length_td, gains.rate_td)
+                        .map_err(Refusal::InvalidGains)?;
                 }
-                _ => Err(Refusal::NotTracking { mode }),
-            },
+                // The drives take the executive gains from the loop, after this.
+                events.emit(Event::GainsChanged {
+                    tick,
+                    gains,
+                    run_id: self.run_id.filter(|_| mode == ModeKind::Tracking),
+                });
+                Ok(())
+            }
             Command::SetSupervisorEnabled(on) => match &mut self.state {
                 State::Tracking(run) => {
                     run.controller.supervisor_mut().set_enabled(on);

@@ -249,7 +249,14 @@ pub(super) fn run(
                 break;
             };
             let kind = request.command.kind();
+            let executive = match &request.command {
+                super::commands::Command::SetGains(g) => Some(g.executive),
+                _ => None,
+            };
             let result = machine.command(request.command, k, now_s, &mut sink);
+            if let (Some(gains), Ok(())) = (executive, result) {
+                drivers.actuators.set_servo_gains(&gains);
+            }
             // Before the reply, so whoever reads the reply sees the mode it produced.
             counters.mode.store(machine.mode() as u8, Ordering::Relaxed);
             counters

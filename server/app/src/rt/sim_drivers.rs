@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use feedtrack_control::cable_robot::Wrench;
 use feedtrack_control::controller::{CabinSample, ControllerConfig};
+use feedtrack_control::executive::ServoGains;
 use feedtrack_control::frames::Site;
 use feedtrack_control::stewart::Stewart;
 use feedtrack_control::trajectory::{Track, TrackRate};
@@ -149,6 +150,12 @@ impl ActuatorDriver for SimActuators {
     }
     fn command(&mut self, lengths_m: &Legs) {
         self.plant.borrow_mut().command_legs(lengths_m);
+    }
+    fn servo_gains(&mut self) -> [ServoGains; 6] {
+        self.plant.borrow().servo_gains()
+    }
+    fn set_servo_gains(&mut self, gains: &[ServoGains; 6]) {
+        self.plant.borrow_mut().set_servo_gains(gains);
     }
 }
 

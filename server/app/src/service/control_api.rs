@@ -186,7 +186,8 @@ async fn start_observation(
             ))
         })?;
     }
-    config.supervisor = *state.gains.lock().expect("no panic holds the lock");
+    let gains = *state.gains.lock().expect("no panic holds the lock");
+    gains.apply_to(&mut config);
     if let Some(on) = req.supervisor {
         config.supervisor.enabled = on;
     }
@@ -201,13 +202,9 @@ async fn start_observation(
             "supervisor": config.supervisor.enabled,
         }),
         profile: state.profile.name.clone(),
-        gains: serde_json::json!({
-            "gamma_per_s": config.supervisor.gamma,
-            "initial": {
-                "kp": config.supervisor.initial.kp,
-                "ki_per_s": config.supervisor.initial.ki,
-                "kd_s": config.supervisor.initial.kd,
-            },
+        gains: super::gains_api::gains_json(&crate::rt::GainSet {
+            supervisor: config.supervisor,
+            ..gains
         }),
     };
     let rt = state.rt.clone();

@@ -46,9 +46,11 @@ pub struct AppState {
     pub store: Store,
     /// The recorder task writing runs into it.
     pub recorder: Recorder,
-    /// The supervisor settings the next observation starts with (and the running one
-    /// uses, once changed).
-    pub gains: Arc<std::sync::Mutex<feedtrack_control::aipid::AipidConfig>>,
+    /// The gains the next observation starts with (and the running one uses, once
+    /// changed): `gains_api`.
+    pub gains: Arc<std::sync::Mutex<crate::rt::GainSet>>,
+    /// Held while a gain change is on its way to the loop: one at a time.
+    pub gains_change: Arc<tokio::sync::Mutex<()>>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -149,7 +151,8 @@ pub async fn serve(
         stream,
         store: store.clone(),
         recorder,
-        gains: Arc::new(std::sync::Mutex::new(rt.controller_config().supervisor)),
+        gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
+        gains_change: Arc::default(),
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();

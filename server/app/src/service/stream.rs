@@ -49,6 +49,14 @@ pub fn event_message(e: &Event) -> String {
             "kind": "command", "tick": tick, "command": format!("{:?}", reply.kind),
             "result": match reply.result { Ok(()) => "accepted".to_string(), Err(r) => r.to_string() },
         }),
+        Event::GainsChanged {
+            tick,
+            gains,
+            run_id,
+        } => json!({
+            "kind": "gains_changed", "tick": tick, "run_id": run_id,
+            "gains": super::gains_api::gains_json(gains),
+        }),
         Event::RunStarted { tick, run_id } => {
             json!({"kind": "run_started", "tick": tick, "run_id": run_id})
         }

@@ -78,3 +78,88 @@ impl Drop for Server {
         let _ = self.child.wait();
     }
 }
+
+/// The settings part of a `GET /gains` body: what `PUT /gains` takes.
+pub fn settings_of(gains: &serde_json::Value) -> serde_json::Value {
+    let mut s = gains.clone();
+    s.as_object_mut().expect("a JSON object").remove("current");
+    s
+}
+
+/// `POST path` (under `/api/v1/`) with an optional JSON body: the status and the JSON
+/// answer (`null` when there is none).
+pub async fn post_json(
+    c: &reqwest::Client,
+    s: &Server,
+    path: &str,
+    body: Option<&serde_json::Value>,
+) -> (u16, serde_json::Value) {
+    let mut r = c.post(s.url(path));
+    if let Some(b) = body {
+        r = r.json(b);
+    }
+    let response = r.send().await.unwrap();
+    let code = response.status().as_u16();
+    let text = response.text().await.unwrap();
+    (
+        code,
+        serde_json::from_str(&text).unwrap_or(serde_json::Value::Null),
+    )
+}
+
+/// `PUT path` with a raw body sent as JSON: the status and the JSON answer.
+pub async fn put_raw(
+    c: &reqwest::Client,
+    s: &Server,
+    path: &str,
+    body: &str,
+) -> (u16, serde_json::Value) {
+    let response = c
+        .put(s.url(path))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap();
+    let code = response.status().as_u16();
+    let text = response.text().await.unwrap();
+    (
+        code,
+        serde_json::from_str(&text).unwrap_or(serde_json::Value::Null),
+    )
+}
+
+/// `GET path` as JSON.
+pub async fn get_value(c: &reqwest::Client, s: &Server, path: &str) -> serde_json::Value {
+    c.get(s.url(path))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+/// Polls `GET /status` until its mode is `mode`; panics after `within`.
+pub async fn wait_for_mode(
+    c: &reqwest::Client,
+    s: &Server,
+    mode: &str,
+    within: std::time::Duration,
+) -> serde_json::Value {
+    let t0 = std::time::Instant::now();
+    loop {
+        let st = get_value(c, s, "status").await;
+        if st["mode"] == mode {
+            return st;
+        }
+        assert!(t0.elapsed() < within, "mode {mode} not reached: {st}");
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+}
+
+/// The paper's track at 5 mm/s, as `POST /observations` takes it.
+pub fn paper_observation() -> serde_json::Value {
+    serde_json::json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0,
+        "hour_angle_end_deg": 8.0, "feed_speed_mm_s": 5.0})
+}

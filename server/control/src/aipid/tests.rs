@@ -151,7 +151,7 @@ fn fixed_gains_at_the_top_of_their_clamps_are_still_stable() {
     let cfg = AipidConfig {
         gamma: 0.0,
         leakage: 0.0,
-        initial: d.max,
+        initial: [d.max; 6],
         ..d
     };
     let (rms, _, _) = run(cfg);
@@ -198,15 +198,13 @@ fn configuration_and_inputs_are_validated() {
     let max = Gains { ki: -1.0, ..d.max };
     assert_eq!(
         bad(AipidConfig { max, ..d }),
-        Some(AipidError::GainRange { gain: "ki" })
+        Some(AipidError::GainRange { leg: 0, gain: "ki" })
     );
-    let initial = Gains {
-        kd: 1.0,
-        ..d.initial
-    };
+    let mut initial = d.initial;
+    initial[4].kd = 1.0;
     assert_eq!(
         bad(AipidConfig { initial, ..d }),
-        Some(AipidError::GainRange { gain: "kd" })
+        Some(AipidError::GainRange { leg: 4, gain: "kd" })
     );
 
     let mut sup = Supervisor::new(d).unwrap();
@@ -245,4 +243,71 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn each_leg_starts_at_its_own_initial_gains() {
+    let mut cfg = AipidConfig::default();
+    for (i, g) in cfg.initial.iter_mut().enumerate() {
+        g.kp = 0.1 * (i + 1) as f64;
+    }
+    let sup = Supervisor::new(cfg).unwrap();
+    for (i, g) in sup.gains().iter().enumerate() {
+        assert_eq!(g.kp, 0.1 * (i + 1) as f64);
+    }
+}
+
+#[test]
+fn set_config_keeps_the_adaptation_and_clamps_it_into_the_new_limits() {
+    let (_, _, mut adapted) = run(AipidConfig::default());
+    let before = adapted.gains();
+    let integrals: Vec<f64> = adapted.legs.iter().map(Aipid::integral).collect();
+    assert!(
+        before
+            .iter()
+            .any(|g| g.kp != AipidConfig::default().initial[0].kp),
+        "the run adapts the gains"
+    );
+    assert!(integrals.iter().any(|&i| i != 0.0));
+
+    // Wider limits and another γ: nothing restarts.
+    let d = AipidConfig::default();
+    let wider = AipidConfig {
+        gamma: 0.1,
+        max: Gains { kp: 2.0, ..d.max },
+        ..d
+    };
+    let mut same = adapted;
+    same.set_config(wider).unwrap();
+    assert_eq!(same.gains(), before);
+    assert_eq!(*same.config(), wider);
+    for (leg, i) in integrals.iter().enumerate() {
+        assert_eq!(same.legs[leg].integral(), *i);
+        assert_eq!(same.legs[leg].last_error, adapted.legs[leg].last_error);
+    }
+
+    // Narrower ones clamp the adapted gains and the integral.
+    let mut narrow = AipidConfig::default();
+    let top = before.iter().map(|g| g.kp).fold(f64::INFINITY, f64::min) * 0.5;
+    narrow.max.kp = top.max(narrow.min.kp);
+    narrow.set_initial_all(Gains {
+        kp: narrow.max.kp,
+        ..narrow.initial[0]
+    });
+    narrow.integral_limit = 1e-9;
+    adapted.set_config(narrow).unwrap();
+    for (leg, g) in adapted.gains().iter().enumerate() {
+        assert!(g.kp <= narrow.max.kp, "leg {leg}: {g:?}");
+        assert_eq!(g.ki, before[leg].ki);
+        assert!(adapted.legs[leg].integral().abs() <= 1e-9);
+    }
+
+    // A refused configuration changes nothing.
+    let keep = adapted;
+    let bad = AipidConfig {
+        gamma: f64::NAN,
+        ..AipidConfig::default()
+    };
+    assert_eq!(adapted.set_config(bad), Err(AipidError::NonFinite));
+    assert_eq!(adapted, keep);
 }

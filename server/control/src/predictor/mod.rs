@@ -132,6 +132,19 @@ impl CabinPredictor {
         }
     }
 
+    /// Changes the paper predictor's differentiators, keeping their state; the other
+    /// predictors have none and ignore it. On an error nothing changes.
+    pub fn set_differentiators(
+        &mut self,
+        length_td: crate::td::TdParams,
+        rate_td: crate::td::TdParams,
+    ) -> Result<(), crate::td::TdError> {
+        match self {
+            CabinPredictor::Paper(p) => p.set_differentiators(length_td, rate_td),
+            _ => Ok(()),
+        }
+    }
+
     fn inner(&mut self) -> &mut dyn Predictor {
         match self {
             CabinPredictor::Paper(p) => p,

@@ -93,6 +93,23 @@ impl PaperPredictor {
         &self.config
     }
 
+    /// Changes the two differentiators of every virtual leg, keeping their state (see
+    /// [`SerialTd::set_params`]); on an error nothing changes.
+    pub fn set_differentiators(
+        &mut self,
+        length_td: TdParams,
+        rate_td: TdParams,
+    ) -> Result<(), crate::td::TdError> {
+        let mut tds = self.tds;
+        for td in &mut tds {
+            td.set_params(length_td, rate_td)?;
+        }
+        self.tds = tds;
+        self.config.length_td = length_td;
+        self.config.rate_td = rate_td;
+        Ok(())
+    }
+
     /// The virtual leg lengths (m) of the suppositional manipulator at cabin `pose`.
     pub fn virtual_legs(&self, pose: &Pose) -> Legs {
         self.config.geometry.inverse(pose)

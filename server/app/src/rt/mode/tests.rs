@@ -1,5 +1,4 @@
 use super::*;
-use feedtrack_control::aipid::AipidConfig;
 use feedtrack_control::trajectory::{Track, TrackRate};
 
 /// A machine driven by ideal devices: the legs are where they were commanded, the
@@ -359,29 +358,68 @@ fn reset_waits_for_the_stop_after_a_fault() {
 }
 
 #[test]
-fn gains_change_only_on_a_run_and_show_in_its_telemetry() {
+fn gains_reach_a_running_controller_and_show_in_its_telemetry() {
     let mut b = Bench::home();
-    let mut gains = AipidConfig::default();
-    gains.initial.kp = 0.8;
-    gains.gamma = 0.0;
-    assert_eq!(
-        b.command(Command::SetGains(gains)),
-        Err(Refusal::NotTracking {
-            mode: ModeKind::Idle
-        })
+    let base = crate::rt::GainSet::of(
+        &feedtrack_control::controller::ControllerConfig::fifty_metre_model(),
+        crate::rt::GainSet::table_i_executive(),
+    );
+    // Clamped at 0.8: the running gains are kept, so only the clamp moves them at once.
+    let mut gains = base;
+    gains
+        .supervisor
+        .set_initial_all(feedtrack_control::aipid::Gains {
+            kp: 0.8,
+            ..base.supervisor.initial[0]
+        });
+    gains.supervisor.min.kp = 0.8;
+    gains.supervisor.max.kp = 0.8;
+    gains.supervisor.gamma = 0.0;
+    // Idle: accepted (the drives take the executive part), nothing else to change.
+    b.events.clear();
+    assert_eq!(b.command(Command::SetGains(gains)), Ok(()));
+    assert!(
+        b.events
+            .iter()
+            .any(|e| matches!(e, Event::GainsChanged { run_id: None, .. }))
     );
     b.start(1).unwrap();
     b.run(20);
-    assert_ne!(b.last.unwrap().sample.kp[0], 0.8);
+    assert_ne!(
+        b.last.unwrap().sample.kp[0],
+        0.8,
+        "a run starts from its own controller's configuration"
+    );
+    assert_eq!(b.command(Command::SetGains(gains)), Ok(()));
+    assert!(b.events.iter().any(|e| matches!(
+        e,
+        Event::GainsChanged {
+            run_id: Some(1),
+            ..
+        }
+    )));
+    b.run(1);
+    assert_eq!(
+        b.last.unwrap().sample.kp,
+        Legs::repeat(0.8),
+        "clamped at once"
+    );
+    let mut wider = gains;
+    wider.supervisor.max.kp = 1.0;
+    wider.supervisor.gamma = 0.5;
+    assert_eq!(b.command(Command::SetGains(wider)), Ok(()));
+    b.run(1);
+    let kept = b.last.unwrap().sample.kp;
+    assert!(
+        (kept - Legs::repeat(0.8)).amax() < 1e-3,
+        "a change keeps the adapted gains: {kept:?}"
+    );
     let mut bad = gains;
-    bad.initial.kp = 5.0;
+    bad.supervisor.initial[3].kp = 5.0;
     assert!(matches!(
         b.command(Command::SetGains(bad)),
         Err(Refusal::InvalidGains(_))
     ));
-    assert_eq!(b.command(Command::SetGains(gains)), Ok(()));
-    b.run(20);
-    assert_eq!(b.last.unwrap().sample.kp, Legs::repeat(0.8));
     assert_eq!(b.command(Command::SetSupervisorEnabled(false)), Ok(()));
 }
 
