@@ -163,6 +163,29 @@ impl Recorder {
             .map_err(|_| RecorderError::Stopped)
     }
 
+    /// [`Recorder::append_event`] from a thread outside the async runtime, waiting for
+    /// room in the channel: events are few and must not be lost, and their order is
+    /// the order of these calls. `false` when the recorder has stopped.
+    pub fn append_event_blocking(&self, run: RunId, event: NewEvent) -> bool {
+        self.tx.blocking_send(Msg::Event(run, event)).is_ok()
+    }
+
+    /// [`Recorder::finish_run`] from a thread outside the async runtime, after everything
+    /// handed over before it; the receiver gets the result once it is written.
+    pub fn finish_run_blocking(
+        &self,
+        run: RunId,
+        outcome: Outcome,
+        metrics: serde_json::Value,
+    ) -> oneshot::Receiver<Result<(), StoreError>> {
+        let (reply, answer) = oneshot::channel();
+        // A stopped recorder drops the reply: the receiver then sees an error.
+        let _ = self
+            .tx
+            .blocking_send(Msg::Finish(run, outcome, metrics, reply));
+        answer
+    }
+
     /// Writes the run's last partial chunk and closes it with its outcome and metrics.
     pub async fn finish_run(
         &self,
