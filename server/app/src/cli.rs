@@ -281,7 +281,6 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             seed: args.sim_seed,
             stream_rate_hz: args.stream_rate_hz,
             web_dir,
-            profile_path: args.profile.clone(),
         },
     ))
 }

@@ -48,13 +48,13 @@ pub struct AppState {
     pub store: Store,
     /// The recorder task writing runs into it.
     pub recorder: Recorder,
-    /// The supervisor settings the next observation starts with (and the running one
-    /// uses, once changed).
-    pub gains: Arc<std::sync::Mutex<feedtrack_control::aipid::AipidConfig>>,
+    /// The gains the next observation starts with (and the running one uses, once
+    /// changed): `gains_api`.
+    pub gains: Arc<std::sync::Mutex<crate::rt::GainSet>>,
+    /// Held while a gain change is on its way to the loop: one at a time.
+    pub gains_change: Arc<tokio::sync::Mutex<()>>,
     /// Status snapshots per second on the stream.
     pub stream_rate_hz: f64,
-    /// The profile's file, if it came from one.
-    pub profile_path: Option<Arc<PathBuf>>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -116,8 +116,6 @@ pub struct ServeOptions {
     pub stream_rate_hz: f64,
     /// The built dashboard served at `/`.
     pub web_dir: PathBuf,
-    /// The profile's file, if it came from one.
-    pub profile_path: Option<PathBuf>,
 }
 
 /// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
@@ -129,7 +127,6 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         seed,
         stream_rate_hz,
         ref web_dir,
-        ref profile_path,
     } = options;
     // Opening closes a run a crash left open as aborted.
     let store = Store::open(db)
@@ -177,9 +174,9 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         stream,
         store: store.clone(),
         recorder,
-        gains: Arc::new(std::sync::Mutex::new(rt.controller_config().supervisor)),
+        gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
+        gains_change: Arc::default(),
         stream_rate_hz,
-        profile_path: profile_path.clone().map(Arc::new),
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();
