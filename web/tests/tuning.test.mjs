@@ -34,7 +34,8 @@ test('a gain changed in the panel is applied, shown, and undone', async () => {
   assert.ok(await page.locator('#gains-apply').isDisabled(), 'nothing to apply yet');
   assert.ok(await page.locator('#gains-undo').isDisabled());
   // Every key GET returns is an input, except the read-only adapted gains.
-  for (const path of ['enabled', 'initial.kp', 'initial.ki_per_s', 'min.kd_s', 'max.kp']) {
+  for (const path of ['enabled', 'initial.0.kp', 'initial.5.ki_per_s', 'min.kd_s', 'max.kp',
+    'executive.0.kp', 'differentiator.rate_delta_m_s3']) {
     assert.equal(await page.locator(`#gains-form [data-path="${path}"]`).count(), 1, path);
   }
   assert.equal(await page.locator('#gains-form [data-path^="current"]').count(), 0);
@@ -114,7 +115,8 @@ test('the panel is built from the JSON GET /gains returns, whatever its shape', 
   // Its OpenAPI document names the new keys in the PUT body, and a save endpoint.
   await page.route('**/api/v1/openapi.json', async (route) => {
     const api = await (await route.fetch()).json();
-    const props = api.components.schemas.SetGains.properties;
+    const ref = api.paths['/gains'].put.requestBody.content['application/json'].schema.$ref;
+    const props = api.components.schemas[ref.split('/').pop()].properties;
     for (const k of ['td_delta_m_s2', 'executive', 'feedforward']) props[k] = {};
     api.paths['/gains/save'] = { post: {} };
     await route.fulfill({ json: api });
