@@ -1,11 +1,12 @@
 // Boot: load the profile, open the stream, mount the shell and the pages, route by hash
-// (#/live, #/history, #/runs/ID, #/compare/ID,ID,…).
+// (#/live, #/scene, #/history, #/runs/ID, #/compare/ID,ID,…).
 
 import './style.css';
 import { api, type Health, type Profile } from './api';
 import type { Context, Page } from './context';
 import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
+import { createScenePage } from './scene/page';
 import { mountShell } from './shell';
 import { Stream } from './stream';
 
@@ -29,6 +30,7 @@ async function boot(): Promise<void> {
     history: { el: section('history'), page: createHistoryPage(section('history'), ctx) },
     runs: { el: section('run'), page: createRunPage(section('run'), ctx) },
     compare: { el: section('compare'), page: createComparePage(section('compare'), ctx) },
+    scene: { el: section('scene'), page: createScenePage(section('scene'), ctx) },
   };
   let current: string | null = null;
   const route = () => {
@@ -42,7 +44,7 @@ async function boot(): Promise<void> {
     pages[target].el.hidden = false;
     pages[target].page.show(params.filter((p) => p !== ''));
     for (const a of document.querySelectorAll<HTMLAnchorElement>('nav a')) {
-      a.classList.toggle('active', a.dataset.nav === (target === 'live' ? 'live' : 'history'));
+      a.classList.toggle('active', a.dataset.nav === (target === 'live' || target === 'scene' ? target : 'history'));
     }
   };
   window.addEventListener('hashchange', route);

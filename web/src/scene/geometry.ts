@@ -1,0 +1,166 @@
+// The machine's geometry for the 3D view, from the loaded profile, in the global frame
+// (X north, Y west, Z up; metres). The layouts follow the control core's: towers in
+// `cable_robot::tower_azimuth_rad`, crossed attachments in `CableRobotGeometry::crossed`,
+// Stewart joints in `HexapodGeometry::crossed_pairs` (pair centre 0 on the base).
+
+import type { Profile, Telemetry } from '../api';
+
+export type Vec3 = [number, number, number];
+/** Unit quaternion (w, x, y, z). */
+export type Quat = [number, number, number, number];
+export interface Pose {
+  p: Vec3;
+  q: Quat;
+}
+
+const DEG = Math.PI / 180;
+const G = 9.81;
+
+function num(v: unknown, fallback: number): number {
+  return typeof v === 'number' && Number.isFinite(v) ? v : fallback;
+}
+
+export interface Machine {
+  curvatureRadius: number;
+  focalRadius: number;
+  latitude: number;
+  aperture: number;
+  rimHeight: number;
+  anchors: Vec3[];
+  /** Cable attachment points, cabin frame. */
+  attachments: Vec3[];
+  attachmentRing: { radius: number; height: number };
+  /** Universal joints, cabin frame (z = 0: the base-joint plane, the cabin floor). */
+  base: Vec3[];
+  /** Spherical joints, feed-platform frame. */
+  platform: Vec3[];
+  platformRadius: number;
+  cabinRadius: number;
+  /** Rope weight, N/m. */
+  cableWeight: number;
+  /** Cabin with platform, N. */
+  suspendedWeight: number;
+}
+
+const onCircle = (r: number, az: number, z: number): Vec3 => [r * Math.cos(az), r * Math.sin(az), z];
+
+export function machine(profile: Profile): Machine {
+  const site = profile.site ?? {};
+  const cables = profile.cables ?? {};
+  const stewart = profile.stewart ?? {};
+  const cabin = profile.cabin ?? {};
+  const rc = num(site.curvature_radius_m, 35.35);
+  const towerR = num(cables.tower_radius_m, 25);
+  const anchorZ = num(cables.anchor_height_m, 31.36);
+  const ringR = num(cables.attachment_ring_radius_m, 0.45);
+  const ringZ = num(cables.attachment_ring_height_m, 0.218);
+  const anchors: Vec3[] = [];
+  const attachments: Vec3[] = [];
+  for (let k = 0; k < 6; k++) {
+    const az = (k * Math.PI) / 3;
+    anchors.push(onCircle(towerR, az, anchorZ));
+    attachments.push(onCircle(ringR, az + (k % 2 === 0 ? 1 : -1) * (Math.PI / 2), ringZ));
+  }
+  const baseR = num(stewart.base_radius_m, 0.36);
+  const baseSpread = num(stewart.base_pair_spread_deg, 87) * DEG;
+  const platR = num(stewart.platform_radius_m, 0.14);
+  const platSpread = num(stewart.platform_pair_spread_deg, 31) * DEG;
+  const base: Vec3[] = [];
+  const platform: Vec3[] = [];
+  const third = (2 * Math.PI) / 3;
+  const sixth = third / 2;
+  for (let pair = 0; pair < 3; pair++) {
+    const c = pair * third;
+    base.push(onCircle(baseR, c - baseSpread / 2, 0), onCircle(baseR, c + baseSpread / 2, 0));
+    platform.push(onCircle(platR, c + sixth - platSpread / 2, 0), onCircle(platR, c - sixth + platSpread / 2, 0));
+  }
+  return {
+    curvatureRadius: rc,
+    focalRadius: num(site.focal_ratio, 0.533) * rc,
+    latitude: num(site.latitude_deg, 25) * DEG,
+    aperture: towerR,
+    rimHeight: rc - Math.sqrt(Math.max(rc * rc - towerR * towerR, 0)),
+    anchors,
+    attachments,
+    attachmentRing: { radius: ringR, height: ringZ },
+    base,
+    platform,
+    platformRadius: platR,
+    cabinRadius: 0.5,
+    cableWeight: num(cables.linear_density_kg_m, 0.14) * G,
+    suspendedWeight: (num(cabin.mass_kg, 120) + num(cabin.platform_mass_kg, 37.3)) * G,
+  };
+}
+
+/** A pose column group of a telemetry sample (`<name>_x_m` … `<name>_qz`), or null. */
+export function poseOf(t: Telemetry, name: string): Pose | null {
+  const v = (s: string) => t[`${name}_${s}`];
+  const p = [v('x_m'), v('y_m'), v('z_m')];
+  const q = [v('qw'), v('qx'), v('qy'), v('qz')];
+  if ([...p, ...q].some((x) => x === null || x === undefined || !Number.isFinite(x))) return null;
+  return { p: p as Vec3, q: q as Quat };
+}
+
+/** q · v · q⁻¹ + p: a point of a body frame in the global frame. */
+export function apply(pose: Pose, v: Vec3): Vec3 {
+  const [w, x, y, z] = pose.q;
+  // t = 2 q_v × v; v' = v + w t + q_v × t
+  const tx = 2 * (y * v[2] - z * v[1]);
+  const ty = 2 * (z * v[0] - x * v[2]);
+  const tz = 2 * (x * v[1] - y * v[0]);
+  return [
+    v[0] + w * tx + (y * tz - z * ty) + pose.p[0],
+    v[1] + w * ty + (z * tx - x * tz) + pose.p[1],
+    v[2] + w * tz + (x * ty - y * tx) + pose.p[2],
+  ];
+}
+
+/**
+ * Points along one sagging cable from its anchor to its attachment point.
+ *
+ * An approximation, not the controller's elastic catenary: the parabola of a cable with
+ * the horizontal tension its share of the suspended weight gives (the weight split
+ * evenly over six cables, each carrying it along its chord), sag w·l²/(8·H) at
+ * mid-span below the chord. At the 50 m model's ~0.5 kN that is 0.2–0.3 m, as the
+ * plant's true catenaries sag (docs/SIMULATOR.md) — drawn to scale, not exaggerated.
+ */
+export function cableCurve(m: Machine, anchor: Vec3, end: Vec3, n: number, out: Float32Array): void {
+  const dx = anchor[0] - end[0];
+  const dy = anchor[1] - end[1];
+  const dz = anchor[2] - end[2];
+  const horizontal = Math.hypot(dx, dy);
+  const chord = Math.hypot(horizontal, dz);
+  const sinRise = chord > 0 ? Math.abs(dz) / chord : 1;
+  const tension = m.suspendedWeight / 6 / Math.max(sinRise, 0.05);
+  const hTension = tension * (chord > 0 ? horizontal / chord : 0);
+  const sag = hTension > 0 ? Math.min((m.cableWeight * horizontal * horizontal) / (8 * hTension), chord / 4) : 0;
+  for (let i = 0; i < n; i++) {
+    const s = i / (n - 1);
+    out[3 * i] = end[0] + s * dx;
+    out[3 * i + 1] = end[1] + s * dy;
+    out[3 * i + 2] = end[2] + s * dz - 4 * sag * s * (1 - s);
+  }
+}
+
+/** The unit vector to a source at declination σ and hour angle H (DESIGN.md §2). */
+export function sourceDirection(latitude: number, declination: number, hourAngle: number): Vec3 {
+  const [sf, cf] = [Math.sin(latitude), Math.cos(latitude)];
+  const [ss, cs] = [Math.sin(declination), Math.cos(declination)];
+  return [cf * ss - sf * cs * Math.cos(hourAngle), cs * Math.sin(hourAngle), sf * ss + cf * cs * Math.cos(hourAngle)];
+}
+
+/** The feed's position for a source direction: p = O' − 0.533·r_c·u. */
+export function feedPosition(m: Machine, u: Vec3): Vec3 {
+  return [-m.focalRadius * u[0], -m.focalRadius * u[1], m.curvatureRadius - m.focalRadius * u[2]];
+}
+
+/**
+ * The declination of the source a desired feed position points at: u = (O' − p)/|O' − p|,
+ * and sin σ = cos φ·u_x + sin φ·u_z (the first and third components of §2's u combined).
+ */
+export function declinationOf(m: Machine, p: Vec3): number {
+  const d: Vec3 = [-p[0], -p[1], m.curvatureRadius - p[2]];
+  const r = Math.hypot(...d);
+  const sinDec = Math.cos(m.latitude) * (d[0] / r) + Math.sin(m.latitude) * (d[2] / r);
+  return Math.asin(Math.max(-1, Math.min(1, sinDec)));
+}
