@@ -42,6 +42,7 @@
 pub mod codec;
 pub mod export;
 pub mod schema;
+pub mod series;
 pub mod store;
 pub mod writer;
 

@@ -11,6 +11,7 @@ mod metrics_api;
 mod profile_api;
 mod pump;
 mod runs_api;
+mod series_api;
 mod stream;
 mod web;
 
@@ -82,6 +83,7 @@ pub fn app(state: AppState) -> Router {
         .merge(profile_api::router())
         .merge(control_api::router())
         .merge(runs_api::router())
+        .merge(series_api::router())
         .merge(gains_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
