@@ -1,0 +1,180 @@
+// #/runs/ID: one stored run — its parameters, metrics, events, CSV download, and its
+// stored telemetry plotted from the decimated series (never from the CSV).
+
+import { api, ApiError } from '../api';
+import type { Context, Page } from '../context';
+import { duration, esc, rateHz, fixed, outcomePill, SPEC, startTime, stat, trackText } from './format';
+import { fetchSeries, plot, RUN_COLOURS, type Trace } from './plots';
+import type { Metrics, RunDetail, SeriesBody } from './types';
+
+const LEG_COLOURS = ['#58a6ff', '#f0883e', '#3fb950', '#d2a8ff', '#ff7b72', '#e3b341'];
+const LEGS = [1, 2, 3, 4, 5, 6];
+export const ERROR_COLUMNS = ['feed_pos_err_mm', 'cabin_pos_err_mm', 'feed_point_err_deg', 'cabin_point_err_deg'];
+const LEG_COLUMNS = LEGS.flatMap((i) => [`leg${i}_cmd_m`, `leg${i}_act_m`]);
+
+/** Rows of the metrics table: the summary's name, what it is, its unit, digits. */
+export const METRIC_ROWS: { key: keyof Metrics; what: string; unit: string; digits: number; spec?: number }[] = [
+  { key: 'feed_pos_err_mm', what: 'feed position error (true)', unit: 'mm', digits: 4, spec: SPEC.feed_pos_err_mm },
+  { key: 'feed_meas_pos_err_mm', what: 'feed position error (as measured)', unit: 'mm', digits: 4, spec: SPEC.feed_pos_err_mm },
+  { key: 'feed_point_err_deg', what: 'feed pointing error (true)', unit: '°', digits: 5, spec: SPEC.feed_point_err_deg },
+  { key: 'feed_meas_point_err_deg', what: 'feed pointing error (as measured)', unit: '°', digits: 5, spec: SPEC.feed_point_err_deg },
+  { key: 'cabin_pos_err_mm', what: 'cabin position error', unit: 'mm', digits: 2 },
+  { key: 'cabin_point_err_deg', what: 'cabin pointing error', unit: '°', digits: 4 },
+  { key: 'prediction_pos_err_mm', what: 'cabin prediction error, position', unit: 'mm', digits: 4 },
+  { key: 'prediction_angle_err_deg', what: 'cabin prediction error, angle', unit: '°', digits: 5 },
+];
+
+function specCell(v: number | null | undefined, spec: number | undefined): string {
+  if (spec === undefined || v === null || v === undefined) return '';
+  return v < spec ? ' data-spec="ok"' : ' data-spec="over"';
+}
+
+function metricsTable(run: RunDetail): string {
+  if (!run.metrics || Object.keys(run.metrics).length === 0)
+    return `<p class="muted">${run.outcome === 'running' ? 'Metrics come when the run ends.' : 'No metrics stored.'}</p>`;
+  return `<table class="metrics"><thead><tr><th></th><th class="num">RMS</th><th class="num">max</th><th class="num">spec</th></tr></thead><tbody>${METRIC_ROWS.map((m) => {
+    const s = stat(run.metrics, m.key);
+    return `<tr data-metric="${m.key}"><td>${m.what} [${m.unit}]</td>
+      <td class="num"${specCell(s?.rms, m.spec)}>${fixed(s?.rms, m.digits)}</td>
+      <td class="num">${fixed(s?.max, m.digits)}</td>
+      <td class="num muted">${m.spec === undefined ? '' : `RMS &lt; ${m.spec}`}</td></tr>`;
+  }).join('')}</tbody></table>`;
+}
+
+function parametersTable(run: RunDetail, ctx: Context): string {
+  const p = run.parameters ?? {};
+  const g = run.gains as { gamma_per_s?: number; initial?: { kp?: number; ki_per_s?: number; kd_s?: number } };
+  const rows: [string, string][] = [
+    ['track', trackText(run)],
+    ['predictor', String(p.predictor ?? '—')],
+    ['supervisor', p.supervisor === undefined ? '—' : p.supervisor ? 'on (AIPID)' : 'off (plan fed forward)'],
+    ['AIPID γ, initial gains', g?.initial ? `γ ${fixed(g.gamma_per_s, 3)} /s · kp ${g.initial.kp} · ki ${g.initial.ki_per_s} /s · kd ${g.initial.kd_s} s` : '—'],
+    ['profile', run.profile],
+    ['started', startTime(run.started_at_ms)],
+    ['ended', run.ended_at_ms === null ? '—' : startTime(run.ended_at_ms)],
+    ['recorded', `${duration(run, ctx.profile)} · ${run.ticks.toLocaleString('en')} ticks · ${run.ticks ? (run.telemetry_bytes / run.ticks).toFixed(0) : '—'} B/tick`],
+  ];
+  return `<table class="params"><tbody>${rows.map(([k, v]) => `<tr><th>${esc(k)}</th><td>${esc(v)}</td></tr>`).join('')}</tbody></table>`;
+}
+
+function eventsTable(run: RunDetail): string {
+  if (run.events.length === 0) return '<p class="muted">No events.</p>';
+  return `<table class="events"><thead><tr><th>time</th><th class="num">t [s]</th><th>kind</th><th>severity</th><th>message</th></tr></thead><tbody>${run.events
+    .map(
+      (e) => `<tr data-severity="${esc(e.severity)}"><td class="mono">${startTime(e.at_ms)}</td><td class="num">${fixed(e.t_s, 3)}</td>
+        <td>${esc(e.kind)}</td><td><span class="severity" data-severity="${esc(e.severity)}">${esc(e.severity)}</span></td><td>${esc(e.message)}</td></tr>`,
+    )
+    .join('')}</tbody></table>`;
+}
+
+export function createRunPage(el: HTMLElement, ctx: Context): Page {
+  let destroyers: (() => void)[] = [];
+  let shown = '';
+  const clear = () => {
+    for (const d of destroyers) d();
+    destroyers = [];
+  };
+  const render = async (id: number) => {
+    clear();
+    el.innerHTML = `<p class="muted">Loading run ${id}…</p>`;
+    let run: RunDetail;
+    try {
+      run = await api.get<RunDetail>(`/runs/${id}`);
+    } catch (e) {
+      el.innerHTML = `<p class="error-text">Run ${id}: ${esc((e as ApiError).reason ?? e)}</p><p><a href="#/history">← all runs</a></p>`;
+      return;
+    }
+    if (shown !== String(id)) return;
+    el.innerHTML = `
+      <div class="run-page" data-run="${run.id}">
+        <div class="history-bar">
+          <a href="#/history">← all runs</a>
+          <h2>Run ${run.id} <span class="run-label">${esc(run.label || '(no label)')}</span></h2>
+          ${outcomePill(run.outcome)}
+          <span class="spacer"></span>
+          <button type="button" data-act="reload">Reload</button>
+          <a class="button" data-role="csv" href="/api/v1/runs/${run.id}/telemetry.csv" download="run-${run.id}-telemetry.csv"
+             title="every stored tick, the columns of DESIGN.md §6">Download CSV (${run.ticks.toLocaleString('en')} rows)</a>
+        </div>
+        <div class="run-grid">
+          <div class="panel"><h3>Parameters</h3>${parametersTable(run, ctx)}</div>
+          <div class="panel"><h3>Metrics</h3>${metricsTable(run)}</div>
+        </div>
+        <div class="plots" data-role="plots"><p class="muted">Loading telemetry…</p></div>
+        <div class="panel"><h3>Events</h3>${eventsTable(run)}</div>
+      </div>`;
+    el.querySelector('[data-act="reload"]')!.addEventListener('click', () => void render(id));
+    const plots = el.querySelector<HTMLElement>('[data-role="plots"]')!;
+    if (run.ticks === 0) {
+      plots.innerHTML = '<p class="muted">No telemetry stored.</p>';
+      return;
+    }
+    let errors: SeriesBody;
+    let legs: SeriesBody;
+    try {
+      [errors, legs] = await Promise.all([fetchSeries(id, ERROR_COLUMNS), fetchSeries(id, LEG_COLUMNS, 1000)]);
+    } catch (e) {
+      plots.innerHTML = `<p class="error-text">Telemetry: ${esc((e as ApiError).reason ?? e)}</p>`;
+      return;
+    }
+    if (shown !== String(id)) return;
+    plots.innerHTML = '';
+    const sync = `run-${id}`;
+    const band = (column: string, label: string, colour: string, scale: 'y' | 'y2' = 'y'): Trace => ({
+      label, colour, series: errors, column, mode: 'band', scale,
+    });
+    const home = legHome(legs);
+    const made = [
+      plot(plots, {
+        title: 'Position error — min–max of every tick per point',
+        yLabel: 'feed [mm]',
+        y2Label: 'cabin [mm]',
+        sync,
+        rateHz: rateHz(ctx.profile),
+        traces: [band('feed_pos_err_mm', 'feed', RUN_COLOURS[0]), band('cabin_pos_err_mm', 'cabin', RUN_COLOURS[1], 'y2')],
+      }),
+      plot(plots, {
+        title: 'Pointing error',
+        yLabel: 'feed [°]',
+        y2Label: 'cabin [°]',
+        sync,
+        rateHz: rateHz(ctx.profile),
+        traces: [band('feed_point_err_deg', 'feed', RUN_COLOURS[0]), band('cabin_point_err_deg', 'cabin', RUN_COLOURS[1], 'y2')],
+      }),
+      plot(plots, {
+        title: `Leg commands (solid) vs actuals (dashed), from ${home.toFixed(1)} mm — bucket midpoints`,
+        yLabel: 'leg length − reference [mm]',
+        sync,
+        rateHz: rateHz(ctx.profile),
+        height: 260,
+        traces: LEGS.flatMap((i): Trace[] => [
+          { label: `leg ${i} cmd`, colour: LEG_COLOURS[i - 1], series: legs, column: `leg${i}_cmd_m`, mode: 'mid', factor: 1000, offset: home },
+          { label: `leg ${i} act`, colour: LEG_COLOURS[i - 1], series: legs, column: `leg${i}_act_m`, mode: 'mid', factor: 1000, offset: home, dash: [4, 3] },
+        ]),
+      }),
+    ];
+    destroyers = made.map((p) => p.destroy);
+  };
+  return {
+    show(params) {
+      const id = Number(params[0]);
+      shown = params[0] ?? '';
+      if (!Number.isInteger(id) || id <= 0) {
+        clear();
+        el.innerHTML = `<p class="error-text">No such run: ${esc(params[0] ?? '')}</p>`;
+        return;
+      }
+      void render(id);
+    },
+    hide() {
+      shown = '';
+      clear();
+    },
+  };
+}
+
+/** A common reference for the six legs, mm: the first command of leg 1, rounded. */
+function legHome(legs: SeriesBody): number {
+  const first = legs.columns['leg1_cmd_m']?.min.find((v) => v !== null);
+  return first === null || first === undefined ? 0 : Math.round(first * 1000);
+}

@@ -1,0 +1,79 @@
+// The stored runs as the console returns them (server/app/src/recorder/store.rs,
+// sim/metrics.rs, service/series_api.rs).
+
+/** RMS and maximum of one error channel (null: no value, e.g. no tick). */
+export interface Stat {
+  rms: number | null;
+  max: number | null;
+}
+
+/** A finished run's summary metrics, mm and deg. */
+export interface Metrics {
+  feed_pos_err_mm?: Stat;
+  feed_point_err_deg?: Stat;
+  feed_meas_pos_err_mm?: Stat;
+  feed_meas_point_err_deg?: Stat;
+  feed_err_xyz_mm?: Stat[];
+  cabin_pos_err_mm?: Stat;
+  cabin_point_err_deg?: Stat;
+  cabin_err_xyz_mm?: Stat[];
+  prediction_pos_err_mm?: Stat;
+  prediction_angle_err_deg?: Stat;
+}
+
+export type Outcome = 'running' | 'completed' | 'stopped' | 'faulted' | 'aborted';
+
+export interface RunRecord {
+  id: number;
+  label: string;
+  /** The observation as requested. */
+  parameters: {
+    declination_deg?: number;
+    hour_angle_start_deg?: number;
+    hour_angle_end_deg?: number;
+    feed_speed_mm_s?: number | null;
+    predictor?: string;
+    supervisor?: boolean;
+    [k: string]: unknown;
+  };
+  profile: string;
+  gains: Record<string, unknown>;
+  started_at_ms: number;
+  ended_at_ms: number | null;
+  outcome: Outcome | string;
+  metrics: Metrics | null;
+  ticks: number;
+  telemetry_bytes: number;
+}
+
+export interface EventRecord {
+  id: number;
+  t_s: number | null;
+  at_ms: number;
+  kind: string;
+  severity: 'info' | 'warning' | 'alarm' | 'fault' | string;
+  message: string;
+  details: Record<string, unknown>;
+}
+
+export interface RunDetail extends RunRecord {
+  events: EventRecord[];
+}
+
+export interface RunsPage {
+  runs: RunRecord[];
+  total: number;
+  offset: number;
+  limit: number;
+}
+
+/** `GET /runs/{id}/series`: per bucket of ticks, each column's min and max. */
+export interface SeriesBody {
+  run_id: number;
+  ticks: number;
+  points: number;
+  t_s: number[];
+  /** Index of each bucket's first tick among the run's stored ticks. */
+  first_tick: number[];
+  columns: Record<string, { min: (number | null)[]; max: (number | null)[] }>;
+}
