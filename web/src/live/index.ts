@@ -97,7 +97,8 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
       if (telemetry && status.loop_health.ticks !== lastTick) {
         lastTick = status.loop_health.ticks;
         plots.push(now / 1000, telemetry, status);
-        scene.update(telemetry);
+        // A hidden view costs no frames; it catches up with the newest sample on show.
+        if (visible) scene.update(telemetry);
       }
     }
     schedule();
@@ -106,6 +107,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   return {
     show() {
       visible = true;
+      if (telemetry) scene.update(telemetry);
       schedule();
     },
     hide() {
