@@ -59,7 +59,8 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
 
     let server = start(&db);
     let run = start_paper(&c, &server, "first").await;
-    tokio::time::sleep(Duration::from_secs(3)).await;
+    // Past the 5 s of settling, into the track.
+    tokio::time::sleep(Duration::from_secs(7)).await;
     let r = c
         .post(format!("{}observations/stop", server.base))
         .send()
@@ -79,7 +80,7 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
     assert_eq!(detail["outcome"], "stopped", "{detail}");
     assert_eq!(detail["label"], "first");
     let ticks = detail["ticks"].as_i64().unwrap();
-    assert!(ticks > 2500, "about 3 s at 1 kHz stored: {ticks}");
+    assert!(ticks > 6500, "about 7 s at 1 kHz stored: {ticks}");
     assert!(
         detail["metrics"]["feed_pos_err_mm"]["rms"]
             .as_f64()
@@ -123,6 +124,18 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
     assert_eq!(rows.len() as i64, ticks, "every stored tick exported");
     for row in rows.iter().step_by(500) {
         assert_eq!(row.split(',').count(), COLUMNS.len());
+    }
+    // Every row carries track time, one period apart, from the settling (negative)
+    // through the stop: no jump to the loop's own clock at either end.
+    let t: Vec<f64> = rows
+        .iter()
+        .map(|r| r.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(t[0] < -4.0, "first row at t = {} s", t[0]);
+    assert!(*t.last().unwrap() > 1.0, "last row at t = {} s", t.last().unwrap());
+    for w in t.windows(2) {
+        let step = w[1] - w[0];
+        assert!((step - 1e-3).abs() < 1e-4, "step of {step} s after t = {} s", w[0]);
     }
     server.terminate();
 

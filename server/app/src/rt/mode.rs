@@ -237,6 +237,9 @@ pub struct Machine {
     state: State,
     run_id: Option<u64>,
     outcome: Option<RunOutcome>,
+    /// Loop time at which the current run's track time is zero: every sample of a run,
+    /// the approach and the stop included, carries track time.
+    run_t0_s: Option<f64>,
     leg_cmd: Legs,
     prev_leg_cmd: Legs,
     cable_cmd: Option<Legs>,
@@ -256,6 +259,7 @@ impl Machine {
             state: State::Idle,
             run_id: None,
             outcome: None,
+            run_t0_s: None,
             leg_cmd: legs,
             prev_leg_cmd: legs,
             cable_cmd: cables,
@@ -334,6 +338,7 @@ impl Machine {
     }
 
     fn end_run(&mut self, events: &mut impl EventSink) {
+        self.run_t0_s = None;
         if let (Some(run_id), Some(outcome)) = (self.run_id.take(), self.outcome.take()) {
             events.emit(Event::RunEnded {
                 tick: self.tick,
@@ -487,14 +492,19 @@ impl Machine {
             }
             _ => Phase::Settle,
         };
+        let approach_s = match phase {
+            Phase::Approach(ramp) => ramp.duration_s,
+            _ => 0.0,
+        };
         let run = Run {
             controller: request.controller,
             phase,
             start_cables_m: request.start_cables_m,
             settle_s: request.settle_s,
-            t0_s: now_s + request.settle_s,
+            t0_s: now_s + approach_s + request.settle_s,
             primed: false,
         };
+        self.run_t0_s = Some(run.t0_s);
         self.run_id = Some(request.run_id);
         self.outcome = None;
         events.emit(Event::RunStarted {
@@ -529,6 +539,7 @@ impl Machine {
                     if arrived {
                         run.phase = Phase::Settle;
                         run.t0_s = r.now_s + run.settle_s;
+                        self.run_t0_s = Some(run.t0_s);
                         self.cable_cmd = Some(run.start_cables_m);
                     }
                 }
@@ -623,7 +634,7 @@ impl Machine {
         let unknown = Legs::repeat(f64::NAN);
         let pose = |p: Option<Pose>| p.unwrap_or(nan);
         TelemetrySample {
-            t_s: r.now_s,
+            t_s: self.run_t0_s.map_or(r.now_s, |t0| r.now_s - t0),
             hour_angle_rad: f64::NAN,
             feed_des: nan,
             feed_meas: nan,

@@ -73,14 +73,18 @@ impl Pump {
                             // A full recorder queue counts the drop itself.
                             recorder.try_append(run as i64, &sample.sample);
                             let t = &sample.sample;
-                            metrics.add(&TickPoses {
-                                feed_des: &t.feed_des,
-                                feed_true: &t.feed_true,
-                                feed_meas: &t.feed_meas,
-                                cabin_des: &t.cabin_des,
-                                cabin_true: &t.cabin_true,
-                                previous_prediction: previous_prediction.as_ref(),
-                            });
+                            // The summary covers the track itself, as a batch run's
+                            // does: not the approach, the settling or the stop.
+                            if t.t_s >= 0.0 && t.hour_angle_rad.is_finite() {
+                                metrics.add(&TickPoses {
+                                    feed_des: &t.feed_des,
+                                    feed_true: &t.feed_true,
+                                    feed_meas: &t.feed_meas,
+                                    cabin_des: &t.cabin_des,
+                                    cabin_true: &t.cabin_true,
+                                    previous_prediction: previous_prediction.as_ref(),
+                                });
+                            }
                             previous_prediction = Some(t.cabin_pred);
                         }
                         newest = Some(sample);
