@@ -53,8 +53,9 @@ async function run(label, supervisor, stopAfterMs) {
 before(async () => {
   server = await startServer();
   browser = await launchBrowser();
-  // One whole short track with the supervisor, one cut short without it.
-  runs = [await run('supervised', true, 0), await run('unsupervised', false, 3000)];
+  // One whole short track with the supervisor, one stopped 3 s into its track without it
+  // (its first 5 s settle, which the summary leaves out).
+  runs = [await run('supervised', true, 0), await run('unsupervised', false, 8000)];
 });
 after(async () => {
   await browser?.close();
