@@ -75,9 +75,9 @@ export async function openPage(browser, base, viewport = { width: 1440, height: 
   return { page, context, errors };
 }
 
-export async function screenshot(page, name) {
+export async function screenshot(page, name, options = {}) {
   mkdirSync(resultsDir, { recursive: true });
-  await page.screenshot({ path: join(resultsDir, `${name}.png`) });
+  await page.screenshot({ path: join(resultsDir, `${name}.png`), ...options });
 }
 
 /** REST against the same server, for set-up and checks the page does not show. */

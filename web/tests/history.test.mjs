@@ -149,6 +149,6 @@ test('compare overlays both runs and sets their metrics side by side', async () 
   // The table subtracts unrounded values: the shown difference is within a rounding step.
   assert.ok(Math.abs(parseFloat(cells[3]) - d) <= 1.5e-4, `${cells[3]} for ${d}`);
   assert.match(cells[3], /^[+-]\d+\.\d{4} \([+-]\d+\.\d %\)$/);
-  await screenshot(page, 'history-compare');
+  await screenshot(page, 'history-compare', { fullPage: true });
   assert.deepEqual(errors, []);
 });

@@ -72,13 +72,15 @@ export function plot(host: HTMLElement, spec: PlotSpec): { el: HTMLElement; dest
   const bodies: SeriesBody[] = [];
   const seriesOpts: uPlot.Series[] = [{ label: 't [s]', value: (_u, v) => (v === null ? '—' : v.toFixed(3)) }];
   const bands: uPlot.Band[] = [];
-  // x: time from the run's first stored tick, by tick count. Not `t_s`: the loop's clock
-  // jumps where a run's first and last stored ticks were taken outside its track.
+  // x: track time, so runs line up at their track's start whatever their approach took.
+  // A run whose stored clock is not monotonic falls back to time by tick count.
   const tableOf = (s: SeriesBody) => {
     let i = bodies.indexOf(s);
     if (i < 0) {
       bodies.push(s);
-      tables.push([s.first_tick.map((k) => k / spec.rateHz)]);
+      const monotonic = s.t_s.every((t, j) => j === 0 || t >= s.t_s[j - 1]);
+      const first = s.first_tick[0] ?? 0;
+      tables.push([monotonic ? s.t_s : s.first_tick.map((k) => (k - first) / spec.rateHz)]);
       i = bodies.length - 1;
     }
     return tables[i] as (number | null | undefined)[][];
@@ -118,7 +120,7 @@ export function plot(host: HTMLElement, spec: PlotSpec): { el: HTMLElement; dest
   }
   const data: uPlot.AlignedData = [joined[0], ...placed.map((p) => joined[offsets[p.table] + p.column - 1])];
 
-  const axes = [axis('time from run start [s]', 'x', 2), axis(spec.yLabel, 'y', 3)];
+  const axes = [axis('track time [s] (negative: approach and settling)', 'x', 2), axis(spec.yLabel, 'y', 3)];
   if (spec.y2Label) axes.push(axis(spec.y2Label, 'y2', 1));
   const opts: uPlot.Options = {
     width: Math.max(target.clientWidth, 300),
