@@ -118,6 +118,19 @@ async fn metrics_are_in_the_prometheus_text_format() {
     assert_eq!(value("feedtrack_mode"), 0.0, "idle");
     assert!(value("feedtrack_loop_lateness_seconds{quantile=\"0.5\"}") >= 0.0);
     assert_eq!(value("feedtrack_runs"), 0.0);
+    // The histogram's buckets are cumulative and end at the count of all ticks.
+    let buckets: Vec<f64> = text
+        .lines()
+        .filter(|l| l.starts_with("feedtrack_loop_lateness_histogram_seconds_bucket"))
+        .map(|l| l.rsplit(' ').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(buckets.len(), 13, "12 bounds and +Inf");
+    assert!(buckets.windows(2).all(|w| w[0] <= w[1]), "{buckets:?}");
+    assert_eq!(
+        *buckets.last().unwrap(),
+        value("feedtrack_loop_lateness_histogram_seconds_count")
+    );
+    assert!(value("feedtrack_loop_lateness_histogram_seconds_count") > 0.0);
     for line in text.lines().filter(|l| !l.starts_with('#')) {
         let v = line.rsplit(' ').next().unwrap();
         assert!(v.parse::<f64>().is_ok(), "not a number: {line}");

@@ -132,10 +132,18 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
         .map(|r| r.split(',').next().unwrap().parse().unwrap())
         .collect();
     assert!(t[0] < -4.0, "first row at t = {} s", t[0]);
-    assert!(*t.last().unwrap() > 1.0, "last row at t = {} s", t.last().unwrap());
+    assert!(
+        *t.last().unwrap() > 1.0,
+        "last row at t = {} s",
+        t.last().unwrap()
+    );
     for w in t.windows(2) {
         let step = w[1] - w[0];
-        assert!((step - 1e-3).abs() < 1e-4, "step of {step} s after t = {} s", w[0]);
+        assert!(
+            (step - 1e-3).abs() < 1e-4,
+            "step of {step} s after t = {} s",
+            w[0]
+        );
     }
     server.terminate();
 

@@ -321,6 +321,14 @@ impl RtHandle {
         lock(&self.lateness).summary()
     }
 
+    /// Ticks whose lateness was at most each of `bounds_ns` (cumulative, as a
+    /// Prometheus histogram counts), and the count of all ticks, as last published.
+    pub fn lateness_cumulative<const N: usize>(&self, bounds_ns: [u64; N]) -> ([u64; N], u64) {
+        let mut reader = lock(&self.lateness);
+        let h = reader.histogram();
+        (bounds_ns.map(|b| h.count_between(0, b)), h.len())
+    }
+
     /// What the loop's thread obtained of the real-time policy.
     pub fn obtained(&self) -> &Obtained {
         &self.obtained

@@ -10,6 +10,12 @@ use axum::response::IntoResponse;
 
 use super::AppState;
 
+/// Upper bounds of the lateness histogram's buckets, s: from the microseconds a healthy
+/// tick shows to the multi-millisecond stalls of a virtual machine's host.
+const LATENESS_BUCKETS_S: [f64; 12] = [
+    1e-6, 5e-6, 10e-6, 20e-6, 50e-6, 100e-6, 250e-6, 500e-6, 1e-3, 2e-3, 5e-3, 10e-3,
+];
+
 /// One metric with its help and type lines.
 fn metric(out: &mut String, name: &str, kind: &str, help: &str, value: f64) {
     let _ = writeln!(
@@ -61,6 +67,23 @@ pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse 
         );
     }
     let _ = writeln!(out, "feedtrack_loop_lateness_seconds_count {}", l.ticks);
+    // The same ticks as buckets, so a scraper can take rates and windows.
+    let bounds_s = LATENESS_BUCKETS_S.map(|b| (b * 1e9).round() as u64);
+    let (counts, total) = state.rt.lateness_cumulative(bounds_s);
+    let _ = writeln!(
+        out,
+        "# HELP feedtrack_loop_lateness_histogram_seconds Lateness of the tick start against its deadline.\n# TYPE feedtrack_loop_lateness_histogram_seconds histogram"
+    );
+    for (le, count) in LATENESS_BUCKETS_S.iter().zip(counts) {
+        let _ = writeln!(
+            out,
+            "feedtrack_loop_lateness_histogram_seconds_bucket{{le=\"{le}\"}} {count}"
+        );
+    }
+    let _ = writeln!(
+        out,
+        "feedtrack_loop_lateness_histogram_seconds_bucket{{le=\"+Inf\"}} {total}\nfeedtrack_loop_lateness_histogram_seconds_count {total}"
+    );
     metric(
         &mut out,
         "feedtrack_loop_max_tick_seconds",
