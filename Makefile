@@ -22,7 +22,8 @@ web/node_modules/.package-lock.json: web/package-lock.json web/package.json
 # The dashboard in Debian's headless Chromium against the real binary.
 web-test: web
 	tools/ensure-web-deps.sh chromium
-	cargo build -p feedtrack --locked
+	# The binary as the Rust tests build it (their feature set): no second build after them.
+	cargo test -p feedtrack --locked --no-run --test serve
 	cd web && npm test
 
 bench:

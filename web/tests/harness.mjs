@@ -14,7 +14,8 @@ const repoRoot = resolve(webRoot, '..');
 export const resultsDir = join(webRoot, 'test-results');
 
 function binary() {
-  return process.env.FEEDTRACK_BIN ?? join(repoRoot, 'target', 'debug', 'feedtrack');
+  const target = process.env.CARGO_TARGET_DIR ?? join(repoRoot, 'target');
+  return process.env.FEEDTRACK_BIN ?? join(target, 'debug', 'feedtrack');
 }
 
 /** Starts `feedtrack serve`; resolves with its base URL once it prints its address. */
