@@ -400,11 +400,9 @@ impl Server {
                 std::fs::read_to_string(log).unwrap_or_default()
             );
         };
-        let base = line[start..]
-            .split_whitespace()
-            .next()
-            .unwrap_or_default()
-            .to_string();
+        // The service prints its root (the dashboard); the API is under /api/v1/.
+        let root = line[start..].split_whitespace().next().unwrap_or_default();
+        let base = format!("{}/api/v1/", root.trim_end_matches('/'));
         // Keep reading so the service never blocks on a full pipe.
         std::thread::spawn(move || {
             let mut rest = String::new();
