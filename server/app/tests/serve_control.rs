@@ -203,6 +203,7 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
     assert_eq!(code, 201, "{body}");
     let run_id = body["run_id"].clone();
     let (mut started, mut tracking, mut first_h, mut last_h) = (false, false, None, None);
+    let mut commanded = false;
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_secs(12) {
         let m = next_message(&mut ws).await;
@@ -210,6 +211,12 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
             Some("event") if m["event"]["kind"] == "run_started" => {
                 assert_eq!(m["event"]["run_id"], run_id);
                 started = true;
+            }
+            // Commands by the names the run's event log uses.
+            Some("event") if m["event"]["kind"] == "command" => {
+                assert_eq!(m["event"]["command"], "start", "{m}");
+                assert_eq!(m["event"]["result"], "accepted", "{m}");
+                commanded = true;
             }
             Some("status") if m["status"]["mode"] == "tracking" => {
                 tracking = true;
@@ -224,6 +231,7 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
         }
     }
     assert!(started, "a run_started event");
+    assert!(commanded, "the start command's event");
     assert!(tracking, "tracking snapshots");
     let (f, l) = (first_h.unwrap(), last_h.unwrap());
     assert!(

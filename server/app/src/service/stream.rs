@@ -14,7 +14,7 @@ use serde_json::json;
 use tokio::sync::broadcast;
 
 use super::AppState;
-use crate::rt::commands::Event;
+use crate::rt::commands::{Event, RunOutcome};
 use feedtrack_control::telemetry::{COLUMNS, TelemetrySample};
 
 /// Messages a client may fall behind by before it skips.
@@ -44,7 +44,7 @@ pub fn event_message(e: &Event) -> String {
             json!({"kind": "alarms_cleared", "tick": tick, "bits": bits})
         }
         Event::Command { tick, reply } => json!({
-            "kind": "command", "tick": tick, "command": format!("{:?}", reply.kind),
+            "kind": "command", "tick": tick, "command": reply.kind.name(),
             "result": match reply.result { Ok(()) => "accepted".to_string(), Err(r) => r.to_string() },
         }),
         Event::GainsChanged {
@@ -62,9 +62,18 @@ pub fn event_message(e: &Event) -> String {
             tick,
             run_id,
             outcome,
-        } => json!({
-            "kind": "run_ended", "tick": tick, "run_id": run_id, "outcome": format!("{outcome:?}"),
-        }),
+        } => {
+            // The outcome's name as the runs list has it (an E-stop's own kept apart).
+            let (name, reason) = match outcome {
+                RunOutcome::Completed => ("completed", None),
+                RunOutcome::Stopped => ("stopped", None),
+                RunOutcome::EStopped => ("estopped", None),
+                RunOutcome::Faulted(r) => ("faulted", Some(r.to_string())),
+            };
+            json!({
+                "kind": "run_ended", "tick": tick, "run_id": run_id, "outcome": name, "reason": reason,
+            })
+        }
     };
     json!({"type": "event", "event": body}).to_string()
 }
