@@ -136,3 +136,26 @@ async fn metrics_are_in_the_prometheus_text_format() {
         assert!(v.parse::<f64>().is_ok(), "not a number: {line}");
     }
 }
+
+#[tokio::test]
+async fn a_body_over_the_limit_is_a_413_and_changes_nothing() {
+    let server = Server::start(&["--sim-park", "paper-start"]);
+    let client = reqwest::Client::new();
+    // A valid observation padded with a 100 kB label.
+    let body = serde_json::json!({
+        "declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0,
+        "label": "x".repeat(100_000),
+    });
+    let r = client
+        .post(server.url("observations"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 413);
+    let text = r.text().await.unwrap();
+    assert!(text.contains("larger than 65536 bytes"), "{text}");
+    let status = get_json(&client, &server.url("status")).await;
+    assert_eq!(status["mode"], "idle");
+    assert_eq!(status["run_id"], serde_json::Value::Null);
+}

@@ -168,7 +168,7 @@ async fn start_observation(
     State(state): State<AppState>,
     body: Result<Json<StartObservation>, JsonRejection>,
 ) -> Result<(StatusCode, Json<Started>), ApiError> {
-    let Json(req) = body.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    let Json(req) = body.map_err(ApiError::from)?;
     let observation = Observation {
         declination_deg: req.declination_deg,
         hour_angle_start_deg: req.hour_angle_start_deg,

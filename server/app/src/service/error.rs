@@ -21,6 +21,8 @@ pub enum ApiError {
     BadRequest(String),
     /// 404: no such resource.
     NotFound(String),
+    /// 413: the body is larger than [`super::MAX_BODY_BYTES`].
+    TooLarge(String),
     /// 409: the request conflicts with the machine's state (e.g. a second start).
     Conflict(String),
     /// 422: well-formed but not acceptable (an unreachable track, NaN).
@@ -34,6 +36,7 @@ impl IntoResponse for ApiError {
         let (status, message) = match self {
             ApiError::BadRequest(m) => (StatusCode::BAD_REQUEST, m),
             ApiError::NotFound(m) => (StatusCode::NOT_FOUND, m),
+            ApiError::TooLarge(m) => (StatusCode::PAYLOAD_TOO_LARGE, m),
             ApiError::Conflict(m) => (StatusCode::CONFLICT, m),
             ApiError::Unprocessable(m) => (StatusCode::UNPROCESSABLE_ENTITY, m),
             ApiError::Internal(e) => {
@@ -45,6 +48,20 @@ impl IntoResponse for ApiError {
             }
         };
         (status, Json(ErrorBody { error: message })).into_response()
+    }
+}
+
+impl From<axum::extract::rejection::JsonRejection> for ApiError {
+    /// A body that is too large is a 413; any other unreadable one a 400.
+    fn from(e: axum::extract::rejection::JsonRejection) -> Self {
+        if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+            ApiError::TooLarge(format!(
+                "the request body is larger than {} bytes",
+                super::MAX_BODY_BYTES
+            ))
+        } else {
+            ApiError::BadRequest(e.body_text())
+        }
     }
 }
 

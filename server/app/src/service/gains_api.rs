@@ -307,7 +307,7 @@ async fn put_gains(
     State(state): State<AppState>,
     body: Result<Json<GainsSettings>, JsonRejection>,
 ) -> Result<Json<GainsState>, ApiError> {
-    let Json(req) = body.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    let Json(req) = body.map_err(ApiError::from)?;
     // One change at a time, so what the pump records as old and new is the order applied.
     let _one = state.gains_change.lock().await;
     let current = *state.gains.lock().expect("no panic holds the lock");

@@ -22,6 +22,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use axum::Router;
+use axum::extract::DefaultBodyLimit;
 use axum::routing::get;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
@@ -76,6 +77,9 @@ pub enum SimPark {
 ))]
 struct ApiDoc;
 
+/// The largest request body the API reads: its biggest, a `PUT /gains`, is about 2 kB.
+pub const MAX_BODY_BYTES: usize = 64 * 1024;
+
 /// The whole HTTP application.
 pub fn app(state: AppState) -> Router {
     let (api, mut doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
@@ -99,7 +103,11 @@ pub fn app(state: AppState) -> Router {
     );
     Router::new()
         .route("/metrics", get(metrics_api::metrics))
-        .nest("/api/v1", api.fallback(error::not_found))
+        .nest(
+            "/api/v1",
+            api.fallback(error::not_found)
+                .layer(DefaultBodyLimit::max(MAX_BODY_BYTES)),
+        )
         .with_state(state)
 }
 
