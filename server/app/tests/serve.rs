@@ -159,3 +159,39 @@ async fn a_body_over_the_limit_is_a_413_and_changes_nothing() {
     assert_eq!(status["mode"], "idle");
     assert_eq!(status["run_id"], serde_json::Value::Null);
 }
+
+#[tokio::test]
+async fn a_cross_origin_request_is_refused_and_changes_nothing() {
+    let server = Server::start(&["--sim-park", "paper-start"]);
+    let client = reqwest::Client::new();
+    let host = server.base.trim_start_matches("http://");
+    let host = host.split('/').next().unwrap().to_string();
+    // What a form on a foreign page would send: no body, its own Origin.
+    let r = client
+        .post(server.url("estop"))
+        .header("origin", "http://evil.example")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 403);
+    assert!(r.text().await.unwrap().contains("cross-origin"));
+    let status = get_json(&client, &server.url("status")).await;
+    assert_eq!(status["mode"], "idle", "the E-stop did not happen");
+    // The console's own page, and tools that send no Origin, are served.
+    let same = client
+        .get(server.url("status"))
+        .header("origin", format!("http://{host}"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(same.status(), 200);
+    let r = client
+        .post(server.url("estop"))
+        .header("origin", format!("http://{host}"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let status = get_json(&client, &server.url("status")).await;
+    assert_eq!(status["mode"], "estopped");
+}

@@ -19,6 +19,8 @@ pub struct ErrorBody {
 pub enum ApiError {
     /// 400: the request could not be read (malformed JSON, unknown field, wrong type).
     BadRequest(String),
+    /// 403: refused whoever asks (a cross-origin request).
+    Forbidden(String),
     /// 404: no such resource.
     NotFound(String),
     /// 413: the body is larger than [`super::MAX_BODY_BYTES`].
@@ -35,6 +37,7 @@ impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let (status, message) = match self {
             ApiError::BadRequest(m) => (StatusCode::BAD_REQUEST, m),
+            ApiError::Forbidden(m) => (StatusCode::FORBIDDEN, m),
             ApiError::NotFound(m) => (StatusCode::NOT_FOUND, m),
             ApiError::TooLarge(m) => (StatusCode::PAYLOAD_TOO_LARGE, m),
             ApiError::Conflict(m) => (StatusCode::CONFLICT, m),

@@ -8,6 +8,7 @@ mod error;
 mod gains_api;
 mod health;
 mod metrics_api;
+mod origin;
 mod profile_api;
 mod pump;
 mod runs_api;
@@ -106,7 +107,8 @@ pub fn app(state: AppState) -> Router {
         .nest(
             "/api/v1",
             api.fallback(error::not_found)
-                .layer(DefaultBodyLimit::max(MAX_BODY_BYTES)),
+                .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+                .layer(axum::middleware::from_fn(origin::same_origin_only)),
         )
         .with_state(state)
 }
