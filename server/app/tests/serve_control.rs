@@ -4,20 +4,10 @@
 
 mod common;
 
-use common::{Server, settings_of};
+use common::{Server, get_value, settings_of};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
-
-async fn status(c: &reqwest::Client, s: &Server) -> Value {
-    c.get(format!("{}status", s.base))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap()
-}
 
 async fn post(c: &reqwest::Client, s: &Server, path: &str, body: Option<&str>) -> (u16, Value) {
     let mut r = c.post(format!("{}{path}", s.base));
@@ -41,7 +31,7 @@ async fn wait_for(
 ) -> Value {
     let t0 = Instant::now();
     loop {
-        let st = status(c, s).await;
+        let st = get_value(c, s, "status").await;
         if done(&st) || t0.elapsed() > within {
             return st;
         }
@@ -53,7 +43,7 @@ async fn wait_for(
 async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
     let server = Server::start(&["--sim-park", "paper-start"]);
     let c = reqwest::Client::new();
-    let st = status(&c, &server).await;
+    let st = get_value(&c, &server, "status").await;
     assert_eq!(st["mode"], "idle");
     assert_eq!(st["simulated"], true);
 
@@ -124,7 +114,7 @@ async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
     }
     let (code, answer) = post(&c, &server, "observations", Some(&paper)).await;
     assert_eq!(code, 409, "a second start: {answer}");
-    let st = status(&c, &server).await;
+    let st = get_value(&c, &server, "status").await;
     assert_eq!(st["mode"], "tracking");
     assert_eq!(st["run_id"], run_id, "nothing changed");
     assert!(st["hour_angle_deg"].as_f64().unwrap() >= h1);
@@ -143,16 +133,16 @@ async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
     // E-stop freezes; reset clears it.
     let (code, _) = post(&c, &server, "estop", None).await;
     assert_eq!(code, 200);
-    assert_eq!(status(&c, &server).await["mode"], "estopped");
+    assert_eq!(get_value(&c, &server, "status").await["mode"], "estopped");
     let (code, answer) = post(&c, &server, "observations", Some(&paper)).await;
     assert_eq!(code, 409, "no start while e-stopped: {answer}");
     let (code, answer) = post(&c, &server, "faults/reset", None).await;
     assert_eq!(code, 200, "{answer}");
-    assert_eq!(status(&c, &server).await["mode"], "idle");
+    assert_eq!(get_value(&c, &server, "status").await["mode"], "idle");
     let (code, _) = post(&c, &server, "faults/reset", None).await;
     assert_eq!(code, 409, "nothing to reset");
 
-    let st = status(&c, &server).await;
+    let st = get_value(&c, &server, "status").await;
     assert_eq!(
         st["loop_health"]["telemetry_dropped"], 0,
         "the pump keeps up: {st}"
@@ -239,7 +229,7 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
         "the hour angle advances in the stream: {f} → {l}"
     );
     assert_eq!(
-        status(&c, &server).await["loop_health"]["telemetry_dropped"],
+        get_value(&c, &server, "status").await["loop_health"]["telemetry_dropped"],
         0
     );
 }

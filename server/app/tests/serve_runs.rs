@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::Server;
+use common::{Server, get_value, wait_for_mode};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -13,16 +13,6 @@ use serde_json::{Value, json};
 
 fn start(db: &Path) -> Server {
     Server::start(&["--sim-park", "paper-start", "--db", db.to_str().unwrap()])
-}
-
-async fn get(c: &reqwest::Client, s: &Server, path: &str) -> Value {
-    c.get(format!("{}{path}", s.base))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap()
 }
 
 async fn start_paper(c: &reqwest::Client, s: &Server, label: &str) -> i64 {
@@ -36,17 +26,6 @@ async fn start_paper(c: &reqwest::Client, s: &Server, label: &str) -> i64 {
         .unwrap();
     assert_eq!(r.status(), 201);
     r.json::<Value>().await.unwrap()["run_id"].as_i64().unwrap()
-}
-
-async fn wait_mode(c: &reqwest::Client, s: &Server, mode: &str) {
-    let t0 = Instant::now();
-    while get(c, s, "status").await["mode"] != mode {
-        assert!(
-            t0.elapsed() < Duration::from_secs(15),
-            "mode {mode} never came"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
 }
 
 #[tokio::test]
@@ -67,11 +46,11 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
         .await
         .unwrap();
     assert_eq!(r.status(), 200);
-    wait_mode(&c, &server, "idle").await;
+    wait_for_mode(&c, &server, "idle", Duration::from_secs(15)).await;
     // The run is closed by the recorder a moment after the loop reports its end.
     let t0 = Instant::now();
     let detail = loop {
-        let d = get(&c, &server, &format!("runs/{run}")).await;
+        let d = get_value(&c, &server, &format!("runs/{run}")).await;
         if d["outcome"] != "running" || t0.elapsed() > Duration::from_secs(5) {
             break d;
         }
@@ -95,7 +74,7 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
         bytes / ticks as f64
     );
 
-    let page = get(&c, &server, "runs?offset=0&limit=10").await;
+    let page = get_value(&c, &server, "runs?offset=0&limit=10").await;
     assert_eq!(page["total"], 1);
     assert_eq!(page["runs"][0]["id"], run);
     let bad = c
@@ -149,12 +128,12 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
 
     // A restart finds the run; a crash mid-run leaves it aborted with what was stored.
     let server = start(&db);
-    assert_eq!(get(&c, &server, "runs").await["total"], 1);
+    assert_eq!(get_value(&c, &server, "runs").await["total"], 1);
     let crashed = start_paper(&c, &server, "crashed").await;
     tokio::time::sleep(Duration::from_secs(4)).await;
     server.kill();
     let server = start(&db);
-    let detail = get(&c, &server, &format!("runs/{crashed}")).await;
+    let detail = get_value(&c, &server, &format!("runs/{crashed}")).await;
     assert_eq!(detail["outcome"], "aborted", "{detail}");
     assert!(
         detail["ticks"].as_i64().unwrap() >= 2000,
@@ -166,7 +145,7 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
         .await
         .unwrap();
     assert_eq!(del.status(), 204);
-    assert_eq!(get(&c, &server, "runs").await["total"], 1);
+    assert_eq!(get_value(&c, &server, "runs").await["total"], 1);
     server.terminate();
     std::fs::remove_dir_all(&dir).unwrap();
 }
