@@ -100,8 +100,12 @@ async fn status(State(state): State<AppState>) -> Json<StatusBody> {
 
 /// The status as `GET /status` and the stream show it.
 pub(super) fn status_body(state: &AppState) -> StatusBody {
+    status_body_of(state, &state.rt.status())
+}
+
+/// The status body for a status the caller already read from the loop.
+pub(super) fn status_body_of(state: &AppState, status: &crate::rt::Status) -> StatusBody {
     let rt = &state.rt;
-    let status = rt.status();
     let counters = rt.counters();
     let lateness = rt.lateness();
     let s = status.sample;

@@ -103,8 +103,10 @@ pub async fn publish_status(state: AppState) {
         if state.stream.receiver_count() == 0 {
             continue;
         }
-        let body = super::control_api::status_body(&state);
-        let telemetry = state.rt.status().sample.as_ref().map(telemetry_object);
+        // One read of the loop's status for both halves of the snapshot.
+        let status = state.rt.status();
+        let body = super::control_api::status_body_of(&state, &status);
+        let telemetry = status.sample.as_ref().map(telemetry_object);
         let message = json!({"type": "status", "status": body, "telemetry": telemetry}).to_string();
         let _ = state.stream.send(message.into());
     }
