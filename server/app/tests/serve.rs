@@ -21,7 +21,7 @@ async fn get_json(client: &reqwest::Client, url: &str) -> serde_json::Value {
 async fn health_profile_and_openapi_answer_and_unknown_paths_are_json_404s() {
     let server = Server::start(&[]);
     assert!(server.base.ends_with("/api/v1/"), "{}", server.base);
-    let client = reqwest::Client::new();
+    let client = server.client();
     let health = get_json(&client, &server.url("health")).await;
     assert_eq!(health["status"], "ok");
     assert_eq!(health["profile"], "sim-50m");
@@ -140,7 +140,7 @@ async fn metrics_are_in_the_prometheus_text_format() {
 #[tokio::test]
 async fn a_body_over_the_limit_is_a_413_and_changes_nothing() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let client = reqwest::Client::new();
+    let client = server.client();
     // A valid observation padded with a 100 kB label.
     let body = serde_json::json!({
         "declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0,
@@ -163,7 +163,7 @@ async fn a_body_over_the_limit_is_a_413_and_changes_nothing() {
 #[tokio::test]
 async fn a_cross_origin_request_is_refused_and_changes_nothing() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let client = reqwest::Client::new();
+    let client = server.client();
     let host = server.base.trim_start_matches("http://");
     let host = host.split('/').next().unwrap().to_string();
     // What a form on a foreign page would send: no body, its own Origin.

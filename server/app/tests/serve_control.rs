@@ -42,7 +42,7 @@ async fn wait_for(
 #[tokio::test]
 async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let c = reqwest::Client::new();
+    let c = server.client();
     let st = get_value(&c, &server, "status").await;
     assert_eq!(st["mode"], "idle");
     assert_eq!(st["simulated"], true);
@@ -164,7 +164,7 @@ async fn next_message(ws: &mut Ws) -> Value {
 #[tokio::test]
 async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms_no_one() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let ws_url = server.base.replace("http://", "ws://") + "stream";
+    let ws_url = server.stream_url();
     // A client that connects and never reads.
     let (_stalled, _) = tokio_tungstenite::connect_async(&ws_url).await.unwrap();
     let (mut ws, _) = tokio_tungstenite::connect_async(&ws_url).await.unwrap();
@@ -184,7 +184,7 @@ async fn the_stream_sends_status_snapshots_and_events_and_a_stalled_client_harms
         "{snapshots} snapshots in 1 s"
     );
 
-    let c = reqwest::Client::new();
+    let c = server.client();
     let paper =
         json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0,
         "feed_speed_mm_s": 5.0})
@@ -241,7 +241,7 @@ async fn get_json(c: &reqwest::Client, url: &str) -> Value {
 #[tokio::test]
 async fn gains_change_live_and_bad_gains_are_refused_without_effect() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let c = reqwest::Client::new();
+    let c = server.client();
     let gains_url = format!("{}gains", server.base);
     let before = get_json(&c, &gains_url).await;
     assert_eq!(before["initial"][0]["kp"], 0.3);

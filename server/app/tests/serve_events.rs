@@ -22,8 +22,8 @@ fn position(events: &[Value], what: &str, f: impl Fn(&Value) -> bool) -> usize {
 #[tokio::test]
 async fn a_runs_commands_gain_change_and_stop_are_listed_in_order() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let c = reqwest::Client::new();
-    let ws_url = server.url("stream").replacen("http://", "ws://", 1);
+    let c = server.client();
+    let ws_url = server.stream_url();
     let (mut ws, _) = tokio_tungstenite::connect_async(&ws_url).await.unwrap();
 
     let (code, run) = post_json(&c, &server, "observations", Some(&paper_observation())).await;
@@ -135,7 +135,7 @@ async fn a_runs_commands_gain_change_and_stop_are_listed_in_order() {
 #[tokio::test]
 async fn an_estop_ends_the_run_after_its_command_and_commands_while_idle_are_not_stored() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let c = reqwest::Client::new();
+    let c = server.client();
     // While idle: no run to hold them.
     let (code, _) = post_json(&c, &server, "observations/stop", None).await;
     assert_eq!(code, 409);

@@ -33,7 +33,7 @@ fn close(a: &Value, b: f64) -> bool {
 #[tokio::test]
 async fn per_leg_gains_reach_the_run_and_its_telemetry() {
     let server = Server::start(&["--sim-park", "paper-start"]);
-    let c = reqwest::Client::new();
+    let c = server.client();
     let before = get_value(&c, &server, "gains").await;
     assert_eq!(before["initial"].as_array().unwrap().len(), 6);
     assert_eq!(before["executive"][0]["kp"], 60.0, "Table I, leg 1");
@@ -104,7 +104,7 @@ async fn per_leg_gains_reach_the_run_and_its_telemetry() {
 #[tokio::test]
 async fn bad_gains_are_refused_and_change_nothing() {
     let server = Server::start(&[]);
-    let c = reqwest::Client::new();
+    let c = server.client();
     let before = get_value(&c, &server, "gains").await;
     let good = settings_of(&before);
     let with = |f: &dyn Fn(&mut Value)| {
@@ -239,7 +239,7 @@ async fn saved_gains_are_what_a_restarted_service_loads() {
     ];
 
     let server = Server::start(&args);
-    let c = reqwest::Client::new();
+    let c = server.client();
     let before = get_value(&c, &server, "gains").await;
     let change = per_leg(&before);
     let r = c
@@ -287,7 +287,7 @@ async fn saved_gains_are_what_a_restarted_service_loads() {
 #[tokio::test]
 async fn the_built_in_profile_is_no_file_to_save_to() {
     let server = Server::start(&[]);
-    let c = reqwest::Client::new();
+    let c = server.client();
     let (code, answer) = post_json(&c, &server, "gains/save", None).await;
     assert_eq!(code, 409);
     assert!(
@@ -308,7 +308,7 @@ async fn a_profile_that_cannot_be_written_is_a_conflict() {
     let server = Server::start(&["--profile", profile.to_str().unwrap()]);
     // The file goes away under the service.
     std::fs::remove_file(&profile).unwrap();
-    let c = reqwest::Client::new();
+    let c = server.client();
     let (code, answer) = post_json(&c, &server, "gains/save", None).await;
     assert_eq!(code, 409, "{answer}");
     assert!(

@@ -34,9 +34,8 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let db = dir.join("runs.db");
-    let c = reqwest::Client::new();
-
     let server = start(&db);
+    let c = server.client();
     let run = start_paper(&c, &server, "first").await;
     // Past the 5 s of settling, into the track.
     tokio::time::sleep(Duration::from_secs(7)).await;

@@ -55,8 +55,8 @@ fn extremes(values: &[Value]) -> (f64, f64) {
 
 #[tokio::test]
 async fn the_series_envelope_keeps_every_ticks_extremes_and_refuses_bad_queries() {
-    let c = reqwest::Client::new();
     let server = Server::start(&["--sim-park", "paper-start"]);
+    let c = server.client();
     let run = short_run(&c, &server).await;
     let ticks = get(&c, &server, &format!("runs/{run}")).await.1["ticks"]
         .as_u64()

@@ -14,8 +14,7 @@ use serde_json::Value;
 #[tokio::test]
 async fn snapshots_come_at_the_configured_rate_with_every_telemetry_column() {
     let server = Server::start(&["--sim-park", "paper-start", "--stream-rate-hz", "10"]);
-    let url = server.base.replace("http://", "ws://") + "stream";
-    let (mut ws, _) = tokio_tungstenite::connect_async(&url).await.unwrap();
+    let mut ws = server.connect_stream().await;
     let t0 = Instant::now();
     let (mut snapshots, mut last) = (0, Value::Null);
     while t0.elapsed() < Duration::from_secs(2) {

@@ -59,6 +59,27 @@ impl Server {
         format!("{}{path}", self.base)
     }
 
+    /// An HTTP client for this service: every request a test makes goes through one.
+    pub fn client(&self) -> reqwest::Client {
+        reqwest::Client::new()
+    }
+
+    /// The `ws://` URL of the live stream.
+    pub fn stream_url(&self) -> String {
+        self.url("stream").replacen("http://", "ws://", 1)
+    }
+
+    /// Opens the live stream.
+    pub async fn connect_stream(
+        &self,
+    ) -> tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>
+    {
+        tokio_tungstenite::connect_async(self.stream_url())
+            .await
+            .expect("the stream opens")
+            .0
+    }
+
     /// SIGTERM, and the exit status must be success.
     pub fn terminate(mut self) {
         let pid = self.child.id().to_string();
