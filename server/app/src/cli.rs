@@ -63,6 +63,19 @@ pub struct ServeArgs {
     /// of the source tree this binary was built from.
     #[arg(long)]
     pub web_dir: Option<PathBuf>,
+    /// Seconds an API request may take to arrive and be answered (0.1–600); the live
+    /// stream and CSV downloads are not cut off.
+    #[arg(long, default_value_t = crate::service::DEFAULT_REQUEST_TIMEOUT.as_secs_f64(), value_parser = parse_request_timeout)]
+    pub request_timeout_s: f64,
+}
+
+fn parse_request_timeout(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if (0.1..=600.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside 0.1–600 s"))
+    }
 }
 
 fn parse_stream_rate(s: &str) -> Result<f64, String> {
@@ -281,6 +294,7 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             seed: args.sim_seed,
             stream_rate_hz: args.stream_rate_hz,
             web_dir,
+            request_timeout: std::time::Duration::from_secs_f64(args.request_timeout_s),
         },
     ))
 }

@@ -195,3 +195,67 @@ async fn a_cross_origin_request_is_refused_and_changes_nothing() {
     let status = get_json(&client, &server.url("status")).await;
     assert_eq!(status["mode"], "estopped");
 }
+
+#[tokio::test]
+async fn a_request_whose_body_never_arrives_is_a_408_and_changes_nothing_while_the_stream_lives_on()
+{
+    use futures_util::StreamExt;
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+    let server = Server::start(&["--sim-park", "paper-start", "--request-timeout-s", "1"]);
+    let client = server.client();
+    let mut stream = server.connect_stream().await;
+    let authority = server
+        .root()
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .to_string();
+    let mut tcp = tokio::net::TcpStream::connect(&authority).await.unwrap();
+    // The head promises 200 bytes; the start of a valid observation follows, then nothing.
+    let head = format!(
+        "POST /api/v1/observations HTTP/1.1\r\nHost: {authority}\r\n\
+         Content-Type: application/json\r\nContent-Length: 200\r\n\r\n\
+         {{\"declination_deg\": 30.0, \"hour_angle_start_deg\": -8.0,"
+    );
+    tcp.write_all(head.as_bytes()).await.unwrap();
+    let t0 = std::time::Instant::now();
+    let mut answer = vec![0u8; 4096];
+    let n = tokio::time::timeout(std::time::Duration::from_secs(5), tcp.read(&mut answer))
+        .await
+        .expect("an answer before the client gives up")
+        .unwrap();
+    let answer = String::from_utf8_lossy(&answer[..n]).to_string();
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    assert!(answer.contains("within 1.0 s"), "{answer}");
+    assert!(t0.elapsed() >= std::time::Duration::from_millis(900));
+
+    let status = get_json(&client, &server.url("status")).await;
+    assert_eq!(status["mode"], "idle");
+    assert_eq!(status["run_id"], serde_json::Value::Null);
+    // The stream, open for longer than the deadline, still delivers.
+    let mut snapshots = 0;
+    while snapshots < 3 {
+        let message = tokio::time::timeout(std::time::Duration::from_secs(2), stream.next())
+            .await
+            .expect("the stream still sends")
+            .unwrap()
+            .unwrap();
+        if message.is_text() {
+            snapshots += 1;
+        }
+    }
+}
+
+#[test]
+fn a_request_timeout_outside_its_range_is_refused_before_start() {
+    for bad in ["0", "-1", "601", "NaN", "soon"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+            .args(["serve", "--listen", "127.0.0.1:0"])
+            .arg(format!("--request-timeout-s={bad}"))
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{bad} accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--request-timeout-s"), "{bad}: {err}");
+    }
+}

@@ -25,6 +25,8 @@ pub enum ApiError {
     NotFound(String),
     /// 413: the body is larger than [`super::MAX_BODY_BYTES`].
     TooLarge(String),
+    /// 408: the request was not complete within its deadline.
+    Timeout(String),
     /// 409: the request conflicts with the machine's state (e.g. a second start).
     Conflict(String),
     /// 422: well-formed but not acceptable (an unreachable track, NaN).
@@ -40,6 +42,7 @@ impl IntoResponse for ApiError {
             ApiError::Forbidden(m) => (StatusCode::FORBIDDEN, m),
             ApiError::NotFound(m) => (StatusCode::NOT_FOUND, m),
             ApiError::TooLarge(m) => (StatusCode::PAYLOAD_TOO_LARGE, m),
+            ApiError::Timeout(m) => (StatusCode::REQUEST_TIMEOUT, m),
             ApiError::Conflict(m) => (StatusCode::CONFLICT, m),
             ApiError::Unprocessable(m) => (StatusCode::UNPROCESSABLE_ENTITY, m),
             ApiError::Internal(e) => {

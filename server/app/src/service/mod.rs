@@ -4,6 +4,7 @@
 //! [`serve`] binds, prints the address, and shuts down cleanly on SIGINT or SIGTERM.
 
 mod control_api;
+mod deadline;
 mod error;
 mod gains_api;
 mod health;
@@ -28,6 +29,7 @@ use axum::routing::get;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
 
+pub use deadline::DEFAULT_REQUEST_TIMEOUT;
 pub use error::ApiError;
 
 use crate::profile::Profile;
@@ -58,6 +60,8 @@ pub struct AppState {
     pub gains_change: Arc<tokio::sync::Mutex<()>>,
     /// Status snapshots per second on the stream.
     pub stream_rate_hz: f64,
+    /// How long an API request may take to arrive and be answered.
+    pub request_timeout: std::time::Duration,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -83,6 +87,7 @@ pub const MAX_BODY_BYTES: usize = 64 * 1024;
 
 /// The whole HTTP application.
 pub fn app(state: AppState) -> Router {
+    let request_timeout = state.request_timeout;
     let (api, mut doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(health::router())
         .merge(profile_api::router())
@@ -108,6 +113,9 @@ pub fn app(state: AppState) -> Router {
             "/api/v1",
             api.fallback(error::not_found)
                 .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+                .layer(axum::middleware::from_fn(move |request, next| {
+                    deadline::within(request_timeout, request, next)
+                }))
                 .layer(axum::middleware::from_fn(origin::same_origin_only)),
         )
         .with_state(state)
@@ -128,6 +136,8 @@ pub struct ServeOptions {
     pub stream_rate_hz: f64,
     /// The built dashboard served at `/`.
     pub web_dir: PathBuf,
+    /// How long an API request may take to arrive and be answered.
+    pub request_timeout: std::time::Duration,
 }
 
 /// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
@@ -139,6 +149,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         seed,
         stream_rate_hz,
         ref web_dir,
+        request_timeout,
     } = options;
     // Opening closes a run a crash left open as aborted.
     let store = Store::open(db)
@@ -189,6 +200,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
         gains_change: Arc::default(),
         stream_rate_hz,
+        request_timeout,
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();
