@@ -1,6 +1,6 @@
 # The two commands of the README: `make run` builds and starts feedtrack, `make test`
 # runs every check CI runs.
-.PHONY: run test web web-test bench loadbench
+.PHONY: run test web web-test api-fuzz bench loadbench
 
 run: web
 	cargo run --release -p feedtrack -- serve
@@ -9,6 +9,7 @@ test:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets --locked -- -D warnings
 	cargo test --workspace --locked
+	$(MAKE) api-fuzz
 	$(MAKE) web-test
 
 # The dashboard, built into web/dist (served by `feedtrack serve` at /).
@@ -26,9 +27,19 @@ web-test: web
 	cargo test -p feedtrack --locked --no-run --test serve
 	cd web && npm test
 
+# schemathesis (PyPI) against the binary's own OpenAPI document, bounded (tools/api-fuzz.sh).
+api-fuzz:
+	cargo test -p feedtrack --locked --no-run --test serve
+	tools/api-fuzz.sh
+
 bench:
 	cargo bench -p feedtrack-control -p feedtrack-plant
 
 # A minute of the 1 kHz loop without and with load, beside cyclictest (docs/PERFORMANCE.md).
-loadbench:
+load# schemathesis (PyPI) against the binary's own OpenAPI document, bounded (tools/api-fuzz.sh).
+api-fuzz:
+	cargo test -p feedtrack --locked --no-run --test serve
+	tools/api-fuzz.sh
+
+bench:
 	tools/loadbench.sh

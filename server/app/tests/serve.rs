@@ -259,3 +259,35 @@ fn a_request_timeout_outside_its_range_is_refused_before_start() {
         assert!(err.contains("--request-timeout-s"), "{bad}: {err}");
     }
 }
+
+#[tokio::test]
+async fn malformed_ids_and_paging_are_json_400s_and_the_document_says_where_parameters_go() {
+    let server = Server::start(&[]);
+    let client = server.client();
+    for path in [
+        "runs/abc",
+        "runs/9223372036854775808",
+        "runs/abc/telemetry.csv",
+        "runs/1.5/series?columns=t_s",
+        "runs?limit=501",
+        "runs?offset=-1",
+    ] {
+        let r = client.get(server.url(path)).send().await.unwrap();
+        assert_eq!(r.status(), 400, "{path}");
+        let body: serde_json::Value = r.json().await.expect("a JSON error body");
+        assert!(
+            body["error"].as_str().is_some_and(|e| !e.is_empty()),
+            "{path}: {body}"
+        );
+    }
+    let doc = get_json(&client, &server.url("openapi.json")).await;
+    for (path, name) in [("/runs", "limit"), ("/runs/{id}/series", "columns")] {
+        let params = doc["paths"][path]["get"]["parameters"].as_array().unwrap();
+        let p = params.iter().find(|p| p["name"] == name).unwrap();
+        assert_eq!(p["in"], "query", "{path} {name}");
+    }
+    // `GET /gains` answers the settings plus `current`; its schema must allow both.
+    let gains = &doc["components"]["schemas"]["GainsState"];
+    assert!(gains["properties"]["current"].is_object(), "{gains}");
+    assert!(gains["properties"]["executive"].is_object(), "{gains}");
+}

@@ -102,13 +102,51 @@ pub struct GainsSettings {
 }
 
 /// `GET /gains`: the settings in force and, while tracking, the adapted gains.
-#[derive(Debug, Serialize, ToSchema)]
+#[derive(Debug, Serialize)]
 pub struct GainsState {
     /// The settings in force.
     #[serde(flatten)]
     pub settings: GainsSettings,
     /// The adapted gains of legs 1–6 now, while an observation runs.
     pub current: Option<Vec<GainsBody>>,
+}
+
+/// The settings' schema with `current` beside them. A derived schema would be
+/// `allOf` the settings, which refuse other properties, and `current`: no body is both.
+impl utoipa::PartialSchema for GainsState {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::RefOr;
+        use utoipa::openapi::schema::{ArrayBuilder, Schema, SchemaType, Type};
+        let RefOr::T(Schema::Object(mut object)) =
+            <GainsSettings as utoipa::PartialSchema>::schema()
+        else {
+            unreachable!("the settings are a derived object schema")
+        };
+        object.description =
+            Some("The settings in force and, while tracking, the adapted gains.".into());
+        let current = ArrayBuilder::new()
+            .schema_type(SchemaType::from_iter([Type::Array, Type::Null]))
+            .items(GainsBody::schema())
+            .min_items(Some(6))
+            .max_items(Some(6))
+            .description(Some(
+                "The adapted gains of legs 1–6 now, while an observation runs; null otherwise.",
+            ));
+        object.properties.insert("current".into(), current.into());
+        object.required.push("current".into());
+        RefOr::T(Schema::Object(object))
+    }
+}
+
+impl ToSchema for GainsState {
+    fn schemas(
+        schemas: &mut Vec<(
+            String,
+            utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
+        )>,
+    ) {
+        <GainsSettings as ToSchema>::schemas(schemas);
+    }
 }
 
 /// `POST /gains/save`.

@@ -12,6 +12,7 @@ mod metrics_api;
 mod origin;
 mod profile_api;
 mod pump;
+mod run_id;
 mod runs_api;
 mod series_api;
 mod stream;

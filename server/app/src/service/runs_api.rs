@@ -3,7 +3,7 @@
 
 use axum::Json;
 use axum::body::Body;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Query, State};
 use axum::http::{StatusCode, header};
 use axum::response::Response;
 use serde::Deserialize;
@@ -11,17 +11,21 @@ use utoipa::IntoParams;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
+use super::run_id::RunId;
 use super::{ApiError, AppState};
 use crate::recorder::store::StoreError;
 use crate::recorder::{CsvExport, RunDetail, RunsPage};
 
 /// Paging of the runs list.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct Paging {
     /// Runs to skip, newest first (default 0).
+    #[param(minimum = 0)]
     pub offset: Option<i64>,
     /// Page size, 1–500 (default 50).
+    #[param(minimum = 1, maximum = 500)]
     pub limit: Option<i64>,
 }
 
@@ -58,32 +62,32 @@ async fn list_runs(
 }
 
 /// One run with its metrics and events.
-#[utoipa::path(get, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id")),
-    responses((status = OK, description = "The run, its metrics and events"), (status = 404)))]
+#[utoipa::path(get, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
+    responses((status = OK, description = "The run, its metrics and events"), (status = 400, description = "the id or a parameter is malformed"), (status = 404)))]
 async fn get_run(
     State(state): State<AppState>,
-    Path(id): Path<i64>,
+    RunId(id): RunId,
 ) -> Result<Json<RunDetail>, ApiError> {
     Ok(Json(state.store.get_run(id).await.map_err(store_error)?))
 }
 
 /// Deletes a finished run with its telemetry and events.
-#[utoipa::path(delete, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id")),
-    responses((status = NO_CONTENT), (status = 404), (status = 409, description = "the run is still being recorded")))]
+#[utoipa::path(delete, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
+    responses((status = NO_CONTENT), (status = 400, description = "the id or a parameter is malformed"), (status = 404), (status = 409, description = "the run is still being recorded")))]
 async fn delete_run(
     State(state): State<AppState>,
-    Path(id): Path<i64>,
+    RunId(id): RunId,
 ) -> Result<StatusCode, ApiError> {
     state.store.delete_run(id).await.map_err(store_error)?;
     Ok(StatusCode::NO_CONTENT)
 }
 
 /// A run's telemetry, one row per control tick, the columns of DESIGN.md §6.
-#[utoipa::path(get, path = "/runs/{id}/telemetry.csv", tag = "runs", params(("id" = i64, Path, description = "Run id")),
-    responses((status = OK, content_type = "text/csv"), (status = 404)))]
+#[utoipa::path(get, path = "/runs/{id}/telemetry.csv", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
+    responses((status = OK, content_type = "text/csv"), (status = 400, description = "the id or a parameter is malformed"), (status = 404)))]
 async fn telemetry_csv(
     State(state): State<AppState>,
-    Path(id): Path<i64>,
+    RunId(id): RunId,
 ) -> Result<Response, ApiError> {
     let export = CsvExport::new(&state.store, id)
         .await

@@ -5,12 +5,13 @@
 use std::collections::BTreeMap;
 
 use axum::Json;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Query, State};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
+use super::run_id::RunId;
 use super::{ApiError, AppState};
 use crate::recorder::series::{column_index, read_series};
 use crate::recorder::store::StoreError;
@@ -22,6 +23,7 @@ const POINTS: std::ops::RangeInclusive<usize> = 10..=10_000;
 
 /// What to read.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SeriesQuery {
     /// Telemetry columns by their CSV names (DESIGN.md §6), comma-separated, each once,
@@ -29,6 +31,7 @@ pub struct SeriesQuery {
     pub columns: String,
     /// Most buckets to return, 10–10000 (default 2000); a run with fewer ticks gets one
     /// bucket per tick.
+    #[param(minimum = 10, maximum = 10000)]
     pub points: Option<usize>,
 }
 
@@ -83,13 +86,13 @@ fn parse_columns(list: &str) -> Result<Vec<(String, usize)>, ApiError> {
 /// A run's telemetry in at most `points` buckets of consecutive ticks, with each
 /// asked column's minimum and maximum per bucket.
 #[utoipa::path(get, path = "/runs/{id}/series", tag = "runs",
-    params(("id" = i64, Path, description = "Run id"), SeriesQuery),
+    params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)"), SeriesQuery),
     responses((status = OK, body = SeriesBody),
-        (status = 400, description = "an unknown or repeated column, points outside 10–10000, an unknown parameter"),
+        (status = 400, description = "a malformed id, an unknown or repeated column, points outside 10–10000, an unknown parameter"),
         (status = 404)))]
 async fn series(
     State(state): State<AppState>,
-    Path(id): Path<i64>,
+    RunId(id): RunId,
     query: Result<Query<SeriesQuery>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Json<SeriesBody>, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Fuzzes the API of the real binary with schemathesis (from PyPI) against its own OpenAPI
+# document, for a bounded number of examples: no 5xx, responses as documented, schema-
+# violating requests refused, and a refused request changes nothing
+# (tools/api_fuzz_hooks.py). Then the service must still be healthy and stop cleanly.
+#
+#   tools/api-fuzz.sh [MAX_EXAMPLES]   (default 30 per operation; seed FEEDTRACK_FUZZ_SEED)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+examples=${1:-30}
+seed=${FEEDTRACK_FUZZ_SEED:-20261214}
+target=${CARGO_TARGET_DIR:-target}
+venv=${FEEDTRACK_FUZZ_VENV:-$target/api-fuzz-venv}
+version=4.32.5
+if [ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != "schemathesis, version $version" ]; then
+    echo "api-fuzz: installing schemathesis $version into $venv"
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$version"
+fi
+
+work=$(mktemp -d)
+log="$work/serve.log"
+"$target/debug/feedtrack" serve --listen 127.0.0.1:0 --db "$work/fuzz.db" --sim-park paper-start \
+    >"$log" 2>"$work/serve.err" &
+pid=$!
+trap 'kill "$pid" 2>/dev/null || true; rm -rf "$work"' EXIT
+for _ in $(seq 100); do
+    grep -q "serving http://" "$log" && break
+    kill -0 "$pid" 2>/dev/null || { cat "$work/serve.err" >&2; echo "api-fuzz: the service did not start" >&2; exit 1; }
+    sleep 0.1
+done
+root=$(grep -o "serving http://[^ ]*" "$log" | head -1 | cut -d' ' -f2)
+api="${root%/}/api/v1"
+echo "api-fuzz: $api, $examples examples per operation, seed $seed"
+
+# Schema-valid bodies may still be refused: reachability of a track and the relations
+# between gains (min ≤ initial ≤ max) are judged by the service, not by the schema, so
+# `positive_data_acceptance` cannot hold. One worker: the state check compares before/after.
+FEEDTRACK_API="$api" SCHEMATHESIS_HOOKS=api_fuzz_hooks PYTHONPATH=tools \
+    "$venv/bin/schemathesis" run "$api/openapi.json" \
+    --workers 1 --max-examples "$examples" --seed "$seed" \
+    --exclude-checks positive_data_acceptance \
+    --request-timeout 15
+
+kill -0 "$pid" 2>/dev/null || { echo "api-fuzz: the service died under fuzzing" >&2; cat "$work/serve.err" >&2; exit 1; }
+code=$(curl -s -o /dev/null -w "%{http_code}" "$api/health")
+[ "$code" = 200 ] || { echo "api-fuzz: /health answers $code after fuzzing" >&2; exit 1; }
+kill -TERM "$pid"
+wait "$pid" || { echo "api-fuzz: the service did not stop cleanly" >&2; exit 1; }
+trap 'rm -rf "$work"' EXIT
+echo "api-fuzz: passed; the service stayed healthy and stopped cleanly"

@@ -1,0 +1,60 @@
+"""Schemathesis hooks for feedtrack's API fuzzing (tools/api-fuzz.sh).
+
+One extra check beyond schemathesis' own: a request the service refuses (4xx) changes
+nothing. Before every mutating call the hook reads the state a request could change,
+and after a refusal the check reads it again and compares.
+"""
+
+import json
+import os
+import urllib.request
+
+import schemathesis
+
+BASE = os.environ["FEEDTRACK_API"].rstrip("/")
+TOKEN = os.environ.get("FEEDTRACK_TOKEN")
+# Modes only a command leaves: a refused request must not move the machine out of them.
+RESTING = {"idle", "fault", "estopped"}
+_before = {}
+
+
+def _get(path):
+    request = urllib.request.Request(BASE + path)
+    if TOKEN:
+        request.add_header("Authorization", "Bearer " + TOKEN)
+    with urllib.request.urlopen(request, timeout=10) as r:
+        return json.load(r)
+
+
+def _state():
+    gains = _get("/gains")
+    gains.pop("current", None)
+    runs = _get("/runs?limit=500")
+    status = _get("/status")
+    return {
+        "mode": status["mode"],
+        "gains": gains,
+        "runs": sorted(r["id"] for r in runs["runs"]),
+    }
+
+
+@schemathesis.hook
+def before_call(context, case, kwargs):
+    if case.method.upper() != "GET":
+        _before[case.id] = _state()
+
+
+@schemathesis.check
+def rejected_request_changes_nothing(ctx, response, case):
+    """A refused request leaves the gains, the stored runs and a resting mode as they were."""
+    before = _before.pop(case.id, None)
+    if before is None or not 400 <= response.status_code < 500:
+        return None
+    after = _state()
+    changed = [k for k in ("gains", "runs") if before[k] != after[k]]
+    if before["mode"] in RESTING and before["mode"] != after["mode"]:
+        changed.append("mode")
+    if changed:
+        detail = "; ".join(f"{k}: {before[k]!r} -> {after[k]!r}" for k in changed)
+        raise AssertionError(f"refused with {response.status_code}, yet changed {detail}")
+    return None
