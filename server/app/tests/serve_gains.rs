@@ -254,6 +254,13 @@ async fn saved_gains_are_what_a_restarted_service_loads() {
         original,
         "a PUT does not save"
     );
+    // The profile in force shows the new gains at once, the rest as loaded.
+    let in_force = get_value(&c, &server, "profile").await;
+    assert_eq!(
+        in_force["sim"]["actuators"]["kp"],
+        json!([55.0, 60.0, 40.0, 40.0, 40.0, 40.0])
+    );
+    assert_eq!(in_force["name"], "sim-50m");
     let (code, saved) = post_json(&c, &server, "gains/save", None).await;
     assert_eq!(code, 200, "{saved}");
     assert_eq!(saved["profile_file"], profile.to_str().unwrap());

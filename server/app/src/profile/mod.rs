@@ -37,7 +37,7 @@ mod sim;
 #[cfg(test)]
 mod tests;
 
-pub use save::{GainKeys, SaveError, save_gains};
+pub use save::{GainKeys, SaveError, edit_gains, save_gains};
 pub use sim::*;
 
 /// The built-in default profile: the paper's 50 m field model with simulated devices.

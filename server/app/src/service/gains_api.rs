@@ -283,7 +283,7 @@ impl GainsSettings {
 }
 
 /// The profile keys of a gain set.
-fn gain_keys(g: &GainSet) -> crate::profile::GainKeys {
+pub(super) fn gain_keys(g: &GainSet) -> crate::profile::GainKeys {
     let s = GainsSettings::of(g);
     let section = |b: GainsBody| crate::profile::GainsSection {
         kp: b.kp,
