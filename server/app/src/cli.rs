@@ -35,6 +35,63 @@ pub enum Command {
         #[command(subcommand)]
         action: ProfileAction,
     },
+    /// Access tokens for the console (stored hashed in the run database).
+    Token {
+        #[command(subcommand)]
+        action: TokenAction,
+    },
+}
+
+/// A console role.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RoleArg {
+    /// Reads everything, may E-stop.
+    Viewer,
+    /// Also observations, gains, stop, fault reset (with the command lease).
+    Operator,
+    /// Also profile changes, fault injection, deleting runs, the audit log.
+    Admin,
+}
+
+impl From<RoleArg> for crate::service::auth::Role {
+    fn from(r: RoleArg) -> Self {
+        use crate::service::auth::Role;
+        match r {
+            RoleArg::Viewer => Role::Viewer,
+            RoleArg::Operator => Role::Operator,
+            RoleArg::Admin => Role::Admin,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+pub enum TokenAction {
+    /// Make a token and print it (once: only its hash is kept).
+    Add {
+        /// What it may do.
+        #[arg(long, value_enum)]
+        role: RoleArg,
+        /// A name for it, unique (1–64 letters, digits, `-_.@`): it appears in the audit log.
+        #[arg(long)]
+        name: String,
+        /// The run database (SQLite) the service uses.
+        #[arg(long, default_value = "feedtrack.db")]
+        db: PathBuf,
+    },
+    /// List the tokens (names, roles, dates; never the tokens themselves).
+    List {
+        /// The run database (SQLite) the service uses.
+        #[arg(long, default_value = "feedtrack.db")]
+        db: PathBuf,
+    },
+    /// Revoke a token: refused from its next request on.
+    Revoke {
+        /// The token's name.
+        name: String,
+        /// The run database (SQLite) the service uses.
+        #[arg(long, default_value = "feedtrack.db")]
+        db: PathBuf,
+    },
 }
 
 /// Options of `feedtrack serve`.
@@ -63,6 +120,25 @@ pub struct ServeArgs {
     /// of the source tree this binary was built from.
     #[arg(long)]
     pub web_dir: Option<PathBuf>,
+    /// Bearer-token authentication; `off` is refused unless --listen is a loopback address.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub auth: Switch,
+    /// A TLS-terminating reverse proxy is in front (README: "Behind a TLS proxy"):
+    /// silences the warning for a non-loopback --listen.
+    #[arg(long)]
+    pub tls_proxy: bool,
+    /// Seconds the command lease lasts without a request from its holder.
+    #[arg(long, default_value_t = 120.0, value_parser = parse_lease_timeout)]
+    pub lease_timeout_s: f64,
+}
+
+fn parse_lease_timeout(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if (1.0..=86_400.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside 1–86400 s"))
+    }
 }
 
 fn parse_stream_rate(s: &str) -> Result<f64, String> {
@@ -228,6 +304,7 @@ pub fn run() -> ExitCode {
         Command::Profile {
             action: ProfileAction::Check { file },
         } => check_profile(&file),
+        Command::Token { action } => token(action),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -281,8 +358,73 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             seed: args.sim_seed,
             stream_rate_hz: args.stream_rate_hz,
             web_dir,
+            auth: args.auth == Switch::On,
+            tls_proxy: args.tls_proxy,
+            lease_timeout: std::time::Duration::from_secs_f64(args.lease_timeout_s),
         },
     ))
+}
+
+fn token(action: TokenAction) -> anyhow::Result<()> {
+    use crate::service::auth::{Tokens, open_db};
+    let runtime = tokio::runtime::Runtime::new()?;
+    runtime.block_on(async {
+        match action {
+            TokenAction::Add { role, name, db } => {
+                let tokens = Tokens::new(open_db(&db).await?);
+                let role = crate::service::auth::Role::from(role);
+                let text = tokens.add(&name, role).await?;
+                eprintln!(
+                    "token {name:?} ({}) made; it is shown only now. Sign in at http://ADDRESS/#token=… or send `Authorization: Bearer …`:",
+                    role.name()
+                );
+                println!("{text}");
+            }
+            TokenAction::List { db } => {
+                let tokens = Tokens::new(open_db(&db).await?);
+                println!("{:<24} {:<8} {:<20} {:<20} revoked", "name", "role", "created (UTC)", "last used (UTC)");
+                for t in tokens.list().await? {
+                    println!(
+                        "{:<24} {:<8} {:<20} {:<20} {}",
+                        t.name,
+                        t.role,
+                        utc(Some(t.created_at_ms)),
+                        utc(t.last_used_at_ms),
+                        utc(t.revoked_at_ms)
+                    );
+                }
+            }
+            TokenAction::Revoke { name, db } => {
+                let tokens = Tokens::new(open_db(&db).await?);
+                tokens.revoke(&name).await?;
+                println!("token {name:?} revoked");
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Unix ms as `YYYY-MM-DD hh:mm:ss`, UTC; `-` for none.
+fn utc(ms: Option<i64>) -> String {
+    let Some(ms) = ms else { return "-".into() };
+    let secs = ms.div_euclid(1000);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 fn check_profile(file: &std::path::Path) -> anyhow::Result<()> {

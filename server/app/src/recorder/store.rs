@@ -403,6 +403,11 @@ impl Store {
         Ok(store)
     }
 
+    /// The connection pool, for the other tables in the same file (tokens, audit).
+    pub fn pool(&self) -> &SqlitePool {
+        &self.pool
+    }
+
     /// The database file.
     pub fn path(&self) -> &Path {
         &self.path

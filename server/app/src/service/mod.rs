@@ -3,6 +3,7 @@
 //! [`app`] builds the router from a [`AppState`] so tests can drive it without a socket;
 //! [`serve`] binds, prints the address, and shuts down cleanly on SIGINT or SIGTERM.
 
+pub mod auth;
 mod control_api;
 mod error;
 mod gains_api;
@@ -58,6 +59,8 @@ pub struct AppState {
     pub gains_change: Arc<tokio::sync::Mutex<()>>,
     /// Status snapshots per second on the stream.
     pub stream_rate_hz: f64,
+    /// Tokens, the command lease and the audit log.
+    pub auth: Arc<auth::Auth>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -90,8 +93,10 @@ pub fn app(state: AppState) -> Router {
         .merge(runs_api::router())
         .merge(series_api::router())
         .merge(gains_api::router())
+        .merge(auth::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
+    add_bearer_scheme(&mut doc);
     // Paths are written relative to the prefix they are served under.
     doc.servers = Some(vec![utoipa::openapi::Server::new("/api/v1")]);
     let doc = Arc::new(doc);
@@ -102,15 +107,52 @@ pub fn app(state: AppState) -> Router {
             async move { axum::Json(doc.as_ref().clone()) }
         }),
     );
+    let guard = axum::middleware::from_fn_with_state(state.auth.clone(), auth::guard::guard);
     Router::new()
-        .route("/metrics", get(metrics_api::metrics))
+        .route(
+            "/metrics",
+            get(metrics_api::metrics).route_layer(guard.clone()),
+        )
         .nest(
             "/api/v1",
             api.fallback(error::not_found)
                 .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
-                .layer(axum::middleware::from_fn(origin::same_origin_only)),
+                .layer(axum::middleware::from_fn(origin::same_origin_only))
+                // Outermost: a request refused further in (cross-origin, too large) is
+                // audited too.
+                .layer(guard),
         )
         .with_state(state)
+}
+
+/// Declares the bearer token every endpoint but `/health` needs.
+fn add_bearer_scheme(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::security::{
+        HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme,
+    };
+    let components = doc.components.get_or_insert_with(Default::default);
+    components.add_security_scheme(
+        "bearer",
+        SecurityScheme::Http(
+            HttpBuilder::new()
+                .scheme(HttpAuthScheme::Bearer)
+                .description(Some(
+                    "A token from the first start's sign-in URL or `feedtrack token add`. \
+                     GET requests (the stream, CSV downloads) may send it as `?access_token=` instead.",
+                ))
+                .build(),
+        ),
+    );
+    doc.security = Some(vec![SecurityRequirement::new(
+        "bearer",
+        Vec::<String>::new(),
+    )]);
+    if let Some(health) = doc.paths.paths.get_mut("/health")
+        && let Some(get) = health.get.as_mut()
+    {
+        // An empty requirement: no credentials needed.
+        get.security = Some(vec![SecurityRequirement::default()]);
+    }
 }
 
 /// How `feedtrack serve` runs, beyond its profile.
@@ -128,6 +170,12 @@ pub struct ServeOptions {
     pub stream_rate_hz: f64,
     /// The built dashboard served at `/`.
     pub web_dir: PathBuf,
+    /// Whether bearer tokens are checked; `false` only on a loopback address.
+    pub auth: bool,
+    /// A TLS-terminating reverse proxy is in front: no warning for a non-loopback bind.
+    pub tls_proxy: bool,
+    /// How long the command lease lasts without a request from its holder.
+    pub lease_timeout: std::time::Duration,
 }
 
 /// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
@@ -139,11 +187,30 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         seed,
         stream_rate_hz,
         ref web_dir,
+        auth: auth_enabled,
+        tls_proxy,
+        lease_timeout,
     } = options;
+    if !auth_enabled && !listen.ip().is_loopback() {
+        anyhow::bail!(
+            "--auth off is allowed only on a loopback address (127.0.0.1, ::1); {listen} is not: \
+             anyone on the network could command the machine"
+        );
+    }
     // Opening closes a run a crash left open as aborted.
     let store = Store::open(db)
         .await
         .with_context(|| format!("run database {}", db.display()))?;
+    let auth = Arc::new(auth::Auth::new(
+        store.pool().clone(),
+        auth_enabled,
+        lease_timeout,
+    ));
+    let first_admin = if auth_enabled && auth.tokens.count().await? == 0 {
+        Some(auth.tokens.add("first-admin", auth::Role::Admin).await?)
+    } else {
+        None
+    };
     let (recorder, recorder_task) = Recorder::start(store.clone(), RecorderConfig::default());
     let simulated = profile.drivers.any_sim();
     let name = profile.name.clone();
@@ -189,6 +256,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
         gains_change: Arc::default(),
         stream_rate_hz,
+        auth,
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();
@@ -205,6 +273,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
             ""
         }
     );
+    sign_in_notice(local, auth_enabled, tls_proxy, first_admin.as_deref(), db);
     let dashboard = web::Dashboard::new(web_dir);
     if !dashboard.is_built() {
         tracing::warn!(
@@ -235,6 +304,36 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     }
     println!("feedtrack: stopped");
     Ok(())
+}
+
+/// After the address: how to sign in, and what is unsafe about this bind.
+fn sign_in_notice(
+    local: SocketAddr,
+    auth_enabled: bool,
+    tls_proxy: bool,
+    first_admin: Option<&str>,
+    db: &std::path::Path,
+) {
+    if !auth_enabled {
+        println!(
+            "feedtrack: AUTH OFF: anyone who can reach {local} may command the machine (loopback only)"
+        );
+    } else if let Some(token) = first_admin {
+        // The fragment never reaches a server, so the token stays out of access logs.
+        println!("feedtrack: first start: sign in as first-admin at http://{local}/#token={token}");
+    } else {
+        println!(
+            "feedtrack: sign in with a token; `feedtrack token add --role operator --name NAME --db {}` makes one",
+            db.display()
+        );
+    }
+    if !local.ip().is_loopback() && !tls_proxy {
+        eprintln!(
+            "\n!!! WARNING: feedtrack listens on {local}, beyond this computer, WITHOUT TLS.\n\
+             !!! Tokens and commands cross the network in clear text. Put a TLS-terminating\n\
+             !!! reverse proxy in front (README: \"Behind a TLS proxy\") and pass --tls-proxy.\n"
+        );
+    }
 }
 
 /// Resolves on SIGINT or SIGTERM. The handlers are installed here, before the address is

@@ -11,42 +11,126 @@ pub struct Server {
     pub child: Child,
     /// `http://127.0.0.1:PORT/api/v1/`, as the service printed it.
     pub base: String,
+    /// The admin token every helper signs in with (`None` with `--auth off`): the
+    /// first start's, or one made with `feedtrack token add` on a database that has some.
+    pub token: Option<String>,
+    /// The run database.
+    pub db: std::path::PathBuf,
+    /// The lines the service printed after its address (sign-in notice).
+    pub notice: String,
+}
+
+/// `feedtrack token add --role ROLE --name NAME --db DB`: the token it prints.
+pub fn token_add(db: &std::path::Path, role: &str, name: &str) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+        .args(["token", "add", "--role", role, "--name", name, "--db"])
+        .arg(db)
+        .output()
+        .expect("the binary runs");
+    assert!(
+        out.status.success(),
+        "token add: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap().trim().to_string()
+}
+
+/// A fresh database file name of this test process's own.
+pub fn fresh_db() -> std::path::PathBuf {
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let db = std::env::temp_dir().join(format!("feedtrack-test-{}-{n}.db", std::process::id()));
+    for suffix in ["", "-wal", "-shm"] {
+        let _ = std::fs::remove_file(format!("{}{suffix}", db.display()));
+    }
+    db
+}
+
+/// One HTTP/1.1 request on a plain socket, for set-up in the synchronous `start`: the
+/// status code.
+fn raw_request(root: &str, method: &str, path: &str, token: &str) -> u16 {
+    use std::io::{Read, Write};
+    let authority = root.trim_start_matches("http://").trim_end_matches('/');
+    let mut socket = std::net::TcpStream::connect(authority).expect("the service accepts");
+    write!(
+        socket,
+        "{method} {path} HTTP/1.1\r\nHost: {authority}\r\nAuthorization: Bearer {token}\r\n\
+         Content-Length: 0\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut answer = String::new();
+    socket.read_to_string(&mut answer).unwrap();
+    answer
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or_else(|| panic!("no status in {answer:?}"))
 }
 
 impl Server {
     /// Starts `feedtrack serve --listen 127.0.0.1:0` with `args` and waits for its address.
-    /// Without a `--db` in `args` the run database is a fresh file of its own.
+    /// Without a `--db` in `args` the run database is a fresh file of its own. The
+    /// helpers sign in as an admin that holds the command lease, through the real path:
+    /// the printed sign-in URL's token (or `token add`), then `POST /lease`.
     pub fn start(args: &[&str]) -> Server {
+        Self::start_with(args, true)
+    }
+
+    /// [`Server::start`], optionally without taking the lease.
+    pub fn start_with(args: &[&str], take_lease: bool) -> Server {
         let mut command = Command::new(env!("CARGO_BIN_EXE_feedtrack"));
         command
             .args(["serve", "--listen", "127.0.0.1:0"])
             .args(args);
-        if !args.contains(&"--db") {
-            static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-            let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let db =
-                std::env::temp_dir().join(format!("feedtrack-test-{}-{n}.db", std::process::id()));
-            for suffix in ["", "-wal", "-shm"] {
-                let _ = std::fs::remove_file(format!("{}{suffix}", db.display()));
+        let db = match args.iter().position(|a| *a == "--db") {
+            Some(i) => std::path::PathBuf::from(args[i + 1]),
+            None => {
+                let db = fresh_db();
+                command.arg("--db").arg(&db);
+                db
             }
-            command.arg("--db").arg(db);
-        }
+        };
         let mut child = command
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("the binary starts");
+        let mut reader = BufReader::new(child.stdout.take().unwrap());
         let mut line = String::new();
-        BufReader::new(child.stdout.as_mut().unwrap())
-            .read_line(&mut line)
-            .unwrap();
+        reader.read_line(&mut line).unwrap();
         let start = line
             .find("http://")
             .unwrap_or_else(|| panic!("no address in {line:?}"));
         // The service prints its root (the dashboard); the API is under /api/v1/.
-        let root = line[start..].split_whitespace().next().unwrap();
+        let root = line[start..].split_whitespace().next().unwrap().to_string();
         let base = format!("{}/api/v1/", root.trim_end_matches('/'));
-        Server { child, base }
+        let mut notice = String::new();
+        reader.read_line(&mut notice).unwrap();
+        // The rest of stdout is drained so the service never blocks on a full pipe.
+        std::thread::spawn(move || std::io::copy(&mut reader, &mut std::io::sink()));
+        let token = if notice.contains("AUTH OFF") {
+            None
+        } else if let Some(i) = notice.find("#token=") {
+            Some(notice[i + 7..].trim().to_string())
+        } else {
+            static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+            let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            Some(token_add(
+                &db,
+                "admin",
+                &format!("tests-admin-{}-{n}", std::process::id()),
+            ))
+        };
+        if let (Some(t), true) = (&token, take_lease) {
+            assert_eq!(raw_request(&root, "POST", "/api/v1/lease", t), 200);
+        }
+        Server {
+            child,
+            base,
+            token,
+            db,
+            notice,
+        }
     }
 
     /// The service's root URL, where the dashboard is.
@@ -59,14 +143,19 @@ impl Server {
         format!("{}{path}", self.base)
     }
 
-    /// An HTTP client for this service: every request a test makes goes through one.
+    /// An HTTP client for this service, signed in with the helpers' admin token: every
+    /// request a test makes goes through one.
     pub fn client(&self) -> reqwest::Client {
-        reqwest::Client::new()
+        client_with(self.token.as_deref())
     }
 
-    /// The `ws://` URL of the live stream.
+    /// The `ws://` URL of the live stream, carrying the token as a browser does.
     pub fn stream_url(&self) -> String {
-        self.url("stream").replacen("http://", "ws://", 1)
+        let url = self.url("stream").replacen("http://", "ws://", 1);
+        match &self.token {
+            Some(t) => format!("{url}?access_token={t}"),
+            None => url,
+        }
     }
 
     /// Opens the live stream.
@@ -105,6 +194,21 @@ impl Drop for Server {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+}
+
+/// An HTTP client that sends `token` (if any) as a bearer token on every request.
+pub fn client_with(token: Option<&str>) -> reqwest::Client {
+    let mut headers = reqwest::header::HeaderMap::new();
+    if let Some(t) = token {
+        headers.insert(
+            reqwest::header::AUTHORIZATION,
+            format!("Bearer {t}").parse().unwrap(),
+        );
+    }
+    reqwest::Client::builder()
+        .default_headers(headers)
+        .build()
+        .unwrap()
 }
 
 /// The settings part of a `GET /gains` body: what `PUT /gains` takes.
