@@ -97,7 +97,13 @@ async fn metrics_are_in_the_prometheus_text_format() {
     let server = Server::start(&[]);
     let root = server.base.trim_end_matches("api/v1/").to_string();
     tokio::time::sleep(std::time::Duration::from_millis(300)).await;
-    let r = reqwest::get(format!("{root}metrics")).await.unwrap();
+    // A scraper signs in like any viewer (Prometheus: `authorization: credentials`).
+    let r = server
+        .client()
+        .get(format!("{root}metrics"))
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 200);
     assert!(
         r.headers()["content-type"]

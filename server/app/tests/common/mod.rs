@@ -20,6 +20,10 @@ pub struct Server {
     pub notice: String,
 }
 
+/// The admin token the helpers sign in with, per database file.
+static TOKENS_BY_DB: std::sync::Mutex<std::collections::BTreeMap<std::path::PathBuf, String>> =
+    std::sync::Mutex::new(std::collections::BTreeMap::new());
+
 /// `feedtrack token add --role ROLE --name NAME --db DB`: the token it prints.
 pub fn token_add(db: &std::path::Path, role: &str, name: &str) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
@@ -113,14 +117,23 @@ impl Server {
         } else if let Some(i) = notice.find("#token=") {
             Some(notice[i + 7..].trim().to_string())
         } else {
-            static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-            let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            Some(token_add(
-                &db,
-                "admin",
-                &format!("tests-admin-{}-{n}", std::process::id()),
-            ))
+            // A restart on a database this process made a token for keeps using it, so
+            // clients made before the restart stay signed in (and hold the new lease).
+            let mut known = TOKENS_BY_DB.lock().unwrap();
+            let token = known.entry(db.clone()).or_insert_with(|| {
+                static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+                let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                token_add(
+                    &db,
+                    "admin",
+                    &format!("tests-admin-{}-{n}", std::process::id()),
+                )
+            });
+            Some(token.clone())
         };
+        if let Some(t) = &token {
+            TOKENS_BY_DB.lock().unwrap().insert(db.clone(), t.clone());
+        }
         if let (Some(t), true) = (&token, take_lease) {
             assert_eq!(raw_request(&root, "POST", "/api/v1/lease", t), 200);
         }
