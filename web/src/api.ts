@@ -1,5 +1,7 @@
-// The console's REST API under /api/v1: typed calls, and errors that carry the server's
-// own reason so the page can show it as it is.
+// The console's REST API under /api/v1: typed calls signed with the session's token,
+// and errors that carry the server's own reason so the page can show it as it is.
+
+import { token } from './session';
 
 export class ApiError extends Error {
   constructor(
@@ -12,6 +14,8 @@ export class ApiError extends Error {
 
 async function call<T>(method: string, path: string, body?: unknown): Promise<T> {
   const init: RequestInit = { method, headers: {} };
+  const t = token();
+  if (t) (init.headers as Record<string, string>).authorization = `Bearer ${t}`;
   if (body !== undefined) {
     init.body = JSON.stringify(body);
     (init.headers as Record<string, string>)['content-type'] = 'application/json';
@@ -31,6 +35,7 @@ async function call<T>(method: string, path: string, body?: unknown): Promise<T>
     } catch {
       // A plain-text reason is shown as it came.
     }
+    if (response.status === 401) window.dispatchEvent(new CustomEvent('feedtrack:unauthorized', { detail: reason }));
     throw new ApiError(response.status, reason);
   }
   return (text ? JSON.parse(text) : undefined) as T;

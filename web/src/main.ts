@@ -1,13 +1,15 @@
-// Boot: load the profile, open the stream, mount the shell and the pages, route by hash
+// Boot: take the token from a sign-in URL, check the session (or show the sign-in box),
+// load the profile, open the stream, mount the shell and the pages, route by hash
 // (#/live, #/scene, #/history, #/runs/ID, #/compare/ID,ID,…).
 
 import './style.css';
-import { api, type Health, type Profile } from './api';
+import { api, type ApiError, type Health, type Profile } from './api';
 import type { Context, Page } from './context';
 import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
 import { createScenePage } from './scene/page';
-import { mountShell } from './shell';
+import { setSession, takeTokenFromUrl, withToken, type Session } from './session';
+import { mountShell, showSignIn } from './shell';
 import { Stream } from './stream';
 
 function toast(message: string, kind: 'info' | 'error' = 'info'): void {
@@ -21,7 +23,28 @@ function toast(message: string, kind: 'info' | 'error' = 'info'): void {
 
 async function boot(): Promise<void> {
   document.getElementById('toast')!.addEventListener('click', (e) => ((e.currentTarget as HTMLElement).hidden = true));
-  const [health, profile] = await Promise.all([api.get<Health>('/health'), api.get<Profile>('/profile')]);
+  takeTokenFromUrl();
+  const health = await api.get<Health>('/health');
+  document.getElementById('sim-banner')!.hidden = !health.simulated;
+  try {
+    setSession(await api.get<Session>('/session'));
+  } catch (e) {
+    if ((e as ApiError).status === 401) {
+      showSignIn((e as ApiError).reason);
+      return;
+    }
+    throw e;
+  }
+  // Download links cannot send a header: the token goes into their URL as they are used.
+  document.addEventListener(
+    'click',
+    (e) => {
+      const a = (e.target as HTMLElement).closest?.('a[href^="/api/v1/"]') as HTMLAnchorElement | null;
+      if (a) a.href = withToken(a.getAttribute('href')!);
+    },
+    true,
+  );
+  const profile = await api.get<Profile>('/profile');
   const ctx: Context = { stream: new Stream(), profile, health, notify: toast };
   mountShell(ctx);
   const section = (id: string) => document.getElementById(`page-${id}`) as HTMLElement;

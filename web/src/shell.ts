@@ -1,15 +1,119 @@
-// The header every page shares: simulated-hardware banner, connection, mode, run, hour
-// angle, and the E-stop that is always one click away.
+// The header every page shares: simulated-hardware banner, who is signed in and the
+// command lease, connection, mode, run, hour angle, and the E-stop that is always one
+// click away. Also the sign-in box for a console without a valid token.
 
 import { api, ApiError } from './api';
 import type { Context } from './context';
+import { onSession, session, setSession, setToken, type Session } from './session';
 
 function el<T extends HTMLElement>(id: string): T {
   return document.getElementById(id) as T;
 }
 
+function make<K extends keyof HTMLElementTagNameMap>(tag: K, attrs: Record<string, string>, text = ''): HTMLElementTagNameMap[K] {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  e.textContent = text;
+  return e;
+}
+
+/** How often the session (and so the lease, which others may change) is read again; the
+ * holder's reads also keep its lease from lapsing. */
+const SESSION_POLL_MS = 5000;
+
+/** The sign-in box: paste a token; it is checked against `GET /session` before the page
+ * starts with it. */
+export function showSignIn(reason: string): void {
+  if (document.getElementById('signin')) return;
+  const box = make('form', { id: 'signin', class: 'signin' });
+  const input = make('input', { id: 'signin-token', type: 'password', autocomplete: 'off', placeholder: 'ft_…', size: '40', 'aria-label': 'token' });
+  const why = make('p', { class: 'signin-why', id: 'signin-why' }, reason);
+  box.append(
+    make('h2', {}, 'Sign in to feedtrack'),
+    make('p', { class: 'muted' }, 'Paste a token: the sign-in URL printed at the first start carries one, and `feedtrack token add` makes more.'),
+    input,
+    make('button', { type: 'submit', class: 'primary' }, 'Sign in'),
+    why,
+  );
+  box.addEventListener('submit', async (e) => {
+    e.preventDefault();
+    setToken(input.value);
+    try {
+      await api.get<Session>('/session');
+      location.reload();
+    } catch (err) {
+      setToken(null);
+      why.textContent = `refused: ${(err as ApiError).reason ?? err}`;
+    }
+  });
+  document.body.append(box);
+  input.focus();
+}
+
 export function mountShell(ctx: Context): void {
   el('sim-banner').hidden = !ctx.health.simulated;
+  const pills = document.querySelector('header .pills')!;
+  const authOff = make('span', { id: 'auth-off', class: 'pill auth-off', title: 'started with --auth off: anyone on this computer may command the machine' }, 'AUTH OFF');
+  const who = make('span', { id: 'who', class: 'pill', title: 'signed in as' });
+  const lease = make('span', { id: 'lease', class: 'pill', title: 'who holds command authority' });
+  const take = make('button', { type: 'button', id: 'take-control', class: 'lease-btn' }, 'Take control');
+  const release = make('button', { type: 'button', id: 'release-control', class: 'lease-btn', title: 'DELETE /lease: give up command authority' }, 'Release');
+  const grant = make('button', { type: 'button', id: 'grant-control', class: 'lease-btn' }, 'Hand over');
+  pills.prepend(authOff, who, lease, take, release, grant);
+
+  const refresh = async () => {
+    try {
+      setSession(await api.get<Session>('/session'));
+    } catch (e) {
+      if ((e as ApiError).status === 401) showSignIn(`signed out: ${(e as ApiError).reason}`);
+    }
+  };
+  const leaseCall = async (method: 'POST' | 'DELETE', path: string, body: unknown, what: string) => {
+    try {
+      if (method === 'POST') await api.post(path, body);
+      else await api.del(path);
+      ctx.notify(what);
+    } catch (e) {
+      ctx.notify(`${what} refused: ${(e as ApiError).reason ?? e}`, 'error');
+    }
+    await refresh();
+  };
+  take.addEventListener('click', () => {
+    const s = session();
+    const force = !!s && s.role === 'admin' && !!s.lease.holder && !s.holds_lease;
+    void leaseCall('POST', '/lease', { force }, force ? 'control taken over' : 'control taken');
+  });
+  release.addEventListener('click', () => void leaseCall('DELETE', '/lease', undefined, 'control released'));
+  grant.addEventListener('click', () => void leaseCall('POST', '/lease/grant', {}, 'control handed over'));
+
+  onSession((s) => {
+    if (!s) return;
+    authOff.hidden = s.auth;
+    who.textContent = s.auth ? `${s.name} · ${s.role}` : `${s.name} · ${s.role} (no sign-in)`;
+    who.dataset.role = s.role;
+    const l = s.lease;
+    lease.textContent = !s.auth ? 'control: anyone' : l.holder ? `control: ${l.holder}${s.holds_lease ? ' (you)' : ''}` : 'control: free';
+    lease.dataset.held = s.holds_lease ? 'self' : l.holder ? 'other' : 'free';
+    lease.title = l.requested_by ? `${l.requested_by} asks for control` : 'who holds command authority (the command lease)';
+    take.hidden = !s.auth || s.holds_lease;
+    const forceable = s.role === 'admin' && !!l.holder;
+    take.textContent = forceable ? 'Take over' : l.holder ? 'Ask for control' : 'Take control';
+    take.disabled = !s.may.command;
+    take.title = !s.may.command
+      ? `needs the operator role; you are ${s.role}`
+      : forceable
+        ? `POST /lease with force: take command authority from ${l.holder}`
+        : l.holder
+          ? `POST /lease: asks ${l.holder} to hand over`
+          : 'POST /lease: take command authority';
+    release.hidden = !s.auth || !s.holds_lease;
+    grant.hidden = !s.auth || !s.holds_lease || !l.requested_by;
+    grant.textContent = l.requested_by ? `Hand over to ${l.requested_by}` : 'Hand over';
+    grant.title = 'POST /lease/grant';
+  });
+  window.setInterval(() => void refresh(), SESSION_POLL_MS);
+  window.addEventListener('feedtrack:unauthorized', (e) => showSignIn(`signed out: ${(e as CustomEvent).detail}`));
+
   const conn = el('conn');
   ctx.stream.onState((c, detail) => {
     conn.textContent = c === 'open' ? 'live' : c === 'connecting' ? 'connecting…' : `offline · ${detail}`;

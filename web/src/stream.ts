@@ -2,6 +2,7 @@
 // message and every change of the connection's state.
 
 import type { StreamMessage } from './api';
+import { withToken } from './session';
 
 export type Connection = 'connecting' | 'open' | 'closed';
 
@@ -46,7 +47,9 @@ export class Stream {
 
   private open(): void {
     this.setState('connecting', '');
-    const socket = new WebSocket(this.url);
+    // The token rides in the query (a WebSocket cannot carry a header); read at each
+    // reconnect, so a new sign-in takes effect.
+    const socket = new WebSocket(withToken(this.url));
     this.socket = socket;
     socket.onopen = () => {
       this.retryMs = 250;

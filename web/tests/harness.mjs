@@ -1,7 +1,7 @@
 // Starts the real feedtrack binary on a free loopback port with a temporary database and
 // the simulated profile, and Debian's Chromium through playwright-core against it.
 
-import { spawn } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -18,8 +18,20 @@ function binary() {
   return process.env.FEEDTRACK_BIN ?? join(target, 'debug', 'feedtrack');
 }
 
-/** Starts `feedtrack serve`; resolves with its base URL once it prints its address. */
-export async function startServer(extraArgs = []) {
+// The admin token each server printed in its sign-in URL, by base URL: `rest` signs with
+// it and every browser context starts signed in as the page that opened that URL would.
+const tokens = new Map();
+
+function signedInState() {
+  return {
+    cookies: [],
+    origins: [...tokens].map(([origin, token]) => ({ origin, localStorage: [{ name: 'feedtrack.token', value: token }] })),
+  };
+}
+
+/** Starts `feedtrack serve`; resolves once it prints its address and sign-in URL, having
+ * taken the command lease for that URL's admin token (unless `takeLease` is false). */
+export async function startServer(extraArgs = [], { takeLease = true } = {}) {
   const dir = mkdtempSync(join(tmpdir(), 'feedtrack-web-'));
   const args = [
     'serve', '--listen', '127.0.0.1:0', '--db', join(dir, 'runs.db'),
@@ -28,33 +40,52 @@ export async function startServer(extraArgs = []) {
   const child = spawn(binary(), args, { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
   child.stderr.on('data', (d) => (log += d));
-  const base = await new Promise((resolveBase, reject) => {
+  const { base, signInUrl, token } = await new Promise((resolveBase, reject) => {
     const timer = setTimeout(() => reject(new Error(`no address within 60 s:\n${log}`)), 60_000);
     let out = '';
     child.stdout.on('data', (d) => {
       out += d;
-      const m = out.match(/serving (http:\/\/[0-9.:]+)\//);
+      const m = out.match(/serving (http:\/\/[0-9.:]+)\/.*\n(.*)\n/);
       if (m) {
         clearTimeout(timer);
-        resolveBase(m[1]);
+        const url = m[2].match(/(http:\/\/\S+#token=(ft_[0-9a-f]+))/);
+        resolveBase({ base: m[1], signInUrl: url ? url[1] : null, token: url ? url[2] : null });
       }
     });
     child.on('exit', (code) => reject(new Error(`feedtrack exited with ${code}:\n${log}`)));
   });
+  if (token) {
+    tokens.set(base, token);
+    if (takeLease) {
+      const r = await rest(base, 'POST', '/lease');
+      if (r.status !== 200) throw new Error(`the lease was refused: ${JSON.stringify(r.body)}`);
+    }
+  }
   return {
     base,
+    signInUrl,
+    token,
+    db: join(dir, 'runs.db'),
     log: () => log,
     async stop() {
       child.kill('SIGTERM');
       await new Promise((r) => (child.exitCode !== null ? r() : child.on('exit', r)));
+      tokens.delete(base);
       rmSync(dir, { recursive: true, force: true });
     },
   };
 }
 
+/** `feedtrack token add` on a server's database: the new token. */
+export function tokenAdd(server, role, name) {
+  const r = spawnSync(binary(), ['token', 'add', '--role', role, '--name', name, '--db', server.db], { encoding: 'utf8' });
+  if (r.status !== 0) throw new Error(`token add: ${r.stderr}`);
+  return r.stdout.trim();
+}
+
 /** Debian's Chromium, headless, with the flags this machine needs (WebGL by SwiftShader). */
 export async function launchBrowser() {
-  return chromium.launch({
+  const browser = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
     headless: true,
     args: [
@@ -63,16 +94,22 @@ export async function launchBrowser() {
       '--disable-sync',
     ],
   });
+  // A context a test makes itself starts signed in too; pass `storageState: undefined`
+  // for one that is not.
+  const newContext = browser.newContext.bind(browser);
+  browser.newContext = (options = {}) => newContext({ storageState: signedInState(), ...options });
+  return browser;
 }
 
-/** A page on a fresh context at laptop size; console errors are collected. */
-export async function openPage(browser, base, viewport = { width: 1440, height: 900 }) {
-  const context = await browser.newContext({ viewport, acceptDownloads: true });
+/** A page on a fresh context at laptop size, signed in through the server's printed
+ * sign-in URL (`token`: another token's instead); console errors are collected. */
+export async function openPage(browser, base, viewport = { width: 1440, height: 900 }, token = tokens.get(base)) {
+  const context = await browser.newContext({ viewport, acceptDownloads: true, storageState: undefined });
   const page = await context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => m.type() === 'error' && errors.push(m.text()));
-  await page.goto(base + '/');
+  await page.goto(token ? `${base}/#token=${token}` : base + '/');
   return { page, context, errors };
 }
 
@@ -82,10 +119,12 @@ export async function screenshot(page, name, options = {}) {
 }
 
 /** REST against the same server, for set-up and checks the page does not show. */
-export async function rest(base, method, path, body) {
+export async function rest(base, method, path, body, token = tokens.get(base)) {
+  const headers = body === undefined ? {} : { 'content-type': 'application/json' };
+  if (token) headers.authorization = `Bearer ${token}`;
   const r = await fetch(`${base}/api/v1${path}`, {
     method,
-    headers: body === undefined ? {} : { 'content-type': 'application/json' },
+    headers,
     body: body === undefined ? undefined : JSON.stringify(body),
   });
   const text = await r.text();

@@ -1,5 +1,7 @@
 // A few DOM helpers the live panels share.
 
+import { applyGate } from '../session';
+
 type Attrs = Record<string, string | number | boolean | undefined>;
 
 /** An element with attributes (`class`, `title`, `data-*`, …) and children. */
@@ -27,10 +29,10 @@ export function fmt(v: number | null | undefined, digits: number): string {
   return v === null || v === undefined || !Number.isFinite(v) ? '—' : v.toFixed(digits);
 }
 
-/** Enables or disables a control and says why it is disabled. */
+/** Enables or disables a control and says why it is disabled (the signed-in role and
+ * the command lease may disable it too: `session.ts`). */
 export function gate(b: HTMLButtonElement, enabled: boolean, why: string, whenEnabled: string): void {
-  b.disabled = !enabled;
-  b.title = enabled ? whenEnabled : why;
+  applyGate(b, enabled, why, whenEnabled);
 }
 
 /** Local wall-clock time of day, hh:mm:ss. */

@@ -1,0 +1,128 @@
+// Who is signed in: the token (from the sign-in URL's fragment, then localStorage), the
+// session the console reports for it, the command lease, and which controls that allows.
+//
+// The token never travels in a URL the browser keeps: it arrives in the fragment (which
+// no server sees), is moved to localStorage and removed from the address bar at once.
+// REST calls send it as `Authorization: Bearer`; the WebSocket and download links, which
+// cannot carry headers, send it as `?access_token=` (the console accepts that on GET only
+// and never logs URLs).
+
+const KEY = 'feedtrack.token';
+
+export interface LeaseView {
+  holder: string | null;
+  holder_role: string | null;
+  since_ms: number | null;
+  expires_in_s: number | null;
+  requested_by: string | null;
+  timeout_s: number;
+}
+
+export interface Session {
+  auth: boolean;
+  name: string;
+  role: 'viewer' | 'operator' | 'admin';
+  may: { read: boolean; estop: boolean; command: boolean; administer: boolean };
+  holds_lease: boolean;
+  lease: LeaseView;
+}
+
+/** Moves a `#token=…` fragment into storage and out of the address bar. */
+export function takeTokenFromUrl(): void {
+  const m = location.hash.match(/^#token=([A-Za-z0-9_]+)/);
+  if (!m) return;
+  localStorage.setItem(KEY, m[1]);
+  history.replaceState(null, '', `${location.pathname}${location.search}#/live`);
+}
+
+export function token(): string | null {
+  return localStorage.getItem(KEY);
+}
+
+export function setToken(t: string | null): void {
+  if (t) localStorage.setItem(KEY, t.trim());
+  else localStorage.removeItem(KEY);
+}
+
+/** `url` with the token as `access_token`, for requests that cannot carry a header. */
+export function withToken(url: string): string {
+  const t = token();
+  if (!t) return url;
+  const u = new URL(url, location.href);
+  u.searchParams.set('access_token', t);
+  return u.toString();
+}
+
+/** What a control needs: the operator role with the lease, or the admin role. */
+export type Needs = 'command' | 'admin';
+
+// The controls the console's rules guard, by id; other panels may mark theirs with
+// `data-needs="command"` or `data-needs="admin"`.
+const NEEDS_BY_ID: Record<string, Needs> = {
+  'start-submit': 'command',
+  stop: 'command',
+  'fault-reset': 'command',
+  'gains-apply': 'command',
+  'gains-undo': 'command',
+  'gains-save': 'admin',
+};
+
+let current: Session | null = null;
+const listeners: ((s: Session | null) => void)[] = [];
+
+export function session(): Session | null {
+  return current;
+}
+
+export function setSession(s: Session | null): void {
+  current = s;
+  for (const l of listeners) l(s);
+}
+
+export function onSession(l: (s: Session | null) => void): void {
+  listeners.push(l);
+  l(current);
+}
+
+/** Why the signed-in user may not use `b` now, or '' when they may. */
+export function refusal(b: HTMLElement): string {
+  const needs = (b.dataset.needs as Needs | undefined) ?? NEEDS_BY_ID[b.id];
+  if (!needs || !current) return '';
+  if (needs === 'admin') return current.may.administer ? '' : `needs the admin role; you are ${current.role}`;
+  if (!current.may.command) return `needs the operator role; you are ${current.role}`;
+  if (!current.holds_lease) {
+    return current.lease.holder ? `${current.lease.holder} holds the command lease: ask for control` : 'take control first (no console holds the command lease)';
+  }
+  return '';
+}
+
+// Controls gated by the panels are gated again here when the session changes, with the
+// panel's own last verdict.
+const gated = new Map<HTMLButtonElement, [boolean, string, string]>();
+
+/** Enables or disables a control with a reason: the panel's, then the session's. */
+export function applyGate(b: HTMLButtonElement, enabled: boolean, why: string, whenEnabled: string): void {
+  gated.set(b, [enabled, why, whenEnabled]);
+  const denied = refusal(b);
+  b.disabled = !enabled || denied !== '';
+  b.title = denied || (enabled ? whenEnabled : why);
+}
+
+onSession(() => {
+  for (const [b, [enabled, why, whenEnabled]] of gated) {
+    if (!b.isConnected) {
+      gated.delete(b);
+      continue;
+    }
+    applyGate(b, enabled, why, whenEnabled);
+  }
+  // Controls no panel gates (shown or hidden by their panel) follow the session alone.
+  for (const [id] of Object.entries(NEEDS_BY_ID)) {
+    const b = document.getElementById(id) as HTMLButtonElement | null;
+    if (b && !gated.has(b)) {
+      const denied = refusal(b);
+      b.disabled = denied !== '';
+      if (denied) b.title = denied;
+    }
+  }
+});
