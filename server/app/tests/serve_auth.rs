@@ -161,6 +161,32 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
         .await
         .unwrap();
     assert_eq!(metrics.status().as_u16(), 200);
+    // Where a header cannot go (the stream, a download link), a GET may carry the token
+    // in its query; a handler never sees it, and a mutation may not use it.
+    let anonymous = client_with(None);
+    let csv = anonymous
+        .get(server.url(&format!("runs/{run}/telemetry.csv?access_token={viewer}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(csv.status().as_u16(), 200);
+    assert!(csv.text().await.unwrap().starts_with("t_s,"));
+    let page = anonymous
+        .get(server.url(&format!("runs?limit=5&access_token={viewer}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        page.status().as_u16(),
+        200,
+        "the strict query parser never sees it"
+    );
+    let stop = anonymous
+        .post(server.url(&format!("estop?access_token={admin}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(stop.status().as_u16(), 401);
     // The audit log is the admins'.
     assert_eq!(
         call(&server, Some(&operator), "GET", "audit", None).await.0,

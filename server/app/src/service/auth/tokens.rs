@@ -176,11 +176,15 @@ impl Tokens {
         let last_used: Option<i64> = row.get(3);
         let now = now_ms();
         if last_used.is_none_or(|t| now - t >= LAST_USED_GRANULARITY_MS) {
-            sqlx::query("UPDATE tokens SET last_used_at_ms = ? WHERE id = ?")
+            // Best effort: a full or read-only disk must not lock everyone out.
+            if let Err(e) = sqlx::query("UPDATE tokens SET last_used_at_ms = ? WHERE id = ?")
                 .bind(now)
                 .bind(id)
                 .execute(&self.pool)
-                .await?;
+                .await
+            {
+                tracing::warn!("a token's last use cannot be recorded: {e}");
+            }
         }
         let role: String = row.get(2);
         Ok(Role::from_name(&role).map(|role| Holder {
