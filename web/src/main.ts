@@ -8,7 +8,7 @@ import type { Context, Page } from './context';
 import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
 import { createScenePage } from './scene/page';
-import { setSession, takeTokenFromUrl, withToken, type Session } from './session';
+import { session, setSession, takeTokenFromUrl, withToken, type Session } from './session';
 import { mountShell, showSignIn } from './shell';
 import { Stream } from './stream';
 
@@ -55,6 +55,8 @@ async function boot(): Promise<void> {
     compare: { el: section('compare'), page: createComparePage(section('compare'), ctx) },
     scene: { el: section('scene'), page: createScenePage(section('scene'), ctx) },
   };
+  // The pages' controls exist now: gate them by the session once before its next poll.
+  setSession(session());
   let current: string | null = null;
   const route = () => {
     const [name = 'live', ...params] = location.hash.replace(/^#\/?/, '').split('/');

@@ -61,6 +61,10 @@ test('a viewer sees start, stop and tuning disabled with the reason, and may E-s
   await first.fill(String(Number(await first.inputValue()) + 1));
   assert.ok(await page.locator('#gains-apply').isDisabled());
   assert.ok(await page.locator('#take-control').isDisabled());
+  const save = page.locator('#gains-save');
+  assert.ok(await save.isVisible());
+  assert.ok(await save.isDisabled(), 'saving to the profile is for admins');
+  assert.match(await save.getAttribute('title'), /needs the admin role; you are viewer/);
   assert.ok(await page.locator('#estop').isEnabled());
   await screenshot(page, 'auth-viewer');
   await page.click('#estop');
