@@ -32,20 +32,31 @@ for _ in $(seq 100); do
 done
 root=$(grep -o "serving http://[^ ]*" "$log" | head -1 | cut -d' ' -f2)
 api="${root%/}/api/v1"
+# The first start of a fresh database prints an admin's sign-in URL: fuzz as that admin,
+# holding the command lease, so requests reach the handlers behind the guard.
+for _ in $(seq 50); do
+    grep -q "#token=" "$log" && break
+    sleep 0.1
+done
+token=$(grep -o "#token=[A-Za-z0-9_]*" "$log" | head -1 | cut -d= -f2)
+[ -n "$token" ] || { echo "api-fuzz: no sign-in token printed" >&2; exit 1; }
+curl -sf -X POST -H "Authorization: Bearer $token" "$api/lease" >/dev/null \
+    || { echo "api-fuzz: could not take the command lease" >&2; exit 1; }
 echo "api-fuzz: $api, $examples examples per operation, seed $seed"
 
 # Schema-valid bodies may still be refused: reachability of a track and the relations
 # between gains (min ≤ initial ≤ max) are judged by the service, not by the schema, so
 # `positive_data_acceptance` cannot hold. One worker: the state check compares before/after.
-FEEDTRACK_API="$api" SCHEMATHESIS_HOOKS=api_fuzz_hooks PYTHONPATH=tools \
+FEEDTRACK_API="$api" FEEDTRACK_TOKEN="$token" SCHEMATHESIS_HOOKS=api_fuzz_hooks PYTHONPATH=tools \
     "$venv/bin/schemathesis" run "$api/openapi.json" \
+    --header "Authorization: Bearer $token" \
     --workers 1 --max-examples "$examples" --seed "$seed" \
     --exclude-checks positive_data_acceptance \
     --request-timeout 15
 
 kill -0 "$pid" 2>/dev/null || { echo "api-fuzz: the service died under fuzzing" >&2; cat "$work/serve.err" >&2; exit 1; }
-code=$(curl -s -o /dev/null -w "%{http_code}" "$api/health")
-[ "$code" = 200 ] || { echo "api-fuzz: /health answers $code after fuzzing" >&2; exit 1; }
+code=$(curl -s -o /dev/null -w "%{http_code}" -H "Authorization: Bearer $token" "$api/status")
+[ "$code" = 200 ] || { echo "api-fuzz: /status answers $code after fuzzing" >&2; exit 1; }
 kill -TERM "$pid"
 wait "$pid" || { echo "api-fuzz: the service did not stop cleanly" >&2; exit 1; }
 trap 'rm -rf "$work"' EXIT

@@ -97,7 +97,13 @@ async fn metrics_are_in_the_prometheus_text_format() {
     let server = Server::start(&[]);
     let root = server.base.trim_end_matches("api/v1/").to_string();
     tokio::time::sleep(std::time::Duration::from_millis(300)).await;
-    let r = reqwest::get(format!("{root}metrics")).await.unwrap();
+    // A scraper signs in like any viewer (Prometheus: `authorization: credentials`).
+    let r = server
+        .client()
+        .get(format!("{root}metrics"))
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 200);
     assert!(
         r.headers()["content-type"]
@@ -212,8 +218,10 @@ async fn a_request_whose_body_never_arrives_is_a_408_and_changes_nothing_while_t
         .to_string();
     let mut tcp = tokio::net::TcpStream::connect(&authority).await.unwrap();
     // The head promises 200 bytes; the start of a valid observation follows, then nothing.
+    let token = server.token.clone().expect("signed in");
     let head = format!(
         "POST /api/v1/observations HTTP/1.1\r\nHost: {authority}\r\n\
+         Authorization: Bearer {token}\r\n\
          Content-Type: application/json\r\nContent-Length: 200\r\n\r\n\
          {{\"declination_deg\": 30.0, \"hour_angle_start_deg\": -8.0,"
     );

@@ -3,6 +3,7 @@
 //! [`app`] builds the router from a [`AppState`] so tests can drive it without a socket;
 //! [`serve`] binds, prints the address, and shuts down cleanly on SIGINT or SIGTERM.
 
+pub mod auth;
 mod control_api;
 mod deadline;
 mod error;
@@ -63,6 +64,8 @@ pub struct AppState {
     pub stream_rate_hz: f64,
     /// How long an API request may take to arrive and be answered.
     pub request_timeout: std::time::Duration,
+    /// Tokens, the command lease and the audit log.
+    pub auth: Arc<auth::Auth>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -96,8 +99,11 @@ pub fn app(state: AppState) -> Router {
         .merge(runs_api::router())
         .merge(series_api::router())
         .merge(gains_api::router())
+        .merge(auth::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
+    add_bearer_scheme(&mut doc);
+    document_the_layers(&mut doc);
     // Paths are written relative to the prefix they are served under.
     doc.servers = Some(vec![utoipa::openapi::Server::new("/api/v1")]);
     let doc = Arc::new(doc);
@@ -108,18 +114,102 @@ pub fn app(state: AppState) -> Router {
             async move { axum::Json(doc.as_ref().clone()) }
         }),
     );
+    let guard = axum::middleware::from_fn_with_state(state.auth.clone(), auth::guard::guard);
     Router::new()
-        .route("/metrics", get(metrics_api::metrics))
+        .route(
+            "/metrics",
+            get(metrics_api::metrics).route_layer(guard.clone()),
+        )
         .nest(
             "/api/v1",
             api.fallback(error::not_found)
                 .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+                .layer(axum::middleware::from_fn(origin::same_origin_only))
+                // A request refused further in (cross-origin, too large) is audited too.
+                .layer(guard)
+                // Outermost: the guard reads a mutating request's body, which must
+                // arrive within the deadline too.
                 .layer(axum::middleware::from_fn(move |request, next| {
                     deadline::within(request_timeout, request, next)
-                }))
-                .layer(axum::middleware::from_fn(origin::same_origin_only)),
+                })),
         )
         .with_state(state)
+}
+
+/// Declares the bearer token every endpoint but `/health` needs.
+fn add_bearer_scheme(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::security::{
+        HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme,
+    };
+    let components = doc.components.get_or_insert_with(Default::default);
+    components.add_security_scheme(
+        "bearer",
+        SecurityScheme::Http(
+            HttpBuilder::new()
+                .scheme(HttpAuthScheme::Bearer)
+                .description(Some(
+                    "A token from the first start's sign-in URL or `feedtrack token add`. \
+                     GET requests (the stream, CSV downloads) may send it as `?access_token=` instead.",
+                ))
+                .build(),
+        ),
+    );
+    doc.security = Some(vec![SecurityRequirement::new(
+        "bearer",
+        Vec::<String>::new(),
+    )]);
+    if let Some(health) = doc.paths.paths.get_mut("/health")
+        && let Some(get) = health.get.as_mut()
+    {
+        // An empty requirement: no credentials needed.
+        get.security = Some(vec![SecurityRequirement::default()]);
+    }
+}
+
+/// Adds to every operation the answers the layers around the handlers give: the guard's
+/// 401 and 403 (and, for a command, its 409 for the lease), the deadline's 408 and the
+/// body limit's 413. A handler's own description of a status is kept.
+fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::{RefOr, Response};
+    for (path, item) in doc.paths.paths.iter_mut() {
+        let operations = [
+            (false, item.get.as_mut()),
+            (true, item.put.as_mut()),
+            (true, item.post.as_mut()),
+            (true, item.delete.as_mut()),
+            (true, item.patch.as_mut()),
+        ];
+        for (mutating, operation) in operations {
+            let Some(op) = operation else { continue };
+            let open = path == "/health";
+            let mut add = |status: &str, why: &str| {
+                op.responses
+                    .responses
+                    .entry(status.to_string())
+                    .or_insert_with(|| RefOr::T(Response::new(why)));
+            };
+            add(
+                "408",
+                "the request did not arrive within its deadline (`--request-timeout-s`)",
+            );
+            if open {
+                continue;
+            }
+            add("401", "no bearer token, or an unknown or revoked one");
+            add(
+                "403",
+                "the token's role is too low (the message names the role needed), or a cross-origin request",
+            );
+            if mutating {
+                add(
+                    "409",
+                    "another console holds the command lease (the message names it), or the machine's state refuses the command",
+                );
+                add("413", "the body is larger than 64 KiB");
+                add("400", "the body is malformed");
+            }
+        }
+    }
 }
 
 /// How `feedtrack serve` runs, beyond its profile.
@@ -139,6 +229,12 @@ pub struct ServeOptions {
     pub web_dir: PathBuf,
     /// How long an API request may take to arrive and be answered.
     pub request_timeout: std::time::Duration,
+    /// Whether bearer tokens are checked; `false` only on a loopback address.
+    pub auth: bool,
+    /// A TLS-terminating reverse proxy is in front: no warning for a non-loopback bind.
+    pub tls_proxy: bool,
+    /// How long the command lease lasts without a request from its holder.
+    pub lease_timeout: std::time::Duration,
 }
 
 /// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
@@ -151,11 +247,30 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         stream_rate_hz,
         ref web_dir,
         request_timeout,
+        auth: auth_enabled,
+        tls_proxy,
+        lease_timeout,
     } = options;
+    if !auth_enabled && !listen.ip().is_loopback() {
+        anyhow::bail!(
+            "--auth off is allowed only on a loopback address (127.0.0.1, ::1); {listen} is not: \
+             anyone on the network could command the machine"
+        );
+    }
     // Opening closes a run a crash left open as aborted.
     let store = Store::open(db)
         .await
         .with_context(|| format!("run database {}", db.display()))?;
+    let auth = Arc::new(auth::Auth::new(
+        store.pool().clone(),
+        auth_enabled,
+        lease_timeout,
+    ));
+    let first_admin = if auth_enabled && auth.tokens.count().await? == 0 {
+        Some(auth.tokens.add("first-admin", auth::Role::Admin).await?)
+    } else {
+        None
+    };
     let (recorder, recorder_task) = Recorder::start(store.clone(), RecorderConfig::default());
     let simulated = profile.drivers.any_sim();
     let name = profile.name.clone();
@@ -202,6 +317,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         gains_change: Arc::default(),
         stream_rate_hz,
         request_timeout,
+        auth,
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();
@@ -218,6 +334,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
             ""
         }
     );
+    sign_in_notice(local, auth_enabled, tls_proxy, first_admin.as_deref(), db);
     let dashboard = web::Dashboard::new(web_dir);
     if !dashboard.is_built() {
         tracing::warn!(
@@ -248,6 +365,36 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     }
     println!("feedtrack: stopped");
     Ok(())
+}
+
+/// After the address: how to sign in, and what is unsafe about this bind.
+fn sign_in_notice(
+    local: SocketAddr,
+    auth_enabled: bool,
+    tls_proxy: bool,
+    first_admin: Option<&str>,
+    db: &std::path::Path,
+) {
+    if !auth_enabled {
+        println!(
+            "feedtrack: AUTH OFF: anyone who can reach {local} may command the machine (loopback only)"
+        );
+    } else if let Some(token) = first_admin {
+        // The fragment never reaches a server, so the token stays out of access logs.
+        println!("feedtrack: first start: sign in as first-admin at http://{local}/#token={token}");
+    } else {
+        println!(
+            "feedtrack: sign in with a token; `feedtrack token add --role operator --name NAME --db {}` makes one",
+            db.display()
+        );
+    }
+    if !local.ip().is_loopback() && !tls_proxy {
+        eprintln!(
+            "\n!!! WARNING: feedtrack listens on {local}, beyond this computer, WITHOUT TLS.\n\
+             !!! Tokens and commands cross the network in clear text. Put a TLS-terminating\n\
+             !!! reverse proxy in front (README: \"Behind a TLS proxy\") and pass --tls-proxy.\n"
+        );
+    }
 }
 
 /// Resolves on SIGINT or SIGTERM. The handlers are installed here, before the address is
