@@ -10,6 +10,7 @@ use nalgebra::Vector3;
 use crate::aipid::{AipidConfig, AipidError, Supervisor};
 use crate::cable_robot::{CableRobot, CableRobotError, SagStatics, Wrench};
 use crate::frames::axis_angle_between;
+use crate::interlocks::{InterlockConfig, Interlocks};
 use crate::limits::{LimitsConfig, LimitsError, Shaper};
 use crate::predictor::{
     CabinPredictor, KalmanPredictorConfig, PaperPredictorConfig, Predictor, PredictorKind,
@@ -57,6 +58,8 @@ pub struct ControllerConfig {
     pub macro_correction_limit_m: f64,
     /// A cabin measurement older than this is a fault, s.
     pub tracker_timeout_s: f64,
+    /// Following-error, leg-speed and cable-tension levels.
+    pub interlocks: InterlockConfig,
 }
 
 impl ControllerConfig {
@@ -86,6 +89,7 @@ impl ControllerConfig {
             macro_gain_per_s: 0.05,
             macro_correction_limit_m: 0.05,
             tracker_timeout_s: 0.02,
+            interlocks: InterlockConfig::fifty_metre_model(),
         }
     }
 
@@ -117,6 +121,8 @@ pub struct TickInput {
     pub feed_true: Pose,
     /// The simulator's true cabin pose, or [`unknown_pose`].
     pub cabin_true: Pose,
+    /// The cable tensions at the cabin, N, when a driver measures them.
+    pub cable_tensions_n: Option<Legs>,
 }
 
 /// Conditions worth an operator's attention that do not stop tracking.
@@ -138,6 +144,14 @@ impl Alarms {
     pub const MACRO_CORRECTION_LIMITED: Alarms = Alarms(1 << 5);
     /// The sag-aware cable statics failed; straight-line lengths were commanded.
     pub const SAG_FALLBACK: Alarms = Alarms(1 << 6);
+    /// A leg's measurement is more than the warning level from its command.
+    pub const FOLLOWING_ERROR: Alarms = Alarms(1 << 7);
+    /// A leg was measured moving faster than the warning speed.
+    pub const LEG_OVERSPEED: Alarms = Alarms(1 << 8);
+    /// A cable's tension is below the warning level: it is going slack.
+    pub const CABLE_SLACK: Alarms = Alarms(1 << 9);
+    /// A cable's tension is above the warning level.
+    pub const CABLE_OVERLOAD: Alarms = Alarms(1 << 10);
 
     /// No alarm.
     pub const fn empty() -> Self {
@@ -155,7 +169,7 @@ impl Alarms {
     pub fn bits(self) -> u16 {
         self.0
     }
-    fn raise(&mut self, other: Alarms) {
+    pub(crate) fn raise(&mut self, other: Alarms) {
         self.0 |= other.0;
     }
 }
@@ -194,6 +208,36 @@ pub enum Fault {
     /// The supervisor refused its inputs.
     #[error("supervisor: {0}")]
     Supervisor(AipidError),
+    /// A leg stayed too far from its command for the hold time.
+    #[error("leg {leg} following error {:.2} mm beyond its limit", error_m * 1e3)]
+    FollowingError {
+        /// The leg, 1–6.
+        leg: u8,
+        /// |command − measurement|, m.
+        error_m: f64,
+    },
+    /// A leg was measured moving faster than a drive can be commanded to: a runaway.
+    #[error("leg {leg} measured at {:.0} mm/s: runaway drive", speed_m_s * 1e3)]
+    LegRunaway {
+        /// The leg, 1–6.
+        leg: u8,
+        /// Its measured speed, m/s.
+        speed_m_s: f64,
+    },
+    /// A cable's tension stayed outside its range for the hold time.
+    #[error("cable {cable} tension {tension_n:.0} N outside its range")]
+    CableTension {
+        /// The cable, 1–6.
+        cable: u8,
+        /// Its tension, N.
+        tension_n: f64,
+    },
+    /// A cable tension reading was NaN or infinite.
+    #[error("non-finite cable tension reading")]
+    NonFiniteTensions,
+    /// A leg or cable command came out NaN or infinite; the last good ones hold.
+    #[error("non-finite command")]
+    NonFiniteCommand,
 }
 
 /// Why a configuration was refused.
@@ -212,6 +256,9 @@ pub enum ConfigError {
     /// The supervisor's settings are invalid.
     #[error("supervisor: {0}")]
     Supervisor(AipidError),
+    /// An interlock level is negative, non-finite or outside its fault level.
+    #[error("interlocks.{0} is out of range")]
+    Interlocks(&'static str),
 }
 
 /// Why a change of the tuning between ticks was refused; nothing changed.
@@ -250,6 +297,7 @@ pub struct Controller {
     predictor: CabinPredictor,
     supervisor: Supervisor,
     shaper: Shaper,
+    interlocks: Interlocks,
     /// What the legs should measure at this tick (planned one tick ago), m.
     plan_now: Option<Legs>,
     cabin_meas: Option<Pose>,
@@ -283,6 +331,10 @@ impl Controller {
         if config.cable_decimation == 0 {
             return Err(ConfigError::CableDecimation);
         }
+        config
+            .interlocks
+            .validate()
+            .map_err(ConfigError::Interlocks)?;
         let supervisor = Supervisor::new(config.supervisor).map_err(ConfigError::Supervisor)?;
         let stewart = Stewart::new(&config.stewart);
         let start = track.nominal_cabin_pose_at(0.0, &stewart.home);
@@ -307,6 +359,7 @@ impl Controller {
             ),
             supervisor,
             shaper: Shaper::new(config.limits, legs),
+            interlocks: Interlocks::default(),
             plan_now: None,
             cabin_meas: None,
             platform_meas: stewart.home,
@@ -415,6 +468,16 @@ impl Controller {
         if !input.legs.iter().all(|l| l.is_finite()) {
             return Err(Fault::NonFiniteLegs);
         }
+        // What the legs were told to be at now: the last shaped command.
+        let commanded = *self.shaper.command();
+        self.interlocks.check(
+            &self.config.interlocks,
+            &commanded,
+            &input.legs,
+            input.cable_tensions_n.as_ref(),
+            dt,
+            alarms,
+        )?;
 
         // 2. Predict the cabin one period (plus the known delay) ahead.
         let t_next = t + dt + self.config.extra_horizon_s;
@@ -456,6 +519,9 @@ impl Controller {
         self.plan_now = Some(plan_next);
 
         // 6. Command shaping.
+        if !revised.iter().all(|l| l.is_finite()) {
+            return Err(Fault::NonFiniteCommand);
+        }
         let shaped = self.shaper.shape(&revised, dt).map_err(Fault::Limits)?;
         if shaped.any_limited() {
             alarms.raise(Alarms::LEG_LIMITED);
@@ -556,7 +622,7 @@ impl Controller {
             cables.straight_lengths(&commanded)
         };
         if !cmd.iter().all(|l| l.is_finite()) {
-            return Err(Fault::Cables(CableRobotError::Singular));
+            return Err(Fault::NonFiniteCommand);
         }
         self.last_cable_cmd = cmd;
         Ok(cmd)

@@ -30,6 +30,7 @@
 //!     legs,
 //!     feed_true: unknown_pose(),
 //!     cabin_true: unknown_pose(),
+//!     cable_tensions_n: None,
 //! });
 //! assert!(out.fault.is_none());
 //! assert!(out.telemetry.feed_pos_err_m < 1e-6);
@@ -52,6 +53,7 @@ pub mod controller;
 pub mod executive;
 pub mod frames;
 pub mod hexapod;
+pub mod interlocks;
 pub mod limits;
 pub mod predictor;
 pub mod stewart;

@@ -149,6 +149,7 @@ fn missing_stale_and_non_finite_inputs_fault() {
         legs,
         feed_true: unknown_pose(),
         cabin_true: unknown_pose(),
+        cable_tensions_n: None,
     };
     let out = c.tick(&input(0.0, None, legs));
     assert_eq!(out.fault, Some(Fault::NoCabinMeasurement));

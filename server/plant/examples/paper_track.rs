@@ -55,6 +55,7 @@ fn main() {
             legs: plant.leg_feedback(),
             feed_true: plant.feed_true(),
             cabin_true: plant.cabin_true(),
+            cable_tensions_n: Some(plant.cable_tensions_n()),
         });
         if out.fault.is_some() {
             faults += 1;

@@ -147,7 +147,8 @@ impl Drives {
 
     /// One servo sample ending at `t_s` + period, with axial loads `load_n` (N, the
     /// force each leg puts on the platform, positive pushing).
-    pub(crate) fn servo_sample(&mut self, t_s: f64, load_n: &Legs) {
+    /// A leg in `stalled` does not move, whatever its drive pushes.
+    pub(crate) fn servo_sample(&mut self, t_s: f64, load_n: &Legs, stalled: &[bool; 6]) {
         let c = self.config;
         let h = c.scaling.period;
         let (target, velocity, acceleration) = self.set_point(t_s + h);
@@ -157,6 +158,10 @@ impl Drives {
             let measured = self.encoder(i);
             let thrust = self.servo[i].update(target[i], velocity[i], acceleration[i], measured);
             self.thrust[i] = thrust;
+            if stalled[i] {
+                self.speed[i] = 0.0;
+                continue;
+            }
             let (x, v) = advance(
                 self.position[i],
                 self.speed[i],

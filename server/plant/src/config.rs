@@ -238,6 +238,8 @@ pub struct PlantConfig {
     pub dynamics: DynamicsConfig,
     /// Gravitational acceleration, m/s².
     pub gravity_m_per_s2: f64,
+    /// Device faults scheduled from the start (plant time).
+    pub faults: crate::faults::FaultTable,
 }
 
 impl PlantConfig {
@@ -256,6 +258,7 @@ impl PlantConfig {
             wind: WindConfig::fifty_metre_model(),
             tracker: TrackerConfig::fifty_metre_model(),
             dynamics: DynamicsConfig::fifty_metre_model(),
+            faults: crate::faults::FaultTable::default(),
         }
     }
 

@@ -29,6 +29,7 @@ mod cabin;
 mod cables;
 pub mod config;
 mod equilibrium;
+pub mod faults;
 mod plant;
 pub mod rng;
 mod tracker;
@@ -36,4 +37,5 @@ mod winch;
 mod wind;
 
 pub use config::{PlantConfig, PlantError};
+pub use faults::{EncoderFailure, FaultError, FaultKind, FaultTable, InjectedFault};
 pub use plant::Plant;

@@ -20,6 +20,7 @@ use crate::cabin::{self, BodyState, Loads, MassProperties};
 use crate::cables::{CableState, Cables};
 use crate::config::{DynamicsConfig, PlantConfig, PlantError};
 use crate::equilibrium;
+use crate::faults::{Effects, EncoderFailure, FaultError, FaultTable, InjectedFault};
 use crate::rng::Rng;
 use crate::tracker::Tracker;
 use crate::winch::Winches;
@@ -70,6 +71,11 @@ pub struct Plant {
     wind: Wind,
     wind_on: bool,
     tracker: Tracker,
+
+    faults: FaultTable,
+    effects: Effects,
+    /// What a frozen encoder keeps reporting, m.
+    frozen_encoder_m: [Option<f64>; 6],
 }
 
 /// The true Stewart geometry: the model's with the joint errors.
@@ -208,7 +214,15 @@ impl Plant {
             leg_loads_n: Legs::zeros(),
             wind,
             wind_on,
-            tracker: Tracker::new(&config.tracker, Rng::new(seed, 2), Rng::new(seed, 3)),
+            tracker: Tracker::new(
+                &config.tracker,
+                Rng::new(seed, 2),
+                Rng::new(seed, 3),
+                Rng::new(seed, 4),
+            ),
+            faults: config.faults,
+            effects: Effects::default(),
+            frozen_encoder_m: [None; 6],
         };
         let (a, alpha) = plant.evaluate(0.0);
         cabin::kick(&mut plant.body, 0.0, a, alpha);
@@ -247,7 +261,9 @@ impl Plant {
     fn substep(&mut self, servo_samples: u64) {
         let h = servo_samples as f64 * self.servo_period_s;
         let t0 = self.time_s();
-        self.winches.step(h);
+        self.apply_faults(t0);
+        let effects = self.effects;
+        self.winches.step(h, &effects);
         let paid = self.winches.paid_out_m();
         let ea = self.cables.cable.axial_stiffness_n;
         for k in 0..CABLES {
@@ -259,7 +275,8 @@ impl Plant {
         self.wind.step(h);
         for j in 0..servo_samples {
             let t = (self.ticks + j) as f64 * self.servo_period_s;
-            self.drives.servo_sample(t, &self.leg_loads_n);
+            self.drives
+                .servo_sample(t, &self.leg_loads_n, &effects.stalled);
         }
         self.ticks += servo_samples;
         self.update_platform(h);
@@ -270,7 +287,39 @@ impl Plant {
         cabin::kick(&mut self.body, h, a, alpha);
         self.leg_loads_n = self.platform_leg_loads();
         self.tracker
-            .observe(t0, &before, self.time_s(), &self.body.pose);
+            .observe(t0, &before, self.time_s(), &self.body.pose, &effects);
+    }
+
+    /// The faults' effects for the step starting at `t_s`; a failing encoder freezes
+    /// at the reading it had when it failed.
+    fn apply_faults(&mut self, t_s: f64) {
+        self.effects = self.faults.effects(t_s);
+        let readings = self.drives.feedback();
+        for i in 0..6 {
+            self.frozen_encoder_m[i] = match self.effects.encoder[i] {
+                Some(EncoderFailure::Frozen) => {
+                    Some(self.frozen_encoder_m[i].unwrap_or(readings[i]))
+                }
+                _ => None,
+            };
+        }
+    }
+
+    /// Schedules `fault` (its times on the plant's clock): it acts from the first step
+    /// that starts at or after its start. Allocates nothing.
+    pub fn inject_fault(&mut self, fault: InjectedFault) -> Result<usize, FaultError> {
+        self.faults.insert(fault, self.time_s())
+    }
+
+    /// Removes every injected fault; the devices behave from the next step on (a
+    /// slipped cable stays where it slipped to).
+    pub fn clear_faults(&mut self) {
+        self.faults.clear();
+    }
+
+    /// The injected faults.
+    pub fn faults(&self) -> &FaultTable {
+        &self.faults
     }
 
     /// Platform pose from the true legs, its motion relative to the cabin, and the new
@@ -351,6 +400,10 @@ impl Plant {
             let drag = self.wind.cabin_drag(&wind, &self.body.point_velocity(&cp));
             add(&mut wrench, &cp, &drag);
         }
+        let gust = self.faults.gust_force_n(t_s);
+        if gust != Vector3::zeros() {
+            add(&mut wrench, &(pose * CENTRE_OF_PRESSURE_M), &gust);
+        }
         let centre = pose * self.composite.centre_m;
         let weight = Vector3::new(0.0, 0.0, -self.composite.mass_kg * self.gravity);
         add(&mut wrench, &centre, &weight);
@@ -397,8 +450,19 @@ impl Plant {
 
     /// The leg lengths the drives' encoders report, m (8192 counts per 5 mm from the
     /// homing position at the stroke's centre).
+    /// An injected encoder loss shows here: NaN, or the frozen reading.
     pub fn leg_feedback(&self) -> Legs {
-        self.drives.feedback()
+        let mut legs = self.drives.feedback();
+        for i in 0..6 {
+            match self.effects.encoder[i] {
+                Some(EncoderFailure::NotANumber) => legs[i] = f64::NAN,
+                Some(EncoderFailure::Frozen) => {
+                    legs[i] = self.frozen_encoder_m[i].unwrap_or(legs[i]);
+                }
+                None => {}
+            }
+        }
+        legs
     }
 
     /// The newest tracker sample delivered by now (its `t_s` is when it was measured),

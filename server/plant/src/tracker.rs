@@ -14,6 +14,7 @@ use feedtrack_control::controller::CabinSample;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 use crate::config::TrackerConfig;
+use crate::faults::Effects;
 use crate::rng::Rng;
 
 /// Samples in flight; enough for 190 ms of latency at 330 Hz.
@@ -24,6 +25,8 @@ pub(crate) struct Tracker {
     config: TrackerConfig,
     noise: Rng,
     dropouts: Rng,
+    /// The injected noise bursts' own source, so a burst does not shift the others.
+    burst: Rng,
     next: u64,
     queue: [Option<CabinSample>; QUEUE],
     head: usize,
@@ -34,11 +37,12 @@ pub(crate) struct Tracker {
 }
 
 impl Tracker {
-    pub(crate) fn new(config: &TrackerConfig, noise: Rng, dropouts: Rng) -> Self {
+    pub(crate) fn new(config: &TrackerConfig, noise: Rng, dropouts: Rng, burst: Rng) -> Self {
         Tracker {
             config: *config,
             noise,
             dropouts,
+            burst,
             next: 0,
             queue: [None; QUEUE],
             head: 0,
@@ -53,8 +57,16 @@ impl Tracker {
         (QUEUE - 2) as f64 / rate_hz
     }
 
-    /// Takes every sample due in `(t0, t1]` from the poses at the two ends of the step.
-    pub(crate) fn observe(&mut self, t0: f64, pose0: &Pose, t1: f64, pose1: &Pose) {
+    /// Takes every sample due in `(t0, t1]` from the poses at the two ends of the step,
+    /// under the injected faults `effects`.
+    pub(crate) fn observe(
+        &mut self,
+        t0: f64,
+        pose0: &Pose,
+        t1: f64,
+        pose1: &Pose,
+        effects: &Effects,
+    ) {
         loop {
             let ts = self.next as f64 / self.config.rate_hz;
             if ts > t1 {
@@ -70,9 +82,21 @@ impl Tracker {
                 Translation3::from(pose0.translation.vector.lerp(&pose1.translation.vector, s)),
                 pose0.rotation.nlerp(&pose1.rotation, s),
             );
-            let measured = self.measure(&truth);
+            let mut measured = self.measure(&truth);
+            if effects.tracker_sigma_m > 0.0 || effects.tracker_sigma_rad > 0.0 {
+                let n: [f64; 6] = std::array::from_fn(|_| self.burst.normal());
+                measured.translation.vector +=
+                    Vector3::new(n[0], n[1], n[2]) * effects.tracker_sigma_m;
+                measured.rotation = measured.rotation
+                    * UnitQuaternion::from_scaled_axis(
+                        Vector3::new(n[3], n[4], n[5]) * effects.tracker_sigma_rad,
+                    );
+            }
             self.taken += 1;
-            if self.dropouts.uniform() < self.config.dropout_probability {
+            // The drop-out draw is made even while blocked, so the random drop-outs
+            // after a blocked interval are those of a run without it.
+            let dropped = self.dropouts.uniform() < self.config.dropout_probability;
+            if dropped || effects.tracker_blocked {
                 self.lost += 1;
                 continue;
             }

@@ -12,6 +12,7 @@
 use feedtrack_control::cable_robot::CABLES;
 
 use crate::config::WinchConfig;
+use crate::faults::Effects;
 
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Winches {
@@ -31,6 +32,8 @@ pub(crate) struct Winches {
     position: [f64; CABLES],
     /// Motor speed, counts/s.
     speed: [f64; CABLES],
+    /// Cable slipped off the drum (injected), m, positive paying out.
+    slipped_m: [f64; CABLES],
 }
 
 impl Winches {
@@ -56,6 +59,7 @@ impl Winches {
             last_command_time_s: None,
             position: [0.0; CABLES],
             speed: [0.0; CABLES],
+            slipped_m: [0.0; CABLES],
         }
     }
 
@@ -77,12 +81,17 @@ impl Winches {
         self.last_command_time_s = Some(t_s);
     }
 
-    /// Advances the drives by `h` (s).
-    pub(crate) fn step(&mut self, h: f64) {
+    /// Advances the drives by `h` (s), under the injected faults `effects`.
+    pub(crate) fn step(&mut self, h: f64, effects: &Effects) {
         let c = &self.config;
         let lag = 1.0 - (-h / c.velocity_time_constant_s).exp();
         let max_dv = self.max_counts_per_s2 * h;
         for k in 0..CABLES {
+            self.slipped_m[k] += effects.winch_slip_m_per_s[k] * h;
+            if effects.winch_stopped[k] {
+                self.speed[k] = 0.0;
+                continue;
+            }
             let measured = self.position[k].floor();
             let error = self.target_counts[k] - measured;
             // The proportional demand, capped by the speed from which the drive can
@@ -101,7 +110,9 @@ impl Winches {
 
     /// Unstretched cable paid out between drum and cabin, m.
     pub(crate) fn paid_out_m(&self) -> [f64; CABLES] {
-        std::array::from_fn(|k| self.zero_paid_m[k] + self.position[k] * self.true_metres_per_count)
+        std::array::from_fn(|k| {
+            self.zero_paid_m[k] + self.position[k] * self.true_metres_per_count + self.slipped_m[k]
+        })
     }
 
     /// Cable speeds, m/s (true drum).
@@ -124,7 +135,7 @@ mod tests {
         let mut top = 0.0f64;
         let mut furthest = 0.0f64;
         for _ in 0..4000 {
-            w.step(1e-3);
+            w.step(1e-3, &Effects::default());
             top = top.max(w.speeds_m_per_s()[2].abs());
             furthest = furthest.max(w.paid_out_m()[2]);
         }
@@ -151,7 +162,7 @@ mod tests {
         let mut w = Winches::new(&config, &[20.0; CABLES], &[40.0; CABLES], 1.01);
         w.command(&[20.1; CABLES], 0.0);
         for _ in 0..3000 {
-            w.step(1e-3);
+            w.step(1e-3, &Effects::default());
         }
         assert!((w.paid_out_m()[0] - 40.101).abs() < 1e-5);
     }

@@ -45,6 +45,7 @@ fn run(config: &PlantConfig, control: ControllerConfig, seconds: f64, settle_s: 
             legs: plant.leg_feedback(),
             feed_true: plant.feed_true(),
             cabin_true: unknown_pose(),
+            cable_tensions_n: Some(plant.cable_tensions_n()),
         });
         if out.fault.is_some() {
             // Before the first tracker sample arrives (2 ms of latency) there is

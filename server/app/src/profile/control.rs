@@ -118,6 +118,7 @@ impl Profile {
             macro_gain_per_s: ctl.macro_gain_per_s,
             macro_correction_limit_m: ctl.macro_correction_limit_mm * 1e-3,
             tracker_timeout_s: ctl.tracker_timeout_ms * 1e-3,
+            interlocks: self.interlock_config(),
         })
     }
 }

@@ -32,11 +32,13 @@ use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 mod control;
+mod faults;
 mod save;
 mod sim;
 #[cfg(test)]
 mod tests;
 
+pub use faults::{FAULT_KINDS, FaultSpec, FaultSpecError, InterlocksSection};
 pub use save::{GainKeys, SaveError, save_gains};
 pub use sim::*;
 
@@ -69,6 +71,9 @@ pub struct Profile {
     pub limits: LimitsSection,
     /// One driver per device role.
     pub drivers: DriversSection,
+    /// Following-error, leg-speed and cable-tension levels; absent: the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interlocks: Option<InterlocksSection>,
     /// The simulated plant; required when any driver is `sim`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sim: Option<SimSection>,
@@ -452,6 +457,7 @@ impl Profile {
         p.non_negative("supervisor.integral_limit_mm_s", sup.integral_limit_mm_s);
         p.non_negative("supervisor.derivative_filter_ms", sup.derivative_filter_ms);
         p.non_negative("supervisor.max_correction_mm", sup.max_correction_mm);
+        self.interlock_problems(&mut p);
         let lim = &self.limits;
         p.positive("limits.max_velocity_mm_s", lim.max_velocity_mm_s);
         p.positive("limits.max_acceleration_m_s2", lim.max_acceleration_m_s2);
@@ -474,7 +480,10 @@ impl Profile {
             }
         }
         match &self.sim {
-            Some(sim) => self.sim_problems(sim, &mut p),
+            Some(sim) => {
+                self.sim_problems(sim, &mut p);
+                self.sim_fault_problems(sim, &mut p);
+            }
             None => {
                 if self.drivers.any_sim() {
                     p.push(

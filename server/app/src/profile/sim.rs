@@ -16,6 +16,9 @@ pub struct SimSection {
     pub wind: SimWindSection,
     pub tracker: SimTrackerSection,
     pub dynamics: SimDynamicsSection,
+    /// `[[sim.faults]]`: device faults scheduled from the start.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
 }
 
 /// `[sim.calibration]`: the true machine minus the controller's model.
@@ -412,6 +415,7 @@ impl Profile {
             wind,
             tracker,
             dynamics,
+            faults: self.sim_fault_table()?,
         };
         plant.validate()?;
         Ok(plant)

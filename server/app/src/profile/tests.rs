@@ -128,6 +128,7 @@ fn the_shipped_profile_is_the_simulators_field_model() {
         wind,
         tracker,
         dynamics,
+        faults,
         gravity_m_per_s2,
     } = f;
     assert_eq!(model.geometry, b.model.geometry);
@@ -151,6 +152,8 @@ fn the_shipped_profile_is_the_simulators_field_model() {
         b.model
     );
     assert_eq!(gravity_m_per_s2, b.gravity_m_per_s2);
+    // The shipped profile schedules no fault.
+    assert_eq!(faults, b.faults);
     assert_close(
         "stewart",
         &[

@@ -11,6 +11,8 @@ use feedtrack_control::stewart::Stewart;
 use feedtrack_control::td::TdParams;
 use feedtrack_control::trajectory::Track;
 
+use feedtrack_plant::faults::{FaultError, FaultKind};
+
 use crate::preflight;
 
 /// Mode of the loop as a small number, for atomics, telemetry and the API.
@@ -185,6 +187,28 @@ impl GainSet {
     }
 }
 
+/// When an injected fault starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultStart {
+    /// At the tick that handles the command.
+    Now,
+    /// At this track time of the current run, s.
+    TrackTime(f64),
+    /// At this loop time, s (a profile's faults, scheduled at start-up).
+    LoopTime(f64),
+}
+
+/// A fault for the simulated devices, as the loop receives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultRequest {
+    /// What goes wrong.
+    pub kind: FaultKind,
+    /// From when.
+    pub start: FaultStart,
+    /// For how long, s.
+    pub duration_s: f64,
+}
+
 /// A command for the loop.
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // Inline on purpose: no box to free on the RT thread.
@@ -206,6 +230,10 @@ pub enum Command {
     SetSupervisorEnabled(bool),
     /// Stop in a controlled way if tracking, then end the loop.
     Shutdown,
+    /// Schedule a fault in the simulated devices (refused on hardware).
+    InjectFault(FaultRequest),
+    /// Remove every injected fault.
+    ClearFaults,
 }
 
 impl Command {
@@ -219,6 +247,8 @@ impl Command {
             Command::SetGains(_) => CommandKind::SetGains,
             Command::SetSupervisorEnabled(_) => CommandKind::SetSupervisorEnabled,
             Command::Shutdown => CommandKind::Shutdown,
+            Command::InjectFault(_) => CommandKind::InjectFault,
+            Command::ClearFaults => CommandKind::ClearFaults,
         }
     }
 }
@@ -240,6 +270,10 @@ pub enum CommandKind {
     SetSupervisorEnabled,
     /// [`Command::Shutdown`].
     Shutdown,
+    /// [`Command::InjectFault`].
+    InjectFault,
+    /// [`Command::ClearFaults`].
+    ClearFaults,
 }
 
 impl CommandKind {
@@ -253,6 +287,8 @@ impl CommandKind {
             CommandKind::SetGains => "set_gains",
             CommandKind::SetSupervisorEnabled => "set_supervisor_enabled",
             CommandKind::Shutdown => "shutdown",
+            CommandKind::InjectFault => "inject_fault",
+            CommandKind::ClearFaults => "clear_faults",
         }
     }
 }
@@ -309,6 +345,15 @@ pub enum Refusal {
     /// The loop is shutting down.
     #[error("shutting down")]
     ShuttingDown,
+    /// Faults are injected only into simulated devices.
+    #[error("the hardware is not simulated")]
+    NotSimulated,
+    /// A fault at a track time needs a run whose clock is known.
+    #[error("no run: a fault at a track time needs one")]
+    NoRunClock,
+    /// The simulator refused the fault (a full table or a parameter out of range).
+    #[error("{0}")]
+    Fault(FaultError),
 }
 
 /// The outcome of one command.

@@ -16,6 +16,8 @@ use feedtrack_control::controller::CabinSample;
 use feedtrack_control::executive::ServoGains;
 use feedtrack_control::{Legs, Pose};
 
+use feedtrack_plant::faults::{FaultError, InjectedFault};
+
 use crate::profile::Profile;
 
 /// The laser tracker: the cabin's pose.
@@ -52,6 +54,10 @@ pub trait WinchDriver {
     fn command(&mut self, unstretched_m: &Legs);
     /// The last lengths the winches hold, m, if the drives report them.
     fn read_back(&mut self) -> Option<Legs>;
+    /// The cable tensions at the cabin, N, if a tension sensor reports them.
+    fn tensions_n(&mut self) -> Option<Legs> {
+        None
+    }
 }
 
 /// What a simulator knows and hardware does not.
@@ -69,6 +75,10 @@ pub trait Simulation {
     fn advance(&mut self, dt_s: f64);
     /// The true poses now.
     fn truth(&self) -> Truth;
+    /// Schedules `fault` (plant time = loop time) at the tick boundary; no allocation.
+    fn inject_fault(&mut self, fault: InjectedFault) -> Result<(), FaultError>;
+    /// Removes every injected fault.
+    fn clear_faults(&mut self);
 }
 
 /// One driver per role, plus the simulation behind them if there is one.

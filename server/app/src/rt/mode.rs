@@ -9,6 +9,7 @@
 use feedtrack_control::controller::{
     Alarms, CabinSample, Controller, ControllerConfig, Fault, TickInput,
 };
+use feedtrack_control::interlocks::InterlockConfig;
 use feedtrack_control::limits::{LimitsConfig, shape_leg};
 use feedtrack_control::stewart::Stewart;
 use feedtrack_control::telemetry::{TelemetrySample, unknown_pose};
@@ -56,6 +57,8 @@ pub struct MachineConfig {
     pub home_legs: Legs,
     /// A cabin sample older than this is stale, s.
     pub tracker_timeout_s: f64,
+    /// The interlocks' levels, for deciding whether a fault's cause is gone.
+    pub interlocks: InterlockConfig,
 }
 
 impl MachineConfig {
@@ -67,6 +70,7 @@ impl MachineConfig {
             limits: c.limits,
             home_legs: stewart.geometry.inverse(&stewart.home),
             tracker_timeout_s: c.tracker_timeout_s,
+            interlocks: c.interlocks,
         }
     }
 }
@@ -82,6 +86,8 @@ pub struct Readings {
     pub legs: Legs,
     /// The simulator's truth, if any.
     pub truth: Option<Truth>,
+    /// Cable tensions at the cabin, N, if the winch driver measures them.
+    pub cable_tensions_n: Option<Legs>,
 }
 
 /// What the drivers must write this tick, and its telemetry.
@@ -245,6 +251,10 @@ pub struct Machine {
     cable_cmd: Option<Legs>,
     last_cabin: Option<CabinSample>,
     legs_finite: bool,
+    /// The last two leg readings and the last tensions, for a fault reset's checks.
+    legs_now: Legs,
+    legs_before: Legs,
+    tensions_now: Option<Legs>,
     alarms: AlarmEdges,
     shutting_down: bool,
     tick: u64,
@@ -265,6 +275,9 @@ impl Machine {
             cable_cmd: cables,
             last_cabin: None,
             legs_finite: legs.iter().all(|l| l.is_finite()),
+            legs_now: legs,
+            legs_before: legs,
+            tensions_now: None,
             alarms: AlarmEdges::default(),
             shutting_down: false,
             tick: 0,
@@ -317,6 +330,12 @@ impl Machine {
             State::Fault { ramp, .. } => ramp.done(),
             State::Tracking(_) | State::Stopping(_) => false,
         }
+    }
+
+    /// Loop time of track time `track_s` of the current run, s; `None` without a run
+    /// (or before its clock is known).
+    pub fn loop_time_of_track_time(&self, track_s: f64) -> Option<f64> {
+        self.run_t0_s.map(|t0| t0 + track_s)
     }
 
     fn tracker_fresh(&self, now_s: f64) -> bool {
@@ -438,6 +457,8 @@ impl Machine {
                 }
                 _ => Err(Refusal::NotTracking { mode }),
             },
+            // The loop hands these to the simulator; the machine has no devices.
+            Command::InjectFault(_) | Command::ClearFaults => Err(Refusal::NotSimulated),
             Command::Shutdown => {
                 self.shutting_down = true;
                 if let State::Tracking(_) = self.state {
@@ -456,6 +477,21 @@ impl Machine {
                 !self.tracker_fresh(now_s)
             }
             FaultReason::Controller(Fault::NonFiniteLegs) => !self.legs_finite,
+            FaultReason::Controller(Fault::FollowingError { .. }) => {
+                let il = &self.cfg.interlocks;
+                (0..6)
+                    .any(|i| il.following_beyond_limit((self.legs_now[i] - self.leg_cmd[i]).abs()))
+            }
+            FaultReason::Controller(Fault::LegRunaway { .. }) => {
+                let limit = self.cfg.interlocks.leg_speed_limit_m_s * self.cfg.period_s;
+                !((self.legs_now - self.legs_before).amax() <= limit)
+            }
+            FaultReason::Controller(Fault::CableTension { .. } | Fault::NonFiniteTensions) => {
+                self.tensions_now.is_some_and(|t| {
+                    t.iter()
+                        .any(|&x| self.cfg.interlocks.tension_beyond_limits(x))
+                })
+            }
             // The rest belong to the run, which is over once the stop has finished.
             FaultReason::Controller(_) => false,
         }
@@ -524,6 +560,9 @@ impl Machine {
             self.last_cabin = Some(s);
         }
         self.legs_finite = r.legs.iter().all(|l| l.is_finite());
+        self.legs_before = self.legs_now;
+        self.legs_now = r.legs;
+        self.tensions_now = r.cable_tensions_n;
         let held = self.leg_cmd;
         let mut alarms = 0u16;
         let mut sample = None;
@@ -566,6 +605,7 @@ impl Machine {
                         legs: r.legs,
                         feed_true: truth.map_or_else(unknown_pose, |x| x.feed),
                         cabin_true: truth.map_or_else(unknown_pose, |x| x.cabin),
+                        cable_tensions_n: r.cable_tensions_n,
                     });
                     alarms = out.alarms.bits();
                     match out.fault {
@@ -668,6 +708,10 @@ pub fn alarms_from_bits(bits: u16) -> impl Iterator<Item = (&'static str, Alarms
         ("feed measurement failed", Alarms::FEED_MEASUREMENT_FAILED),
         ("macro correction limited", Alarms::MACRO_CORRECTION_LIMITED),
         ("sag fallback", Alarms::SAG_FALLBACK),
+        ("following error", Alarms::FOLLOWING_ERROR),
+        ("leg overspeed", Alarms::LEG_OVERSPEED),
+        ("cable slack", Alarms::CABLE_SLACK),
+        ("cable overload", Alarms::CABLE_OVERLOAD),
     ]
     .into_iter()
     .filter(move |(_, a)| bits & a.bits() != 0)

@@ -13,7 +13,9 @@ use feedtrack_control::Legs;
 use feedtrack_control::telemetry::TelemetrySample;
 use hdrhistogram::Histogram;
 
-use super::commands::{Event, FaultReason, ModeKind, Reply, Request};
+use super::commands::{
+    Command, Event, FaultReason, FaultRequest, FaultStart, ModeKind, Refusal, Reply, Request,
+};
 use super::drivers::Drivers;
 use super::lateness::LatenessRecorder;
 use super::mode::{EventSink, Machine, Readings};
@@ -203,6 +205,30 @@ pub(super) struct Ends {
     pub counters: Arc<Counters>,
 }
 
+/// Hands a fault to the simulator with its start on the loop's clock.
+fn inject_fault(
+    drivers: &mut Drivers,
+    machine: &Machine,
+    f: FaultRequest,
+    now_s: f64,
+) -> Result<(), Refusal> {
+    let sim = drivers.simulation.as_mut().ok_or(Refusal::NotSimulated)?;
+    let start_s = match f.start {
+        FaultStart::Now => now_s,
+        FaultStart::LoopTime(t) => t,
+        FaultStart::TrackTime(t) => machine
+            .loop_time_of_track_time(t)
+            .ok_or(Refusal::NoRunClock)?,
+    };
+    sim.inject_fault(feedtrack_plant::InjectedFault {
+        kind: f.kind,
+        // A track time already past starts the fault now.
+        start_s: start_s.max(now_s),
+        duration_s: f.duration_s,
+    })
+    .map_err(Refusal::Fault)
+}
+
 /// Runs the loop on the calling thread until a shutdown leaves the machine at rest.
 pub(super) fn run(
     mut drivers: Drivers,
@@ -253,7 +279,17 @@ pub(super) fn run(
                 super::commands::Command::SetGains(g) => Some(g.executive),
                 _ => None,
             };
-            let result = machine.command(request.command, k, now_s, &mut sink);
+            let result = match request.command {
+                Command::InjectFault(f) => inject_fault(&mut drivers, &machine, f, now_s),
+                Command::ClearFaults => match drivers.simulation.as_mut() {
+                    Some(sim) => {
+                        sim.clear_faults();
+                        Ok(())
+                    }
+                    None => Err(Refusal::NotSimulated),
+                },
+                command => machine.command(command, k, now_s, &mut sink),
+            };
             if let (Some(gains), Ok(())) = (executive, result) {
                 drivers.actuators.set_servo_gains(&gains);
             }
@@ -273,6 +309,7 @@ pub(super) fn run(
             sink.emit(Event::Command { tick: k, reply });
         }
 
+        let cable_tensions_n = drivers.winches.tensions_n();
         let cabin = drivers.tracker.newest();
         let legs = drivers.actuators.read();
         let truth = drivers.simulation.as_ref().map(|s| s.truth());
@@ -283,6 +320,7 @@ pub(super) fn run(
                 cabin,
                 legs: legs.lengths_m,
                 truth,
+                cable_tensions_n,
             },
             &mut sink,
         );

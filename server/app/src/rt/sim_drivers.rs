@@ -4,8 +4,8 @@
 
 use std::cell::RefCell;
 use std::rc::Rc;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 use feedtrack_control::cable_robot::Wrench;
 use feedtrack_control::controller::{CabinSample, ControllerConfig};
@@ -14,18 +14,51 @@ use feedtrack_control::frames::Site;
 use feedtrack_control::stewart::Stewart;
 use feedtrack_control::trajectory::{Track, TrackRate};
 use feedtrack_control::{Legs, Pose};
+use feedtrack_plant::faults::{FaultError, FaultTable, InjectedFault};
 use feedtrack_plant::{Plant, PlantConfig};
 
 use super::drivers::{
     ActuatorDriver, Drivers, LegReading, Simulation, TrackerDriver, Truth, WinchDriver,
 };
 
-/// Switches that make the simulated devices misbehave, for tests and drills. Shared
-/// with the loop's thread; set from anywhere.
-#[derive(Debug, Default)]
+/// Switches that make the simulated devices misbehave, for tests and drills, and the
+/// plant's table of injected faults as the loop last published it. Shared with the
+/// loop's thread.
 pub struct SimFaults {
     /// The laser beam is blocked: the tracker delivers nothing.
     pub tracker_blocked: AtomicBool,
+    /// The loop's end of the table's triple buffer, taken once when the drivers are
+    /// built (start-up, not a tick).
+    table_in: Mutex<Option<triple_buffer::Input<FaultTable>>>,
+    table_out: Mutex<triple_buffer::Output<FaultTable>>,
+}
+
+impl Default for SimFaults {
+    fn default() -> Self {
+        let (input, output) = triple_buffer::triple_buffer(&FaultTable::default());
+        SimFaults {
+            tracker_blocked: AtomicBool::new(false),
+            table_in: Mutex::new(Some(input)),
+            table_out: Mutex::new(output),
+        }
+    }
+}
+
+impl std::fmt::Debug for SimFaults {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimFaults")
+            .field("tracker_blocked", &self.tracker_blocked)
+            .finish_non_exhaustive()
+    }
+}
+
+impl SimFaults {
+    /// The injected faults (active, scheduled and ended ones not yet overwritten), as
+    /// of the last change the loop made.
+    pub fn table(&self) -> FaultTable {
+        let mut out = self.table_out.lock().unwrap_or_else(|e| e.into_inner());
+        *out.read()
+    }
 }
 
 /// How the simulated machine starts.
@@ -36,7 +69,7 @@ pub struct SimOptions {
     /// Where the cabin hangs at start-up (global frame), with the platform at home;
     /// `None` parks it under the zenith.
     pub park_cabin: Option<Pose>,
-    /// Fault switches.
+    /// Fault switches and the published fault table.
     pub faults: Arc<SimFaults>,
 }
 
@@ -64,6 +97,7 @@ pub fn zenith_park_pose(site: Site, config: &ControllerConfig) -> anyhow::Result
 pub struct SimMachine {
     plant: Rc<RefCell<Plant>>,
     faults: Arc<SimFaults>,
+    table: Option<triple_buffer::Input<FaultTable>>,
     park_cables_m: Legs,
 }
 
@@ -87,11 +121,23 @@ impl SimMachine {
             .sag_compensated(&park, &Wrench::zeros(), None)
             .map_err(|e| anyhow::anyhow!("cable statics at the park pose: {e}"))?
             .unstretched_m;
+        // The profile's faults come in the plant's configuration, times on the loop's
+        // clock.
         let plant = Plant::new(plant, options.seed, &cables, &legs, &park)
             .map_err(|e| anyhow::anyhow!("plant: {e}"))?;
+        let mut table = options
+            .faults
+            .table_in
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take();
+        if let Some(t) = table.as_mut() {
+            t.write(*plant.faults());
+        }
         Ok(SimMachine {
             plant: Rc::new(RefCell::new(plant)),
             faults: options.faults,
+            table,
             park_cables_m: cables,
         })
     }
@@ -111,7 +157,10 @@ impl SimMachine {
                 plant: self.plant.clone(),
                 last: cables,
             }),
-            simulation: Some(Box::new(SimClock { plant: self.plant })),
+            simulation: Some(Box::new(SimClock {
+                plant: self.plant,
+                table: self.table,
+            })),
         }
     }
 }
@@ -174,10 +223,24 @@ impl WinchDriver for SimWinches {
         // plant started from (the true spans differ by the calibration errors).
         self.last
     }
+    fn tensions_n(&mut self) -> Option<Legs> {
+        Some(self.plant.borrow().cable_tensions_n())
+    }
 }
 
 struct SimClock {
     plant: Rc<RefCell<Plant>>,
+    /// Where the fault table is published after each change (`None` when a second
+    /// set of drivers was built on the same switches: only the first publishes).
+    table: Option<triple_buffer::Input<FaultTable>>,
+}
+
+impl SimClock {
+    fn publish(&mut self) {
+        if let Some(t) = self.table.as_mut() {
+            t.write(*self.plant.borrow().faults());
+        }
+    }
 }
 
 impl Simulation for SimClock {
@@ -190,5 +253,14 @@ impl Simulation for SimClock {
             feed: plant.feed_true(),
             cabin: plant.cabin_true(),
         }
+    }
+    fn inject_fault(&mut self, fault: InjectedFault) -> Result<(), FaultError> {
+        self.plant.borrow_mut().inject_fault(fault)?;
+        self.publish();
+        Ok(())
+    }
+    fn clear_faults(&mut self) {
+        self.plant.borrow_mut().clear_faults();
+        self.publish();
     }
 }

@@ -172,7 +172,9 @@ pub fn run(
         );
     }
     let track = settings.observation.track(site)?;
-    let (config, plant_config) = configure(controller_config, plant_config, settings);
+    let (config, mut plant_config) = configure(controller_config, plant_config, settings);
+    // The profile's faults are timed on the track's clock, which starts after settling.
+    plant_config.faults = plant_config.faults.shifted(settings.settle_s.max(0.0));
     plant_config
         .validate()
         .map_err(|e| anyhow::anyhow!("plant configuration: {e}"))?;
@@ -224,6 +226,7 @@ pub fn run(
             legs,
             feed_true: plant.feed_true(),
             cabin_true: plant.cabin_true(),
+            cable_tensions_n: Some(plant.cable_tensions_n()),
         });
         if let Some(fault) = out.fault {
             // The tracker's first sample arrives after its latency: until then the

@@ -96,6 +96,7 @@ pub fn run_closed_loop(
             legs,
             feed_true,
             cabin_true: unknown_pose(),
+            cable_tensions_n: None,
         });
         each(k, &out, &feed_true);
         legs = out.leg_cmd;

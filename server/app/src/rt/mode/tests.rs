@@ -68,6 +68,7 @@ impl Bench {
                 cabin,
                 legs: self.legs,
                 truth: None,
+                cable_tensions_n: None,
             },
             &mut self.events,
         );
