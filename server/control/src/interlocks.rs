@@ -43,8 +43,9 @@ impl InterlockConfig {
     /// Levels for the 50 m field model. On the paper's track the drives follow their
     /// commands within about 0.1 mm and the cables carry 0.2–0.7 kN
     /// (`docs/SIMULATOR.md`): a 1 mm warning and a 3 mm fault held 50 ms are far from
-    /// normal running and still well inside the 4 mm specification; the actuator's
-    /// 305 mm/s is the warning speed and 400 mm/s for 5 ms a runaway; below 100 N a
+    /// normal running and still well inside the 4 mm specification; 5 % over the
+    /// actuator's 305 mm/s (above the encoder's 0.6 mm/s resolution at 1 kHz) is the
+    /// warning speed and 400 mm/s for 5 ms a runaway; below 100 N a
     /// cable is going slack, below 20 N it is slack; above 1.5 kN it is overloaded,
     /// above 3 kN (a twentieth of the rope's breaking load) it faults, either held 0.1 s.
     pub fn fifty_metre_model() -> Self {
@@ -52,7 +53,7 @@ impl InterlockConfig {
             following_warning_m: 0.001,
             following_limit_m: 0.003,
             following_hold_s: 0.05,
-            leg_speed_warning_m_s: 0.305,
+            leg_speed_warning_m_s: 0.32,
             leg_speed_limit_m_s: 0.4,
             leg_speed_hold_s: 0.005,
             tension_warning_min_n: 100.0,

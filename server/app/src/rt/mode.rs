@@ -642,10 +642,20 @@ impl Machine {
                 }
             }
         }
-        self.prev_leg_cmd = held;
         if let Some(reason) = fault {
+            // The stop starts from the last command's motion (before `prev_leg_cmd`
+            // moves on) and takes its first step now: holding the command for this
+            // tick would stop a moving leg in one period, past its acceleration limit.
             self.latch(reason, events);
-        } else if finished {
+            if let State::Fault { ramp, .. } = &mut self.state
+                && !ramp.done()
+            {
+                self.leg_cmd = ramp.step(&self.cfg.limits, dt);
+            }
+        }
+        self.prev_leg_cmd = held;
+        // A fault and the end of a track or of a stop never come in the same tick.
+        if finished {
             self.outcome = Some(RunOutcome::Completed);
             let ramp = self.stop_ramp();
             self.set_state(State::Stopping(ramp), events);

@@ -5,6 +5,7 @@
 
 mod control_api;
 mod error;
+mod faults_api;
 mod gains_api;
 mod health;
 mod metrics_api;
@@ -58,6 +59,8 @@ pub struct AppState {
     pub gains_change: Arc<tokio::sync::Mutex<()>>,
     /// Status snapshots per second on the stream.
     pub stream_rate_hz: f64,
+    /// The simulated devices' injected faults, as the loop publishes them.
+    pub sim_faults: Arc<crate::rt::SimFaults>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -90,6 +93,7 @@ pub fn app(state: AppState) -> Router {
         .merge(runs_api::router())
         .merge(series_api::router())
         .merge(gains_api::router())
+        .merge(faults_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     // Paths are written relative to the prefix they are served under.
@@ -162,13 +166,14 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
             Some(track.nominal_cabin_pose_at(0.0, &home))
         }
     };
+    let sim_faults = Arc::new(crate::rt::SimFaults::default());
     let rt = Arc::new(RtHandle::spawn(
         &profile,
         LoopConfig::default(),
         SimOptions {
             seed,
             park_cabin,
-            ..SimOptions::default()
+            faults: sim_faults.clone(),
         },
     )?);
     let stream = stream::channel();
@@ -189,6 +194,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
         gains_change: Arc::default(),
         stream_rate_hz,
+        sim_faults,
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();
