@@ -59,9 +59,11 @@ fn one_bad_tick_inside_the_hold_does_not_fault() {
     let cmd = Legs::repeat(0.737);
     let mut far = cmd;
     far[0] += 0.01;
-    for _ in 0..100 {
-        assert_eq!(run(&mut il, &c, cmd, far, None).0, Ok(()));
-        assert_eq!(run(&mut il, &c, cmd, cmd, None).0, Ok(()));
+    // One glitch in ten ticks: a jump out and back is two fast ticks, inside the speed
+    // hold too.
+    for k in 0..1000 {
+        let legs = if k % 10 == 0 { far } else { cmd };
+        assert_eq!(run(&mut il, &c, cmd, legs, None).0, Ok(()), "tick {k}");
     }
 }
 
