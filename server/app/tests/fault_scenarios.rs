@@ -506,3 +506,43 @@ fn a_wind_gust_moves_the_cabin_and_the_platform_holds_the_feed() {
     assert!(s.max_feed_error_m < 0.004, "{}", s.max_feed_error_m);
     s.assert_safe();
 }
+
+#[test]
+fn a_profiles_fault_is_used_by_a_batch_run_on_the_tracks_clock() {
+    let text = format!(
+        "{}\n[[sim.faults]]\nkind = \"tracker_dropout\"\nstart_s = 1.5\nduration_s = 1.0\n",
+        feedtrack::profile::DEFAULT_PROFILE_TOML
+    );
+    let profile = Profile::parse(&text).unwrap();
+    assert!(profile.problems().is_empty(), "{:?}", profile.problems());
+    let settings = feedtrack::sim::RunSettings {
+        observation: feedtrack::sim::Observation {
+            declination_deg: 30.0,
+            hour_angle_start_deg: -8.0,
+            hour_angle_end_deg: -7.5,
+            feed_speed_mm_s: Some(10.0),
+        },
+        wind_m_s: 1.2,
+        seed: 3,
+        predictor: feedtrack::sim::PredictorKindName::Kalman,
+        supervisor: true,
+        settle_s: 2.0,
+    };
+    let summary = feedtrack::sim::run(
+        profile.site(),
+        &profile.controller_config().unwrap(),
+        &profile.plant_config().unwrap(),
+        &settings,
+        |_| Ok(()),
+        |_| {},
+    )
+    .unwrap();
+    match summary.outcome {
+        feedtrack::sim::Outcome::Faulted { reason, t_s } => {
+            assert!(reason.contains("cabin measurement is"), "{reason}");
+            // 20 ms of silence after the drop-out starts at track time 1.5 s.
+            assert!((1.5..1.55).contains(&t_s), "{t_s}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -510,6 +510,91 @@ fn bad_sim_keys_are_named_by_their_path() {
 }
 
 #[test]
+fn the_shipped_interlocks_are_the_control_cores() {
+    let f = Profile::default_sim()
+        .controller_config()
+        .unwrap()
+        .interlocks;
+    let b = feedtrack_control::interlocks::InterlockConfig::fifty_metre_model();
+    for (x, y) in [
+        (f.following_warning_m, b.following_warning_m),
+        (f.following_limit_m, b.following_limit_m),
+        (f.following_hold_s, b.following_hold_s),
+        (f.leg_speed_warning_m_s, b.leg_speed_warning_m_s),
+        (f.leg_speed_limit_m_s, b.leg_speed_limit_m_s),
+        (f.leg_speed_hold_s, b.leg_speed_hold_s),
+        (f.tension_warning_min_n, b.tension_warning_min_n),
+        (f.tension_warning_max_n, b.tension_warning_max_n),
+        (f.tension_limit_min_n, b.tension_limit_min_n),
+        (f.tension_limit_max_n, b.tension_limit_max_n),
+        (f.tension_hold_s, b.tension_hold_s),
+    ] {
+        assert!(close(x, y), "{x} vs {y}");
+    }
+}
+
+#[test]
+fn sim_faults_and_interlocks_are_checked_by_their_key_path() {
+    let text = format!(
+        "{DEFAULT_PROFILE_TOML}
+[[sim.faults]]
+kind = \"actuator_stall\"
+start_s = 1.0
+duration_s = 2.0
+leg = 9
+
+[[sim.faults]]
+kind = \"tracker_dropout\"
+duration_s = 1.0
+
+[[sim.faults]]
+kind = \"winch_stop\"
+start_s = 1.0
+duration_s = 2.0
+speed_m_s = 0.1
+"
+    );
+    let mut p = Profile::parse(&text).unwrap();
+    p.interlocks.as_mut().unwrap().following_warning_mm = 5.0;
+    let problems = p.problems();
+    let paths: Vec<&str> = problems.iter().map(|x| x.path.as_str()).collect();
+    assert_eq!(
+        paths,
+        [
+            "interlocks.following_warning_mm",
+            "sim.faults[0].leg",
+            "sim.faults[1].start_s",
+            "sim.faults[2].speed_m_s",
+        ],
+        "{problems:?}"
+    );
+    assert!(problems[1].message.contains("1 to 6"), "{}", problems[1]);
+    assert!(
+        problems[3]
+            .message
+            .contains("not a parameter of winch_stop")
+    );
+
+    let good = format!(
+        "{DEFAULT_PROFILE_TOML}
+[[sim.faults]]
+kind = \"gust\"
+start_s = 10.0
+duration_s = 4.0
+force_n = [0.0, 200.0, 0.0]
+rise_s = 1.0
+"
+    );
+    let p = Profile::parse(&good).unwrap();
+    assert!(p.problems().is_empty(), "{:?}", p.problems());
+    let table = p.plant_config().unwrap().faults;
+    let faults: Vec<_> = table.iter().collect();
+    assert_eq!(faults.len(), 1);
+    assert_eq!((faults[0].start_s, faults[0].duration_s), (10.0, 4.0));
+    assert_eq!(faults[0].kind.name(), "gust");
+}
+
+#[test]
 fn a_sim_driver_needs_the_sim_section() {
     let text = DEFAULT_PROFILE_TOML;
     let cut = text.find("[sim.calibration]").unwrap();
