@@ -195,11 +195,11 @@ impl Scenario {
                 self.violations
                     .push(format!("tick {}: leg {} at {} m", self.k, i + 1, legs[i]));
             }
-            if !(v.abs() <= l.max_velocity() * (1.0 + 1e-6)) {
+            if v.is_nan() || v.abs() > l.max_velocity() * (1.0 + 1e-6) {
                 self.violations
                     .push(format!("tick {}: leg {} at {v} m/s", self.k, i + 1));
             }
-            if !(a.abs() <= l.max_acceleration() * (1.0 + 1e-6) + 1e-6) {
+            if a.is_nan() || a.abs() > l.max_acceleration() * (1.0 + 1e-6) + 1e-6 {
                 self.violations
                     .push(format!("tick {}: leg {} at {a} m/s²", self.k, i + 1));
             }

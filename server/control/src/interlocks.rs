@@ -103,7 +103,7 @@ impl InterlockConfig {
     /// Whether `error_m` (|command − measurement| of one leg, m) is past the fault
     /// level: what a fault reset checks.
     pub fn following_beyond_limit(&self, error_m: f64) -> bool {
-        !(error_m <= self.following_limit_m)
+        error_m.is_nan() || error_m > self.following_limit_m
     }
 
     /// Whether `tension_n` is outside the fault range (or not a number).

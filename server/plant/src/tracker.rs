@@ -87,10 +87,9 @@ impl Tracker {
                 let n: [f64; 6] = std::array::from_fn(|_| self.burst.normal());
                 measured.translation.vector +=
                     Vector3::new(n[0], n[1], n[2]) * effects.tracker_sigma_m;
-                measured.rotation = measured.rotation
-                    * UnitQuaternion::from_scaled_axis(
-                        Vector3::new(n[3], n[4], n[5]) * effects.tracker_sigma_rad,
-                    );
+                measured.rotation *= UnitQuaternion::from_scaled_axis(
+                    Vector3::new(n[3], n[4], n[5]) * effects.tracker_sigma_rad,
+                );
             }
             self.taken += 1;
             // The drop-out draw is made even while blocked, so the random drop-outs

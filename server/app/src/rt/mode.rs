@@ -484,7 +484,8 @@ impl Machine {
             }
             FaultReason::Controller(Fault::LegRunaway { .. }) => {
                 let limit = self.cfg.interlocks.leg_speed_limit_m_s * self.cfg.period_s;
-                !((self.legs_now - self.legs_before).amax() <= limit)
+                let moved = (self.legs_now - self.legs_before).amax();
+                moved.is_nan() || moved > limit
             }
             FaultReason::Controller(Fault::CableTension { .. } | Fault::NonFiniteTensions) => {
                 self.tensions_now.is_some_and(|t| {
