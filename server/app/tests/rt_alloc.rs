@@ -9,7 +9,9 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
-use feedtrack::rt::{LoopConfig, ModeKind, SimOptions};
+use feedtrack::rt::commands::{FaultRequest, FaultStart};
+use feedtrack::rt::{Command, LoopConfig, ModeKind, SimOptions};
+use feedtrack_plant::faults::FaultKind;
 use rt_common::*;
 
 struct Counting;
@@ -80,6 +82,25 @@ fn the_loop_thread_allocates_nothing_after_start_up() {
     gains.length_td = gains.length_td.with_delta(30.0).unwrap();
     rt.set_gains(gains).unwrap();
     rt.set_supervisor_enabled(false).unwrap();
+    // Injecting and clearing device faults happens on the loop's thread too.
+    for kind in [
+        FaultKind::TrackerNoise {
+            sigma_m: 1e-5,
+            sigma_rad: 0.0,
+        },
+        FaultKind::Gust {
+            force_n: nalgebra::Vector3::new(5.0, 0.0, 0.0),
+            rise_s: 0.05,
+        },
+    ] {
+        rt.request(Command::InjectFault(FaultRequest {
+            kind,
+            start: FaultStart::Now,
+            duration_s: 0.1,
+        }))
+        .unwrap();
+    }
+    rt.request(Command::ClearFaults).unwrap();
     pump(
         &mut telemetry,
         &mut events,
