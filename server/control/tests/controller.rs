@@ -215,3 +215,48 @@ fn invalid_configurations_are_refused() {
     config.supervisor.gamma = -1.0;
     assert!(Controller::new(config, Track::paper(), &legs).is_err());
 }
+
+#[test]
+fn a_non_finite_pose_or_tension_and_a_failed_forward_kinematics_are_named() {
+    let mut c = controller(ControllerConfig::fifty_metre_model());
+    let legs = Legs::repeat(c_home());
+    let input = |t_s, cabin, legs, tensions| TickInput {
+        t_s,
+        cabin,
+        legs,
+        feed_true: unknown_pose(),
+        cabin_true: unknown_pose(),
+        cable_tensions_n: tensions,
+    };
+    let pose = Track::paper().nominal_cabin_pose_at(0.0, &Pose::translation(0.0, 0.0, -0.63));
+    let good = Legs::repeat(500.0);
+    let sample = |t_s| Some(CabinSample { t_s, pose });
+    let out = c.tick(&input(0.0, sample(0.0), legs, Some(good)));
+    assert_eq!((out.fault, out.alarms), (None, Alarms::empty()));
+    // A NaN pose is refused with an alarm; tracking goes on from the last good one.
+    let mut nan = pose;
+    nan.translation.vector.x = f64::NAN;
+    let out = c.tick(&input(
+        0.001,
+        Some(CabinSample {
+            t_s: 0.001,
+            pose: nan,
+        }),
+        legs,
+        Some(good),
+    ));
+    assert!(out.alarms.contains(Alarms::BAD_CABIN_SAMPLE));
+    assert_eq!(out.fault, None);
+    // Six legs 10 cm long no platform can have: the feed cannot be reconstructed (an
+    // alarm), and they are far from their commands (a following-error alarm, a fault
+    // only after its hold).
+    let out = c.tick(&input(0.002, sample(0.002), Legs::repeat(0.1), Some(good)));
+    assert!(out.alarms.contains(Alarms::FEED_MEASUREMENT_FAILED));
+    assert!(out.alarms.contains(Alarms::FOLLOWING_ERROR));
+    let held = out.leg_cmd;
+    let mut tensions = good;
+    tensions[5] = f64::INFINITY;
+    let out = c.tick(&input(0.003, sample(0.003), legs, Some(tensions)));
+    assert_eq!(out.fault, Some(Fault::NonFiniteTensions));
+    assert_eq!(out.leg_cmd, held, "the legs hold their last command");
+}
