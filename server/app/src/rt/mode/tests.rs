@@ -506,3 +506,40 @@ fn a_command_fits_a_queue_slot_of_modest_size() {
     println!("Command: {size} bytes");
     assert!(size < 64 * 1024, "{size} bytes");
 }
+
+#[test]
+fn a_fault_while_the_legs_move_stops_them_within_the_acceleration_limit() {
+    let cfg = ControllerConfig::fifty_metre_model();
+    let home = MachineConfig::from_controller(&cfg).home_legs;
+    // Started 10 mm off the plan, the legs move at their speed limit for a while.
+    let mut b = Bench::new(home.add_scalar(0.01));
+    assert_eq!(b.start(1), Ok(()));
+    let mut legs = vec![b.m.leg_command()];
+    for _ in 0..10 {
+        legs.push(b.step().legs);
+    }
+    b.tracker_on = false;
+    for _ in 0..300 {
+        legs.push(b.step().legs);
+    }
+    assert_eq!(b.m.mode(), ModeKind::Fault);
+    let dt = cfg.period_s;
+    let fault_tick = b
+        .events
+        .iter()
+        .find_map(|e| match e {
+            Event::Faulted { tick, .. } => Some(*tick),
+            _ => None,
+        })
+        .unwrap();
+    let at = (fault_tick - 10) as usize; // the Bench ran 10 ticks before the start
+    let speed = (legs[at] - legs[at - 1]).amax() / dt;
+    assert!(speed > 0.1, "the legs were moving at {speed} m/s");
+    for (k, w) in legs.windows(3).enumerate() {
+        let a = (w[2] - w[1] * 2.0 + w[0]).amax() / (dt * dt);
+        assert!(
+            a <= cfg.limits.max_acceleration() * (1.0 + 1e-9),
+            "tick {k}: {a} m/s²"
+        );
+    }
+}
