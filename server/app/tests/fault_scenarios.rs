@@ -546,3 +546,23 @@ fn a_profiles_fault_is_used_by_a_batch_run_on_the_tracks_clock() {
         other => panic!("{other:?}"),
     }
 }
+
+/// At the default levels the workspace interlock, not the tension one, is what stops
+/// a winch fault: the cabin leaves the platform's reach while its six tensions are
+/// still inside 100 N–1.5 kN.
+#[test]
+fn a_winch_reeling_in_pulls_the_cabin_out_of_reach_before_its_tension_leaves_its_range() {
+    let mut s = Scenario::new();
+    s.inject(
+        FaultKind::WinchSlip {
+            winch: 2,
+            speed_m_per_s: -0.05,
+        },
+        FAULT_AT_S,
+        3.0,
+    );
+    s.run_to_track_time(FAULT_AT_S + 3.0);
+    s.report("winch reeling in");
+    assert!(!s.saw(Alarms::CABLE_OVERLOAD) && !s.saw(Alarms::CABLE_SLACK));
+    assert_cabin_lost(&s);
+}
