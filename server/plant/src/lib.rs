@@ -17,6 +17,10 @@
 //! # Ok::<(), feedtrack_plant::PlantError>(())
 //! ```
 //!
+//! Drills make the devices fail on purpose through [`Plant::inject_fault`] (or
+//! [`PlantConfig::faults`] from the start): a [`FaultKind`] for a time window, held in
+//! a fixed-slot [`FaultTable`].
+//!
 //! Every model and number, with its reasoning, is in `docs/SIMULATOR.md`. The same seed
 //! gives the same run, bit for bit, and a step allocates nothing. This crate knows nothing of the
 //! service, the recorder or the clock: time advances only in [`Plant::step`].
