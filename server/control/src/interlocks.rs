@@ -41,7 +41,8 @@ pub struct InterlockConfig {
 
 impl InterlockConfig {
     /// Levels for the 50 m field model. On the paper's track the drives follow their
-    /// commands within about 0.1 mm and the cables carry 0.2–0.7 kN
+    /// commands within 0.03 mm, the legs move at 40 mm/s at most and the cables carry
+    /// up to 0.7 kN
     /// (`docs/SIMULATOR.md`): a 1 mm warning and a 3 mm fault held 50 ms are far from
     /// normal running and still well inside the 4 mm specification; 5 % over the
     /// actuator's 305 mm/s (above the encoder's 0.6 mm/s resolution at 1 kHz) is the
