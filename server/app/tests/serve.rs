@@ -195,3 +195,99 @@ async fn a_cross_origin_request_is_refused_and_changes_nothing() {
     let status = get_json(&client, &server.url("status")).await;
     assert_eq!(status["mode"], "estopped");
 }
+
+#[tokio::test]
+async fn a_request_whose_body_never_arrives_is_a_408_and_changes_nothing_while_the_stream_lives_on()
+{
+    use futures_util::StreamExt;
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+    let server = Server::start(&["--sim-park", "paper-start", "--request-timeout-s", "1"]);
+    let client = server.client();
+    let mut stream = server.connect_stream().await;
+    let authority = server
+        .root()
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .to_string();
+    let mut tcp = tokio::net::TcpStream::connect(&authority).await.unwrap();
+    // The head promises 200 bytes; the start of a valid observation follows, then nothing.
+    let head = format!(
+        "POST /api/v1/observations HTTP/1.1\r\nHost: {authority}\r\n\
+         Content-Type: application/json\r\nContent-Length: 200\r\n\r\n\
+         {{\"declination_deg\": 30.0, \"hour_angle_start_deg\": -8.0,"
+    );
+    tcp.write_all(head.as_bytes()).await.unwrap();
+    let t0 = std::time::Instant::now();
+    let mut answer = vec![0u8; 4096];
+    let n = tokio::time::timeout(std::time::Duration::from_secs(5), tcp.read(&mut answer))
+        .await
+        .expect("an answer before the client gives up")
+        .unwrap();
+    let answer = String::from_utf8_lossy(&answer[..n]).to_string();
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    assert!(answer.contains("within 1.0 s"), "{answer}");
+    assert!(t0.elapsed() >= std::time::Duration::from_millis(900));
+
+    let status = get_json(&client, &server.url("status")).await;
+    assert_eq!(status["mode"], "idle");
+    assert_eq!(status["run_id"], serde_json::Value::Null);
+    // The stream, open for longer than the deadline, still delivers.
+    let mut snapshots = 0;
+    while snapshots < 3 {
+        let message = tokio::time::timeout(std::time::Duration::from_secs(2), stream.next())
+            .await
+            .expect("the stream still sends")
+            .unwrap()
+            .unwrap();
+        if message.is_text() {
+            snapshots += 1;
+        }
+    }
+}
+
+#[test]
+fn a_request_timeout_outside_its_range_is_refused_before_start() {
+    for bad in ["0", "-1", "601", "NaN", "soon"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+            .args(["serve", "--listen", "127.0.0.1:0"])
+            .arg(format!("--request-timeout-s={bad}"))
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{bad} accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--request-timeout-s"), "{bad}: {err}");
+    }
+}
+
+#[tokio::test]
+async fn malformed_ids_and_paging_are_json_400s_and_the_document_says_where_parameters_go() {
+    let server = Server::start(&[]);
+    let client = server.client();
+    for path in [
+        "runs/abc",
+        "runs/9223372036854775808",
+        "runs/abc/telemetry.csv",
+        "runs/1.5/series?columns=t_s",
+        "runs?limit=501",
+        "runs?offset=-1",
+    ] {
+        let r = client.get(server.url(path)).send().await.unwrap();
+        assert_eq!(r.status(), 400, "{path}");
+        let body: serde_json::Value = r.json().await.expect("a JSON error body");
+        assert!(
+            body["error"].as_str().is_some_and(|e| !e.is_empty()),
+            "{path}: {body}"
+        );
+    }
+    let doc = get_json(&client, &server.url("openapi.json")).await;
+    for (path, name) in [("/runs", "limit"), ("/runs/{id}/series", "columns")] {
+        let params = doc["paths"][path]["get"]["parameters"].as_array().unwrap();
+        let p = params.iter().find(|p| p["name"] == name).unwrap();
+        assert_eq!(p["in"], "query", "{path} {name}");
+    }
+    // `GET /gains` answers the settings plus `current`; its schema must allow both.
+    let gains = &doc["components"]["schemas"]["GainsState"];
+    assert!(gains["properties"]["current"].is_object(), "{gains}");
+    assert!(gains["properties"]["executive"].is_object(), "{gains}");
+}

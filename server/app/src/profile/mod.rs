@@ -39,7 +39,7 @@ mod sim;
 mod tests;
 
 pub use faults::{FAULT_KINDS, FaultSpec, FaultSpecError, InterlocksSection};
-pub use save::{GainKeys, SaveError, save_gains};
+pub use save::{GainKeys, SaveError, edit_gains, save_gains};
 pub use sim::*;
 
 /// The built-in default profile: the paper's 50 m field model with simulated devices.
