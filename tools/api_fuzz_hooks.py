@@ -18,8 +18,8 @@ RESTING = {"idle", "fault", "estopped"}
 _before = {}
 
 
-def _get(path):
-    request = urllib.request.Request(BASE + path)
+def _get(path, method="GET"):
+    request = urllib.request.Request(BASE + path, method=method)
     if TOKEN:
         request.add_header("Authorization", "Bearer " + TOKEN)
     with urllib.request.urlopen(request, timeout=10) as r:
@@ -42,6 +42,14 @@ def _state():
 def before_call(context, case, kwargs):
     if case.method.upper() != "GET":
         _before[case.id] = _state()
+
+
+@schemathesis.hook
+def after_call(context, case, response):
+    # An injected fault that took hold would go on acting on the machine while later cases
+    # run, moving its mode between their before and after; it is cleared at once.
+    if case.path == "/faults" and case.method.upper() == "POST" and response.status_code < 300:
+        _get("/faults", method="DELETE")
 
 
 @schemathesis.check

@@ -7,6 +7,7 @@ pub mod auth;
 mod control_api;
 mod deadline;
 mod error;
+mod faults_api;
 mod gains_api;
 mod health;
 mod metrics_api;
@@ -62,6 +63,8 @@ pub struct AppState {
     pub gains_change: Arc<tokio::sync::Mutex<()>>,
     /// Status snapshots per second on the stream.
     pub stream_rate_hz: f64,
+    /// The simulated devices' injected faults, as the loop publishes them.
+    pub sim_faults: Arc<crate::rt::SimFaults>,
     /// How long an API request may take to arrive and be answered.
     pub request_timeout: std::time::Duration,
     /// Tokens, the command lease and the audit log.
@@ -100,6 +103,7 @@ pub fn app(state: AppState) -> Router {
         .merge(series_api::router())
         .merge(gains_api::router())
         .merge(auth::router())
+        .merge(faults_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     add_bearer_scheme(&mut doc);
@@ -289,13 +293,14 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
             Some(track.nominal_cabin_pose_at(0.0, &home))
         }
     };
+    let sim_faults = Arc::new(crate::rt::SimFaults::default());
     let rt = Arc::new(RtHandle::spawn(
         &profile,
         LoopConfig::default(),
         SimOptions {
             seed,
             park_cabin,
-            ..SimOptions::default()
+            faults: sim_faults.clone(),
         },
     )?);
     let stream = stream::channel();
@@ -316,6 +321,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
         gains_change: Arc::default(),
         stream_rate_hz,
+        sim_faults,
         request_timeout,
         auth,
     };
