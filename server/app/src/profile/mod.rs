@@ -32,11 +32,13 @@ use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 mod control;
+mod guard;
 mod save;
 mod sim;
 #[cfg(test)]
 mod tests;
 
+pub use guard::GainGuardSection;
 pub use save::{GainKeys, SaveError, save_gains};
 pub use sim::*;
 
@@ -67,6 +69,9 @@ pub struct Profile {
     pub supervisor: SupervisorSection,
     /// Actuator limits.
     pub limits: LimitsSection,
+    /// How live gain changes are watched (optional; defaults without it).
+    #[serde(default)]
+    pub gain_guard: GainGuardSection,
     /// One driver per device role.
     pub drivers: DriversSection,
     /// The simulated plant; required when any driver is `sim`.
@@ -457,6 +462,7 @@ impl Profile {
         p.positive("limits.max_acceleration_m_s2", lim.max_acceleration_m_s2);
         p.non_negative("limits.stroke_fault_margin_mm", lim.stroke_fault_margin_mm);
         p.non_negative("limits.workspace_margin_mm", lim.workspace_margin_mm);
+        self.gain_guard.check(&mut p, self.control.rate_hz);
         for (role, d) in [
             ("tracker", &self.drivers.tracker),
             ("actuators", &self.drivers.actuators),

@@ -359,14 +359,15 @@ pub enum Event {
         /// Why.
         reason: FaultReason,
     },
-    /// Alarms appeared (bits of `feedtrack_control::controller::Alarms`).
+    /// Alarms present for their raise delay (bits of
+    /// `feedtrack_control::controller::Alarms`).
     AlarmsRaised {
         /// Loop tick.
         tick: u64,
         /// The new bits.
         bits: u16,
     },
-    /// Alarms absent for the hold time ([`super::mode::ALARM_HOLD_S`]).
+    /// Alarms absent for their clear hold ([`super::alarms::AlarmDef::clear_hold_s`]).
     AlarmsCleared {
         /// Loop tick.
         tick: u64,
@@ -387,6 +388,16 @@ pub enum Event {
         /// The gains in force from this tick on.
         gains: GainSet,
         /// The run whose controller took them too (`None`: only the drives did).
+        run_id: Option<u64>,
+    },
+    /// The gain guard put the previous gains back at the boundary before this tick
+    /// (drives, and the run's controller while tracking).
+    GainsRolledBack {
+        /// Loop tick.
+        tick: u64,
+        /// The gains put back and why.
+        rollback: super::guard::Rollback,
+        /// The run whose controller took them too.
         run_id: Option<u64>,
     },
     /// A run began (its approach to the track's start).

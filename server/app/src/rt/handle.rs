@@ -89,6 +89,10 @@ impl RtHandle {
         let controller = profile.controller_config()?;
         let max_cable_speed_m_s = profile.plant_config()?.winches.max_speed_m_per_s();
         let factory = drivers::build(profile, options)?;
+        let config = LoopConfig {
+            guard: profile.gain_guard.config(),
+            ..config
+        };
         Self::spawn_with(
             controller,
             profile.site(),
@@ -108,7 +112,10 @@ impl RtHandle {
         factory: DriverFactory,
         config: LoopConfig,
     ) -> anyhow::Result<Self> {
-        let machine_config = MachineConfig::from_controller(&controller);
+        let machine_config = MachineConfig {
+            guard: config.guard,
+            ..MachineConfig::from_controller(&controller)
+        };
         let period_s = machine_config.period_s;
         let (commands, command_rx) = rtrb::RingBuffer::new(config.command_capacity.max(1));
         let (reply_tx, replies) = rtrb::RingBuffer::new(config.command_capacity.max(1));
@@ -140,6 +147,7 @@ impl RtHandle {
             counters: counters.clone(),
         };
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let controller_for_loop = controller;
         let join = std::thread::Builder::new()
             .name("feedtrack-rt".into())
             .spawn(move || {
@@ -154,7 +162,8 @@ impl RtHandle {
                 let legs = drivers.actuators.read().lengths_m;
                 let cables = drivers.winches.read_back();
                 let executive = drivers.actuators.servo_gains();
-                let machine = Machine::new(machine_config, legs, cables);
+                let mut machine = Machine::new(machine_config, legs, cables);
+                machine.set_gains_in_force(GainSet::of(&controller_for_loop, executive));
                 let _ = ready_tx.send(Ok((obtained.clone(), executive)));
                 if let Some(init) = config.thread_init {
                     init();

@@ -5,6 +5,8 @@
 //!   simulated plant.
 //! - [`mode`]: the mode state machine ([`mode::Machine`]) — idle, tracking, stopping,
 //!   fault, E-stopped.
+//! - [`alarms`]: the alarm catalogue and the loop's debounced alarm edges.
+//! - [`guard`]: guarded gain changes, rolled back when the legs track badly.
 //! - [`commands`]: commands in, replies and events out.
 //! - [`runner`]: the loop — absolute deadlines, lateness, telemetry out.
 //! - [`realtime_thread`]: SCHED_FIFO, pinning, sleep-then-spin.
@@ -32,8 +34,10 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 
+pub mod alarms;
 pub mod commands;
 pub mod drivers;
+pub mod guard;
 pub mod handle;
 pub mod lateness;
 pub mod mode;

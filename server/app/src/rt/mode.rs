@@ -6,22 +6,20 @@
 //! Nothing here allocates after construction: the run's controller arrives built, the
 //! ramps are fixed-size, and events go to a caller's [`EventSink`].
 
-use feedtrack_control::controller::{
-    Alarms, CabinSample, Controller, ControllerConfig, Fault, TickInput,
-};
+use feedtrack_control::controller::{CabinSample, Controller, ControllerConfig, Fault, TickInput};
 use feedtrack_control::limits::{LimitsConfig, shape_leg};
 use feedtrack_control::stewart::Stewart;
 use feedtrack_control::telemetry::{TelemetrySample, unknown_pose};
 use feedtrack_control::{Legs, Pose};
 
+use super::alarms::AlarmEdges;
 use super::commands::{
-    Command, CommandResult, Event, FaultReason, ModeKind, Refusal, RunOutcome, StartRequest,
+    Command, CommandResult, Event, FaultReason, GainSet, ModeKind, Refusal, RunOutcome,
+    StartRequest,
 };
 use super::drivers::Truth;
-
-/// An alarm counts as cleared once absent this long, s: the shaper's limit flags come
-/// and go tick by tick, and one event per tick would flood the event queue.
-pub const ALARM_HOLD_S: f64 = 0.1;
+use super::guard::{GainGuard, GuardConfig, Rollback};
+use feedtrack_control::executive::ServoGains;
 
 /// A leg of the stop ramp is home when within this distance, m (far below the
 /// encoder's 0.6 µm count).
@@ -56,6 +54,8 @@ pub struct MachineConfig {
     pub home_legs: Legs,
     /// A cabin sample older than this is stale, s.
     pub tracker_timeout_s: f64,
+    /// How gain changes are watched.
+    pub guard: GuardConfig,
 }
 
 impl MachineConfig {
@@ -67,6 +67,7 @@ impl MachineConfig {
             limits: c.limits,
             home_legs: stewart.geometry.inverse(&stewart.home),
             tracker_timeout_s: c.tracker_timeout_s,
+            guard: GuardConfig::default(),
         }
     }
 }
@@ -198,38 +199,6 @@ enum State {
     EStopped,
 }
 
-/// Alarm edges with a hold before clearing.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct AlarmEdges {
-    active: u16,
-    last_seen_s: [f64; 16],
-}
-
-impl AlarmEdges {
-    fn update(&mut self, bits: u16, now_s: f64, tick: u64, events: &mut impl EventSink) {
-        let raised = bits & !self.active;
-        let mut cleared = 0u16;
-        for b in 0..16 {
-            let mask = 1u16 << b;
-            if bits & mask != 0 {
-                self.last_seen_s[b] = now_s;
-            } else if self.active & mask != 0 && now_s - self.last_seen_s[b] >= ALARM_HOLD_S {
-                cleared |= mask;
-            }
-        }
-        self.active = (self.active | raised) & !cleared;
-        if raised != 0 {
-            events.emit(Event::AlarmsRaised { tick, bits: raised });
-        }
-        if cleared != 0 {
-            events.emit(Event::AlarmsCleared {
-                tick,
-                bits: cleared,
-            });
-        }
-    }
-}
-
 /// The mode machine.
 #[derive(Debug, Clone)]
 pub struct Machine {
@@ -246,6 +215,11 @@ pub struct Machine {
     last_cabin: Option<CabinSample>,
     legs_finite: bool,
     alarms: AlarmEdges,
+    /// The gains in force, once the loop has been told them: what a rollback restores.
+    gains: Option<GainSet>,
+    guard: GainGuard,
+    /// Executive filters a rollback restored, for the loop to give the drives.
+    rolled_back_executive: Option<[ServoGains; 6]>,
     shutting_down: bool,
     tick: u64,
 }
@@ -266,9 +240,29 @@ impl Machine {
             last_cabin: None,
             legs_finite: legs.iter().all(|l| l.is_finite()),
             alarms: AlarmEdges::default(),
+            gains: None,
+            guard: GainGuard::new(cfg.guard),
+            rolled_back_executive: None,
             shutting_down: false,
             tick: 0,
         }
+    }
+
+    /// The gains in force at start-up (the profile's, the drives' filters as they
+    /// report them): without them a change cannot be rolled back, so none is watched.
+    pub fn set_gains_in_force(&mut self, gains: GainSet) {
+        self.gains = Some(gains);
+    }
+
+    /// The gains in force, if known.
+    pub fn gains_in_force(&self) -> Option<GainSet> {
+        self.gains
+    }
+
+    /// The executive filters a rollback at the last tick restored, once: the loop
+    /// gives them to the drives before it writes the tick's commands.
+    pub fn take_rolled_back_executive(&mut self) -> Option<[ServoGains; 6]> {
+        self.rolled_back_executive.take()
     }
 
     /// The mode now.
@@ -424,6 +418,9 @@ impl Machine {
                         .map_err(Refusal::InvalidGains)?;
                 }
                 // The drives take the executive gains from the loop, after this.
+                if let Some(previous) = self.gains.replace(gains) {
+                    self.guard.arm(previous, now_s);
+                }
                 events.emit(Event::GainsChanged {
                     tick,
                     gains,
@@ -525,6 +522,9 @@ impl Machine {
         }
         self.legs_finite = r.legs.iter().all(|l| l.is_finite());
         let held = self.leg_cmd;
+        if let Some(rollback) = self.guard.tick(&held, &r.legs, r.now_s, dt) {
+            self.roll_back(rollback, events);
+        }
         let mut alarms = 0u16;
         let mut sample = None;
         let mut next_state = None;
@@ -627,6 +627,24 @@ impl Machine {
         }
     }
 
+    /// Puts the previous gains back at this tick's boundary, as a `SetGains` would.
+    fn roll_back(&mut self, rollback: Rollback, events: &mut impl EventSink) {
+        let g = rollback.gains;
+        if let State::Tracking(run) = &mut self.state {
+            // They were in force before the change, so the controller took them then.
+            let _ = run
+                .controller
+                .set_tuning(g.supervisor, g.length_td, g.rate_td);
+        }
+        self.gains = Some(g);
+        self.rolled_back_executive = Some(g.executive);
+        events.emit(Event::GainsRolledBack {
+            tick: self.tick,
+            rollback,
+            run_id: self.run_id.filter(|_| self.mode() == ModeKind::Tracking),
+        });
+    }
+
     /// Telemetry when no controller tick ran: what is measured and commanded; the
     /// rest unknown.
     fn idle_sample(&self, r: &Readings) -> TelemetrySample {
@@ -656,21 +674,6 @@ impl Machine {
             loop_late_s: 0.0,
         }
     }
-}
-
-/// Alarm bits as the control core's type, for display.
-pub fn alarms_from_bits(bits: u16) -> impl Iterator<Item = (&'static str, Alarms)> {
-    [
-        ("leg limited", Alarms::LEG_LIMITED),
-        ("workspace clamped", Alarms::WORKSPACE_CLAMPED),
-        ("prediction fallback", Alarms::PREDICTION_FALLBACK),
-        ("bad cabin sample", Alarms::BAD_CABIN_SAMPLE),
-        ("feed measurement failed", Alarms::FEED_MEASUREMENT_FAILED),
-        ("macro correction limited", Alarms::MACRO_CORRECTION_LIMITED),
-        ("sag fallback", Alarms::SAG_FALLBACK),
-    ]
-    .into_iter()
-    .filter(move |(_, a)| bits & a.bits() != 0)
 }
 
 #[cfg(test)]

@@ -35,6 +35,8 @@ pub struct LoopConfig {
     pub max_commands_per_tick: usize,
     /// The lateness histogram is published every this many ticks.
     pub lateness_publish_ticks: u64,
+    /// How gain changes are watched and rolled back.
+    pub guard: super::guard::GuardConfig,
     /// Called on the loop's thread once start-up is done, before the first tick (for
     /// instrumentation such as a counting allocator).
     pub thread_init: Option<fn()>,
@@ -49,6 +51,7 @@ impl Default for LoopConfig {
             command_capacity: 16,
             max_commands_per_tick: 4,
             lateness_publish_ticks: 100,
+            guard: super::guard::GuardConfig::default(),
             thread_init: None,
         }
     }
@@ -286,6 +289,9 @@ pub(super) fn run(
             },
             &mut sink,
         );
+        if let Some(gains) = machine.take_rolled_back_executive() {
+            drivers.actuators.set_servo_gains(&gains);
+        }
         drivers.actuators.command(&step.legs);
         if let Some(cables) = step.cables {
             drivers.winches.command(&cables);

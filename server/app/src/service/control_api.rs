@@ -65,6 +65,9 @@ pub struct StatusBody {
     pub cabin_pos_err_mm: Option<f64>,
     /// Cabin pointing error (measured), deg.
     pub cabin_point_err_deg: Option<f64>,
+    /// The overall alarm state rolled up from every active, unshelved alarm: ok,
+    /// warning, alarm or fault (`GET /alarms` lists them).
+    pub alarm_state: &'static str,
     /// Whether any device is simulated.
     pub simulated: bool,
     /// The loop's health.
@@ -122,6 +125,7 @@ pub(super) fn status_body_of(state: &AppState, status: &crate::rt::Status) -> St
         feed_point_err_deg: pick(|s| s.feed_point_err_rad.to_degrees()),
         cabin_pos_err_mm: pick(|s| s.cabin_pos_err_m * 1e3),
         cabin_point_err_deg: pick(|s| s.cabin_point_err_rad.to_degrees()),
+        alarm_state: state.pumped.alarms().overall().name(),
         simulated: state.profile.drivers.any_sim(),
         loop_health: LoopHealth {
             ticks: counters.ticks,

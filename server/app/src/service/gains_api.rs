@@ -314,10 +314,15 @@ async fn put_gains(
     let gains = req
         .apply(&current)
         .map_err(|e| ApiError::Unprocessable(format!("gains: {e}")))?;
+    // In force before the loop can roll them back (`rt::guard`): the pump writes a
+    // rollback's gains here, and must not be overwritten by this change afterwards.
+    *state.gains.lock().expect("no panic holds the lock") = gains;
     let rt = state.rt.clone();
-    tokio::task::spawn_blocking(move || rt.set_gains(gains))
-        .await
-        .map_err(|e| ApiError::Internal(e.into()))?
+    let sent = tokio::task::spawn_blocking(move || rt.set_gains(gains)).await;
+    if !matches!(sent, Ok(Ok(()))) {
+        *state.gains.lock().expect("no panic holds the lock") = current;
+    }
+    sent.map_err(|e| ApiError::Internal(e.into()))?
         .map_err(|e| match e {
             RequestError::Refused(Refusal::InvalidGains(e)) => {
                 ApiError::Unprocessable(format!("gains: {e}"))
@@ -325,7 +330,6 @@ async fn put_gains(
             RequestError::Refused(r) => ApiError::Conflict(r.to_string()),
             other => ApiError::Internal(anyhow::anyhow!("{other}")),
         })?;
-    *state.gains.lock().expect("no panic holds the lock") = gains;
     Ok(Json(state_of(&gains, &state)))
 }
 

@@ -117,7 +117,21 @@ pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse 
         "feedtrack_stream_clients",
         "gauge",
         "WebSocket stream clients connected.",
-        state.stream.receiver_count() as f64,
+        state.stream.client_count() as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_stream_events_total",
+        "counter",
+        "Events sent to the stream's clients (each with its sequence number).",
+        state.stream.events_sent() as f64,
+    );
+    metric(
+        &mut out,
+        "feedtrack_stream_clients_overflowed_total",
+        "counter",
+        "Stream clients disconnected because their event queue overflowed.",
+        state.stream.clients_overflowed() as f64,
     );
     metric(
         &mut out,

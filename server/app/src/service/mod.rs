@@ -3,6 +3,8 @@
 //! [`app`] builds the router from a [`AppState`] so tests can drive it without a socket;
 //! [`serve`] binds, prints the address, and shuts down cleanly on SIGINT or SIGTERM.
 
+mod alarm_list;
+mod alarms_api;
 mod control_api;
 mod error;
 mod gains_api;
@@ -90,6 +92,7 @@ pub fn app(state: AppState) -> Router {
         .merge(runs_api::router())
         .merge(series_api::router())
         .merge(gains_api::router())
+        .merge(alarms_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     // Paths are written relative to the prefix they are served under.
@@ -172,10 +175,12 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         },
     )?);
     let stream = stream::channel();
+    let gains = Arc::new(std::sync::Mutex::new(rt.initial_gains()));
     let pump = pump::Pump::start(
         &rt,
         stream.clone(),
         recorder.clone(),
+        gains.clone(),
         tokio::runtime::Handle::current(),
     )?;
     let state = AppState {
@@ -186,7 +191,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         stream,
         store: store.clone(),
         recorder,
-        gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
+        gains,
         gains_change: Arc::default(),
         stream_rate_hz,
     };

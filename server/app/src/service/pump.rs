@@ -1,16 +1,19 @@
 //! Drains the real-time loop's telemetry and event queues on a thread of its own, so
 //! the loop never finds them full while the service runs, and keeps what the API
-//! shows: the latest sample and the recent events.
+//! shows: the latest sample, the recent events and the alarm list, which it feeds from
+//! the loop's events and from the conditions it polls (queue drops, recorder failures).
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant, SystemTime};
 
+use super::alarm_list::{AlarmList, Moment, Utc};
 use crate::recorder::{NewEvent, Outcome, Recorder, Severity};
-use crate::rt::commands::{Event, RunOutcome};
-use crate::rt::{RtHandle, RtSample};
+use crate::rt::alarms::{self as catalogue, controller_alarm};
+use crate::rt::commands::{Event, ModeKind, RunOutcome};
+use crate::rt::{GainSet, RtHandle, RtSample};
 use crate::sim::metrics::{MetricsAccumulator, TickPoses};
 
 /// Events kept for `GET /status` and new stream clients.
@@ -25,7 +28,141 @@ pub struct Pumped {
     pub events: Mutex<VecDeque<Event>>,
     /// Telemetry samples taken off the queue.
     pub samples: AtomicU64,
+    alarms: Mutex<AlarmList>,
     stop: AtomicBool,
+}
+
+impl Pumped {
+    /// The alarm list (held briefly: the pump takes it every few milliseconds).
+    pub fn alarms(&self) -> MutexGuard<'_, AlarmList> {
+        self.alarms.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// Sends the alarm list's changes since the last call to every stream client: one
+/// `alarm` event per changed alarm, an `alarm_state` event when the overall state moved.
+pub(super) fn publish_alarm_changes(list: &mut AlarmList, stream: &super::stream::StreamSender) {
+    let (changes, overall) = list.take_changes();
+    let state = list.overall().name();
+    for alarm in changes {
+        stream
+            .send_event(serde_json::json!({"kind": "alarm", "alarm": alarm, "alarm_state": state}));
+    }
+    if let Some(o) = overall {
+        stream.send_event(serde_json::json!({"kind": "alarm_state", "state": o.name()}));
+    }
+}
+
+/// What the pump polls each round to raise the alarms no event announces.
+#[derive(Default)]
+struct Polled {
+    telemetry_dropped: u64,
+    events_dropped: u64,
+    recorder_dropped: u64,
+    recorder_failed: u64,
+}
+
+impl Polled {
+    fn poll(&mut self, rt: &RtHandle, recorder: &Recorder, list: &mut AlarmList) {
+        let c = rt.counters();
+        let r = recorder.stats();
+        let now = Instant::now();
+        let at = Moment {
+            utc: Utc(SystemTime::now()),
+            tick: c.ticks,
+        };
+        let failed = r.chunks_failed + r.events_failed;
+        let rose = |last: &mut u64, v: u64| std::mem::replace(last, v) < v;
+        let telemetry = rose(&mut self.telemetry_dropped, c.telemetry_dropped);
+        let events = rose(&mut self.events_dropped, c.events_dropped);
+        let stored = rose(&mut self.recorder_dropped, r.samples_dropped);
+        let write = rose(&mut self.recorder_failed, failed);
+        let count = |n: u64, what: &str| Some(format!("{n} {what} so far"));
+        list.condition(
+            catalogue::TELEMETRY_DROPPED,
+            telemetry,
+            now,
+            at,
+            count(c.telemetry_dropped, "samples dropped"),
+        );
+        list.condition(
+            catalogue::EVENTS_DROPPED,
+            events,
+            now,
+            at,
+            count(c.events_dropped, "events dropped"),
+        );
+        list.condition(
+            catalogue::RECORDER_DROPPED,
+            stored,
+            now,
+            at,
+            count(r.samples_dropped, "samples not stored"),
+        );
+        list.condition(
+            catalogue::RECORDER_WRITE_FAILED,
+            write,
+            now,
+            at,
+            r.last_error
+                .map(|e| format!("{failed} writes failed; last: {e}")),
+        );
+        list.expire_shelves(now);
+    }
+}
+
+/// The alarm list's part of one loop event.
+fn alarm_of_event(list: &mut AlarmList, event: &Event) {
+    let at = |tick: u64| Moment {
+        utc: Utc(SystemTime::now()),
+        tick,
+    };
+    match *event {
+        Event::AlarmsRaised { tick, bits } | Event::AlarmsCleared { tick, bits } => {
+            let raised = matches!(event, Event::AlarmsRaised { .. });
+            for b in (0..16).filter(|b| bits & (1 << b) != 0) {
+                let def = controller_alarm(b);
+                if raised {
+                    list.raise(def, at(tick), None);
+                } else {
+                    list.clear(def, at(tick));
+                }
+            }
+        }
+        Event::Faulted { tick, reason } => {
+            list.raise(catalogue::FAULT, at(tick), Some(reason.to_string()));
+        }
+        Event::ModeChanged { tick, from, to } => {
+            if to == ModeKind::EStopped {
+                list.raise(
+                    catalogue::ESTOP,
+                    at(tick),
+                    Some("the commands are frozen".into()),
+                );
+            }
+            if from == ModeKind::EStopped {
+                list.clear(catalogue::ESTOP, at(tick));
+            }
+            if from == ModeKind::Fault {
+                list.clear(catalogue::FAULT, at(tick));
+            }
+        }
+        Event::GainsRolledBack { tick, rollback, .. } => {
+            list.pulse(
+                catalogue::GAINS_ROLLED_BACK,
+                at(tick),
+                format!(
+                    "{} of leg {} was {:.3} mm (threshold {:.3} mm) {:.2} s after the change: the previous gains are back",
+                    rollback.measure.name(),
+                    rollback.leg + 1,
+                    rollback.value_m * 1e3,
+                    rollback.threshold_m * 1e3,
+                    rollback.after_s
+                ),
+            );
+        }
+        _ => {}
+    }
 }
 
 /// The pump thread.
@@ -38,9 +175,10 @@ pub struct Pump {
 impl Pump {
     /// Starts draining `rt`'s queues.
     pub fn start(
-        rt: &RtHandle,
+        rt: &Arc<RtHandle>,
         stream: super::stream::StreamSender,
         recorder: Recorder,
+        gains: Arc<Mutex<GainSet>>,
         runtime: tokio::runtime::Handle,
     ) -> anyhow::Result<Pump> {
         let mut telemetry = rt
@@ -51,6 +189,7 @@ impl Pump {
             .ok_or_else(|| anyhow::anyhow!("the loop's events are already taken"))?;
         let shared = Arc::new(Pumped::default());
         let s = shared.clone();
+        let rt = rt.clone();
         let mut log = EventLog::new(
             recorder.clone(),
             runtime,
@@ -62,6 +201,7 @@ impl Pump {
             .spawn(move || {
                 let mut metrics = MetricsAccumulator::default();
                 let mut previous_prediction = None;
+                let mut polled = Polled::default();
                 loop {
                     // One last drain after the stop, so the loop's final events (a run
                     // closed by the shutdown) are recorded.
@@ -95,9 +235,21 @@ impl Pump {
                         s.samples.fetch_add(n, Ordering::Relaxed);
                     }
                     let mut recent = s.events.lock().expect("no panic holds the lock");
+                    let mut alarms = s.alarms();
                     while let Ok(event) = events.pop() {
-                        // No client listening is not an error.
-                        let _ = stream.send(super::stream::event_message(&event).into());
+                        stream.send_event(super::stream::event_body(&event));
+                        alarm_of_event(&mut alarms, &event);
+                        // The gains in force follow the loop, a rollback included.
+                        if let Event::GainsChanged { gains: g, .. }
+                        | Event::GainsRolledBack {
+                            rollback: crate::rt::guard::Rollback { gains: g, .. },
+                            ..
+                        } = event
+                        {
+                            *gains.lock().unwrap_or_else(|e| e.into_inner()) = g;
+                        }
+                        // Each alarm change follows the event that made it.
+                        publish_alarm_changes(&mut alarms, &stream);
                         log.record(&event, &mut metrics);
                         if matches!(event, Event::RunEnded { .. } | Event::RunStarted { .. }) {
                             previous_prediction = None;
@@ -108,6 +260,9 @@ impl Pump {
                         recent.push_back(event);
                     }
                     drop(recent);
+                    polled.poll(&rt, &recorder, &mut alarms);
+                    publish_alarm_changes(&mut alarms, &stream);
+                    drop(alarms);
                     log.flush();
                     if stopping {
                         break;
@@ -268,8 +423,9 @@ impl EventLog {
             ),
             Event::AlarmsRaised { tick, bits } | Event::AlarmsCleared { tick, bits } => {
                 let raised = matches!(event, Event::AlarmsRaised { .. });
-                let names: Vec<&str> = crate::rt::mode::alarms_from_bits(bits)
-                    .map(|(n, _)| n)
+                let names: Vec<&str> = (0..16)
+                    .filter(|b| bits & (1 << b) != 0)
+                    .map(|b| controller_alarm(b).id)
                     .collect();
                 self.append(
                     tick,
@@ -277,6 +433,31 @@ impl EventLog {
                     if raised { Severity::Alarm } else { Severity::Info },
                     format!("{} {}", if raised { "raised:" } else { "cleared:" }, names.join(", ")),
                     json!({"state": if raised { "raised" } else { "cleared" }, "bits": bits, "alarms": names}),
+                );
+            }
+            Event::GainsRolledBack {
+                tick,
+                rollback,
+                run_id,
+            } => {
+                let old = super::gains_api::gains_json(&self.gains);
+                let new = super::gains_api::gains_json(&rollback.gains);
+                self.gains = rollback.gains;
+                let _ = run_id;
+                self.append(
+                    tick,
+                    "gains_rolled_back",
+                    Severity::Alarm,
+                    format!(
+                        "gains rolled back: {} of leg {} was {:.3} mm, threshold {:.3} mm",
+                        rollback.measure.name(),
+                        rollback.leg + 1,
+                        rollback.value_m * 1e3,
+                        rollback.threshold_m * 1e3
+                    ),
+                    json!({"old": old, "new": new, "measure": rollback.measure.name(),
+                        "value_mm": rollback.value_m * 1e3, "threshold_mm": rollback.threshold_m * 1e3,
+                        "leg": rollback.leg + 1, "after_s": rollback.after_s}),
                 );
             }
             Event::Command { tick, reply } => {
