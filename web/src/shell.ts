@@ -18,6 +18,7 @@ export function mountShell(ctx: Context): void {
   const mode = el('mode');
   const run = el('run');
   const ha = el('ha');
+  const alarmState = el('alarm-state');
   ctx.stream.onMessage((m) => {
     if (m.type !== 'status') return;
     const s = m.status;
@@ -26,6 +27,10 @@ export function mountShell(ctx: Context): void {
     mode.title = s.fault ?? '';
     run.textContent = s.run_id === null ? 'no run' : `run ${s.run_id}`;
     ha.textContent = s.hour_angle_deg === null ? 'H —' : `H ${s.hour_angle_deg.toFixed(3)}°`;
+    // The overall alarm state, rolled up by the console from every unshelved alarm.
+    const overall = (s as { alarm_state?: string }).alarm_state ?? '—';
+    alarmState.textContent = overall;
+    alarmState.dataset.state = overall;
   });
   el<HTMLButtonElement>('estop').addEventListener('click', async () => {
     try {

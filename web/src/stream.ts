@@ -14,6 +14,10 @@ export class Stream {
   private stateListeners: StateListener[] = [];
   private retryMs = 250;
   private lastMessage = 0;
+  /** The sequence number the next event must carry (null: not known yet). */
+  private nextSeq: number | null = null;
+  /** Gaps seen in the events' sequence, each followed by a resync. */
+  gaps = 0;
   state: Connection = 'connecting';
 
   constructor(private readonly url = Stream.defaultUrl()) {
@@ -60,6 +64,21 @@ export class Stream {
         m = JSON.parse(e.data as string) as StreamMessage;
       } catch {
         return;
+      }
+      // Events carry a sequence number: a gap means one was lost, so reconnect and
+      // resync from the next snapshot, which carries the whole state.
+      const raw = m as unknown as { type: string; seq?: number; next_seq?: number };
+      if (raw.type === 'hello') {
+        this.nextSeq = raw.next_seq ?? null;
+        return;
+      }
+      if (raw.type === 'event' && typeof raw.seq === 'number') {
+        if (this.nextSeq !== null && raw.seq !== this.nextSeq) {
+          this.gaps += 1;
+          socket.close();
+          return;
+        }
+        this.nextSeq = raw.seq + 1;
       }
       for (const l of this.listeners) l(m);
     };

@@ -150,7 +150,7 @@ test('E-stop raises a fault alarm; fault reset is offered only then; acknowledge
   await alarm.waitFor({ timeout: 10_000 });
   assert.match(await alarm.innerText(), /E-stop/);
   assert.equal(await alarm.getAttribute('data-active'), 'true');
-  assert.match(await alarm.locator('.ack').getAttribute('title'), /this page only/);
+  assert.match(await alarm.locator('.ack').getAttribute('title'), /every console/);
   assert.equal(await page.locator('#alarm-count').getAttribute('data-level'), 'fault');
   assert.ok(await page.locator('#start-submit').isDisabled());
   assert.match(await page.locator('#start-submit').getAttribute('title'), /reset it first/);
@@ -164,7 +164,8 @@ test('E-stop raises a fault alarm; fault reset is offered only then; acknowledge
   assert.ok(await page.locator('#fault-reset').isDisabled());
   await alarm.locator('.ack').click();
   await page.locator('#alarm-list li[data-severity="fault"]').waitFor({ state: 'detached', timeout: 5_000 });
-  assert.match(await page.locator('#alarm-list').innerText(), /no alarms/);
+  // Alarms of the earlier run (a limited leg, say) stay until acknowledged; the E-stop is gone.
+  assert.doesNotMatch(await page.locator('#alarm-list').innerText(), /E-stop/);
   await context.close();
   assert.deepEqual(errors, []);
 });

@@ -1,130 +1,126 @@
-// Alarms from the stream's events: what is active, since when, and whether someone here
-// has acknowledged it. The console keeps no acknowledgements yet, so they live on this
-// page only, and every acknowledge button says so.
+// The server's alarm list (GET /api/v1/alarms, and the whole list in every stream
+// snapshot): severity, ISA-18.2 state, raised and cleared times, count, shelving. Ack,
+// Shelve and Unshelve call the console; the list shown is always the server's, so every
+// console sees the same acknowledgements.
 
-import type { StreamEvent } from '../api';
-import { clock, h, setText } from './dom';
+import { api, ApiError } from '../api';
+import { h, setText } from './dom';
 
-/** The controller's alarm bits (`Alarms` in server/control/src/controller.rs). */
-const ALARM_BITS: [number, string][] = [
-  [1 << 0, 'a leg command was clamped to its stroke, velocity or acceleration limit'],
-  [1 << 1, 'the desired platform pose left the task space and was clamped'],
-  [1 << 2, 'the predictor failed; the latest measurement was used'],
-  [1 << 3, 'a cabin sample was refused (out of order or non-finite)'],
-  [1 << 4, 'the feed could not be reconstructed from the leg feedback'],
-  [1 << 5, 'the macro feedback correction is at its limit'],
-  [1 << 6, 'the sag-aware cable statics failed; straight lengths were commanded'],
+/** One alarm as the console lists it. */
+export interface AlarmView {
+  id: string;
+  name: string;
+  severity: 'info' | 'warning' | 'critical' | 'fault' | string;
+  state: 'unack_active' | 'ack_active' | 'unack_rtn' | 'shelved' | string;
+  active: boolean;
+  message: string | null;
+  raised: { utc: string; tick: number } | null;
+  cleared: { utc: string; tick: number } | null;
+  count: number;
+  shelved_until: string | null;
+  acked_by: string | null;
+  acked_at: string | null;
+}
+
+const STATE_TEXT: Record<string, string> = {
+  unack_active: 'active, unacknowledged',
+  ack_active: 'active, acknowledged',
+  unack_rtn: 'cleared, unacknowledged',
+  shelved: 'shelved',
+};
+
+/** Shelving choices, s (the console allows up to 8 h). */
+const SHELVE_S: [number, string][] = [
+  [600, '10 min'],
+  [3600, '1 h'],
+  [8 * 3600, '8 h'],
 ];
 
-const ACK_TITLE = 'Acknowledged on this page only: the console has no alarm acknowledgement yet';
-const MAX_ENTRIES = 100;
-
-type Severity = 'fault' | 'alarm' | 'notice';
-
-interface Entry {
-  key: string;
-  severity: Severity;
-  text: string;
-  firstMs: number;
-  lastMs: number;
-  tick: number | undefined;
-  count: number;
-  active: boolean;
-  acked: boolean;
+function time(utc: string | undefined): string {
+  return utc ? utc.slice(11, 19) : '—';
 }
 
 export class Alarms {
   readonly el: HTMLElement;
-  private readonly entries = new Map<string, Entry>();
   private readonly list = h('ul', { class: 'alarm-list', id: 'alarm-list' });
   private readonly count = h('span', { class: 'alarm-count', id: 'alarm-count' }, '0');
-  private readonly ackAll = h('button', { type: 'button', title: ACK_TITLE }, 'ack all');
-  private dirty = true;
-  private seq = 0;
+  private readonly error = h('div', { class: 'form-error', id: 'alarm-error' });
+  private alarms: AlarmView[] = [];
+  private shown = '';
 
-  constructor() {
-    this.ackAll.addEventListener('click', () => {
-      for (const e of this.entries.values()) e.acked = true;
-      this.prune();
-    });
+  constructor(private readonly notify: (text: string, level: 'error' | 'info') => void = () => {}) {
     this.el = h(
       'div',
       { class: 'panel alarms' },
-      h('div', { class: 'panel-head' }, h('h3', {}, 'Alarms ', this.count), this.ackAll),
+      h('div', { class: 'panel-head' }, h('h3', {}, 'Alarms ', this.count)),
       this.list,
+      this.error,
     );
+    void api
+      .get<{ alarms: AlarmView[] }>('/alarms')
+      .then((b) => this.update(b.alarms))
+      .catch(() => {});
   }
 
-  private raise(key: string, severity: Severity, text: string, nowMs: number, tick?: number): void {
-    const e = this.entries.get(key);
-    if (e) {
-      Object.assign(e, { lastMs: nowMs, tick, count: e.count + 1, active: true, acked: false, text });
-    } else {
-      this.entries.set(key, { key, severity, text, firstMs: nowMs, lastMs: nowMs, tick, count: 1, active: true, acked: false });
-      if (this.entries.size > MAX_ENTRIES) this.entries.delete(this.entries.keys().next().value as string);
-    }
-    this.dirty = true;
+  /** The list as the server has it (a snapshot's `alarms`). */
+  update(alarms: AlarmView[]): void {
+    this.alarms = alarms;
   }
 
-  private clear(key: string): void {
-    const e = this.entries.get(key);
-    if (e) e.active = false;
-    this.prune();
-  }
-
-  /** Cleared and acknowledged alarms leave the list. */
-  private prune(): void {
-    for (const [k, e] of this.entries) if (!e.active && e.acked) this.entries.delete(k);
-    this.dirty = true;
-  }
-
-  onEvent(ev: StreamEvent, nowMs: number): void {
-    const tick = ev.tick;
-    const bits = typeof ev.bits === 'number' ? ev.bits : 0;
-    switch (ev.kind) {
-      case 'alarms_raised':
-        for (const [bit, text] of ALARM_BITS) if (bits & bit) this.raise(`alarm:${bit}`, 'alarm', text, nowMs, tick);
-        break;
-      case 'alarms_cleared':
-        for (const [bit] of ALARM_BITS) if (bits & bit) this.clear(`alarm:${bit}`);
-        break;
-      case 'faulted':
-        this.raise('fault', 'fault', `fault: ${String(ev.reason ?? 'unknown')}`, nowMs, tick);
-        break;
-      case 'mode_changed':
-        if (ev.to === 'estopped') this.raise('estop', 'fault', 'E-stop: the commands are frozen', nowMs, tick);
-        if (ev.from === 'estopped') this.clear('estop');
-        if (ev.from === 'fault') this.clear('fault');
-        break;
-      case 'command':
-        if (ev.result !== 'accepted') this.raise(`command:${this.seq++}`, 'notice', `${String(ev.command)} refused: ${String(ev.result)}`, nowMs, tick);
-        break;
+  private async act(path: string, body?: unknown): Promise<void> {
+    try {
+      await api.post(path, body);
+      setText(this.error, '');
+      const b = await api.get<{ alarms: AlarmView[] }>('/alarms');
+      this.update(b.alarms);
+      this.render();
+    } catch (e) {
+      const reason = e instanceof ApiError ? e.reason : String(e);
+      setText(this.error, reason);
+      this.notify(`alarm: ${reason}`, 'error');
     }
   }
 
-  /** Rebuilds the list if anything changed (called once per frame at most). */
+  /** Rebuilds the list if it changed (called once per frame at most). */
   render(): void {
-    if (!this.dirty) return;
-    this.dirty = false;
-    const entries = [...this.entries.values()].sort((a, b) => b.lastMs - a.lastMs);
-    const unacked = entries.filter((e) => !e.acked).length;
+    const key = JSON.stringify(this.alarms);
+    if (key === this.shown) return;
+    this.shown = key;
+    const entries = this.alarms;
+    const unacked = entries.filter((e) => e.state === 'unack_active' || e.state === 'unack_rtn');
     setText(this.count, String(entries.length));
-    this.count.dataset.level = unacked > 0 ? (entries.some((e) => !e.acked && e.severity === 'fault') ? 'fault' : 'alarm') : '';
-    this.ackAll.disabled = unacked === 0;
+    this.count.dataset.level = unacked.some((e) => e.severity === 'fault')
+      ? 'fault'
+      : unacked.length > 0
+        ? 'alarm'
+        : '';
     const rows = entries.map((e) => {
-      const ack = h('button', { type: 'button', class: 'ack', title: ACK_TITLE, disabled: e.acked }, e.acked ? 'acked' : 'ack');
-      ack.addEventListener('click', () => {
-        e.acked = true;
-        this.prune();
-      });
+      const enc = encodeURIComponent(e.id);
+      const ack = h('button', { type: 'button', class: 'ack', title: 'Acknowledge on the console (every console sees it)', disabled: !e.state.startsWith('unack') }, 'ack');
+      ack.addEventListener('click', () => void this.act(`/alarms/${enc}/ack`));
+      const controls: HTMLElement[] = [ack];
+      if (e.state === 'shelved') {
+        const un = h('button', { type: 'button', class: 'unshelve' }, 'unshelve');
+        un.addEventListener('click', () => void this.act(`/alarms/${enc}/unshelve`));
+        controls.push(un);
+      } else if (e.severity !== 'fault') {
+        const pick = h('select', { class: 'shelve-for', title: 'shelve for' }, ...SHELVE_S.map(([s, t]) => h('option', { value: String(s) }, t))) as HTMLSelectElement;
+        const sh = h('button', { type: 'button', class: 'shelve', title: 'Hide it from the overall state for a while; it comes back by itself' }, 'shelve');
+        sh.addEventListener('click', () => void this.act(`/alarms/${enc}/shelve`, { duration_s: Number(pick.value) }));
+        controls.push(pick, sh);
+      }
+      const when = e.cleared ? `${time(e.raised?.utc)}–${time(e.cleared.utc)}` : time(e.raised?.utc);
+      const detail = [e.message, e.raised ? `raised at tick ${e.raised.tick}` : '', e.shelved_until ? `shelved until ${e.shelved_until}` : '']
+        .filter(Boolean)
+        .join(' · ');
       return h(
         'li',
-        { 'data-severity': e.severity, 'data-active': String(e.active), 'data-acked': String(e.acked), title: e.tick === undefined ? '' : `tick ${e.tick}` },
+        { 'data-id': e.id, 'data-severity': e.severity, 'data-state': e.state, 'data-active': String(e.active), title: detail },
         h('span', { class: 'sev' }, e.severity),
-        h('span', { class: 'num time' }, clock(e.lastMs)),
-        h('span', { class: 'text' }, e.text, e.count > 1 ? h('span', { class: 'muted' }, ` ×${e.count}`) : ''),
-        h('span', { class: 'state' }, e.active ? 'active' : 'cleared'),
-        ack,
+        h('span', { class: 'num time' }, when),
+        h('span', { class: 'text' }, e.name, e.message ? h('span', { class: 'muted' }, `: ${e.message}`) : '', e.count > 1 ? h('span', { class: 'muted' }, ` ×${e.count}`) : ''),
+        h('span', { class: 'state' }, STATE_TEXT[e.state] ?? e.state),
+        h('span', { class: 'alarm-actions' }, ...controls),
       );
     });
     if (rows.length === 0) rows.push(h('li', { class: 'empty' }, 'no alarms'));

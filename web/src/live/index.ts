@@ -5,7 +5,7 @@
 import type { Profile, Status, Telemetry } from '../api';
 import type { Context, Page } from '../context';
 import { createScene, type SceneView } from '../scene';
-import { Alarms } from './alarms';
+import { Alarms, type AlarmView } from './alarms';
 import { Commands } from './commands';
 import { h } from './dom';
 import { Health } from './health';
@@ -28,7 +28,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   const progress = new Progress();
   const commands = new Commands(ctx.notify);
   const health = new Health();
-  const alarms = new Alarms();
+  const alarms = new Alarms(ctx.notify);
   const plots = new Plots();
   const form = new ObserveForm((id, track) => progress.remember(id, track), ctx.notify, profilePredictor(ctx.profile));
   const tuning = new Tuning(ctx.notify);
@@ -88,9 +88,9 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   });
   ctx.stream.onMessage((m) => {
     const now = Date.now();
-    if (m.type === 'event') {
-      alarms.onEvent(m.event, now);
-    } else {
+    if (m.type === 'status') {
+      // Every snapshot carries the server's whole alarm list.
+      alarms.update((m as unknown as { alarms?: AlarmView[] }).alarms ?? []);
       status = m.status;
       telemetry = m.telemetry;
       // A snapshot of a loop that has not ticked since the last one adds no point.
