@@ -49,6 +49,10 @@ pub struct ServeArgs {
     /// The run database (SQLite); created if missing.
     #[arg(long, default_value = "feedtrack.db")]
     pub db: PathBuf,
+    /// Largest size of the run database, bytes (default: the disk's): when it is full
+    /// the recorder loses chunks, counts them and raises `recorder_write_failed`.
+    #[arg(long)]
+    pub db_max_bytes: Option<u64>,
     /// Where the simulated cabin hangs at start-up: under the zenith, or at the start of
     /// the paper's track (its observation then starts without an approach).
     #[arg(long, value_enum, default_value_t = SimParkArg::Zenith)]
@@ -277,6 +281,7 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         crate::service::ServeOptions {
             listen: args.listen,
             db: args.db.clone(),
+            db_max_bytes: args.db_max_bytes,
             park,
             seed: args.sim_seed,
             stream_rate_hz: args.stream_rate_hz,

@@ -210,3 +210,50 @@ async fn shelving_is_bounded_and_ends_by_itself_and_bad_requests_change_nothing(
     assert_eq!(view["state"], "normal");
     assert_eq!(get_value(&c, &server, "alarms").await, empty);
 }
+
+#[tokio::test]
+async fn a_full_database_raises_a_critical_alarm_while_the_loop_tracks_on() {
+    // Room for the schema and a run's first chunks, not for seconds of telemetry.
+    let server = Server::start(&["--sim-park", "paper-start", "--db-max-bytes", "262144"]);
+    let c = server.client();
+    let (code, run) = post_json(
+        &c,
+        &server,
+        "observations",
+        Some(&common::paper_observation()),
+    )
+    .await;
+    assert_eq!(code, 201, "{run}");
+    let t0 = Instant::now();
+    let l = loop {
+        let l = get_value(&c, &server, "alarms").await;
+        if find(&l, "recorder_write_failed").is_some() {
+            break l;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "no alarm: {l}");
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    };
+    let a = find(&l, "recorder_write_failed").unwrap();
+    assert_eq!(a["severity"], "critical");
+    assert_eq!(a["state"], "unack_active");
+    assert!(a["message"].as_str().unwrap().contains("full"), "{a}");
+    assert_eq!(l["state"], "alarm");
+    let status = get_value(&c, &server, "status").await;
+    assert_eq!(status["alarm_state"], "alarm");
+    assert_eq!(status["mode"], "tracking", "the loop goes on: {status}");
+    // Shelving a critical alarm is allowed; the overall state then no longer shows it.
+    let (code, _) = post_json(
+        &c,
+        &server,
+        "alarms/recorder_write_failed/shelve",
+        Some(&json!({"duration_s": 600})),
+    )
+    .await;
+    assert_eq!(code, 200);
+    let l = get_value(&c, &server, "alarms").await;
+    assert_eq!(
+        find(&l, "recorder_write_failed").unwrap()["state"],
+        "shelved"
+    );
+    assert_ne!(l["state"], "alarm", "{l}");
+}

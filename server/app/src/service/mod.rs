@@ -123,6 +123,8 @@ pub struct ServeOptions {
     pub listen: SocketAddr,
     /// The run database.
     pub db: PathBuf,
+    /// Largest size of the run database, bytes.
+    pub db_max_bytes: Option<u64>,
     /// Where the simulated cabin starts.
     pub park: SimPark,
     /// Seed of the simulated plant.
@@ -138,15 +140,21 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     let ServeOptions {
         listen,
         ref db,
+        db_max_bytes,
         park,
         seed,
         stream_rate_hz,
         ref web_dir,
     } = options;
     // Opening closes a run a crash left open as aborted.
-    let store = Store::open(db)
-        .await
-        .with_context(|| format!("run database {}", db.display()))?;
+    let store = Store::open_with(
+        db,
+        crate::recorder::StoreOptions {
+            max_size_bytes: db_max_bytes,
+        },
+    )
+    .await
+    .with_context(|| format!("run database {}", db.display()))?;
     let (recorder, recorder_task) = Recorder::start(store.clone(), RecorderConfig::default());
     let simulated = profile.drivers.any_sim();
     let name = profile.name.clone();
