@@ -77,6 +77,11 @@ async fn drive_gains_that_make_the_legs_ring_are_rolled_back_within_the_window()
         "no fault"
     );
 
+    // Acknowledged while the run is on: it leaves the list and lands in the run's log.
+    let (code, _) = post_json(&c, &server, "alarms/gains_rolled_back/ack", None).await;
+    assert_eq!(code, 200);
+    assert!(rollback_alarm(&get_value(&c, &server, "alarms").await).is_none());
+
     let (code, _) = post_json(&c, &server, "observations/stop", None).await;
     assert_eq!(code, 200);
     wait_for_mode(&c, &server, "idle", Duration::from_secs(20)).await;
@@ -100,10 +105,13 @@ async fn drive_gains_that_make_the_legs_ring_are_rolled_back_within_the_window()
         "logged as a change back to the previous gains"
     );
     assert_eq!(d["old"]["executive"][0]["kp"], 600.0);
-
-    let (code, _) = post_json(&c, &server, "alarms/gains_rolled_back/ack", None).await;
-    assert_eq!(code, 200);
-    assert!(rollback_alarm(&get_value(&c, &server, "alarms").await).is_none());
+    let acked = detail["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["kind"] == "alarm" && e["details"]["state"] == "acknowledged")
+        .unwrap_or_else(|| panic!("the ack is not in the run's log: {detail}"));
+    assert_eq!(acked["details"]["alarm"], "gains_rolled_back");
 }
 
 #[tokio::test]
