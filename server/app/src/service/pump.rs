@@ -435,15 +435,10 @@ impl EventLog {
                     json!({"state": if raised { "raised" } else { "cleared" }, "bits": bits, "alarms": names}),
                 );
             }
-            Event::GainsRolledBack {
-                tick,
-                rollback,
-                run_id,
-            } => {
+            Event::GainsRolledBack { tick, rollback, .. } => {
                 let old = super::gains_api::gains_json(&self.gains);
                 let new = super::gains_api::gains_json(&rollback.gains);
                 self.gains = rollback.gains;
-                let _ = run_id;
                 self.append(
                     tick,
                     "gains_rolled_back",
