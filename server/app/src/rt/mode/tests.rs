@@ -505,3 +505,61 @@ fn a_command_fits_a_queue_slot_of_modest_size() {
     println!("Command: {size} bytes");
     assert!(size < 64 * 1024, "{size} bytes");
 }
+
+#[test]
+fn a_gain_change_that_makes_the_legs_ring_is_rolled_back_at_a_tick_boundary() {
+    let mut b = Bench::home();
+    let base = GainSet::of(&b.cfg, GainSet::table_i_executive());
+    b.m.set_gains_in_force(base);
+    let mut changed = base;
+    changed.executive[0].kp = 600.0;
+    b.events.clear();
+    assert_eq!(b.command(Command::SetGains(changed)), Ok(()));
+    assert_eq!(b.m.gains_in_force(), Some(changed));
+    // The legs ring at 20 Hz, 0.3 mm, around what they are commanded.
+    let mut rolled = None;
+    for _ in 0..1000 {
+        let step = b.step();
+        let t = b.now();
+        b.legs = step.legs + Legs::repeat(0.3e-3 * (std::f64::consts::TAU * 20.0 * t).sin());
+        if let Some(e) = b
+            .events
+            .iter()
+            .find(|e| matches!(e, Event::GainsRolledBack { .. }))
+        {
+            rolled = Some(*e);
+            break;
+        }
+    }
+    let Some(Event::GainsRolledBack { rollback, .. }) = rolled else {
+        panic!("no rollback: {:?}", b.events);
+    };
+    assert_eq!(rollback.gains, base);
+    assert!(rollback.value_m > rollback.threshold_m);
+    assert!(rollback.after_s < 0.5, "after {} s", rollback.after_s);
+    assert_eq!(b.m.gains_in_force(), Some(base));
+    assert_eq!(b.m.take_rolled_back_executive(), Some(base.executive));
+    assert_eq!(
+        b.m.take_rolled_back_executive(),
+        None,
+        "given to the drives once"
+    );
+}
+
+#[test]
+fn a_gain_change_the_legs_follow_well_is_kept() {
+    let mut b = Bench::home();
+    let base = GainSet::of(&b.cfg, GainSet::table_i_executive());
+    b.m.set_gains_in_force(base);
+    let mut changed = base;
+    changed.executive[0].kp = 50.0;
+    assert_eq!(b.command(Command::SetGains(changed)), Ok(()));
+    b.run(6000);
+    assert!(
+        !b.events
+            .iter()
+            .any(|e| matches!(e, Event::GainsRolledBack { .. }))
+    );
+    assert_eq!(b.m.gains_in_force(), Some(changed));
+    assert_eq!(b.m.take_rolled_back_executive(), None);
+}
