@@ -273,7 +273,15 @@ fn random_observation_bodies_are_refused_cleanly_or_taken_as_sent() {
 #[test]
 fn random_gain_settings_are_refused_without_effect_or_taken_as_sent() {
     let rt = tokio::runtime::Runtime::new().unwrap();
-    let server = Server::start(&[]);
+    // The gain guard off: in-range drive gains that make the legs ring would be rolled
+    // back between a PUT and its check (serve_alarms_gains tests that).
+    let dir = tempfile::tempdir().unwrap();
+    let profile = dir.path().join("unguarded.toml");
+    let mut doc: toml_edit::DocumentMut =
+        include_str!("../../profiles/sim-50m.toml").parse().unwrap();
+    doc["gain_guard"]["enabled"] = toml_edit::value(false);
+    std::fs::write(&profile, doc.to_string()).unwrap();
+    let server = Server::start(&["--profile", profile.to_str().unwrap()]);
     let c = server.client();
     let original = rt.block_on(async { settings_of(&get_value(&c, &server, "gains").await) });
     let mut runner = TestRunner::new(Config {

@@ -146,6 +146,8 @@ proptest! {
             set(&mut doc, path, value);
         }
         let text = doc.to_string();
+        // Only what is still non-finite at the end: a later edit may replace one.
+        non_finite.retain(|key| number_at(&doc, key).is_some_and(|x| !x.is_finite()));
         match judge(&text) {
             Ok(()) => {
                 prop_assert!(non_finite.is_empty(), "accepted a non-finite {non_finite:?}");

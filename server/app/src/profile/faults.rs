@@ -269,12 +269,35 @@ impl Profile {
     }
 
     pub(super) fn interlock_problems(&self, p: &mut Checker) {
-        if self.interlocks.is_some()
-            && let Err(name) = self.interlock_config().validate()
-        {
+        let Some(s) = &self.interlocks else { return };
+        // Every key on its own first, so each bad number is named, not only the first.
+        let mut numbers = true;
+        for (key, v) in [
+            ("following_warning_mm", s.following_warning_mm),
+            ("following_limit_mm", s.following_limit_mm),
+            ("following_hold_ms", s.following_hold_ms),
+            ("leg_speed_warning_mm_s", s.leg_speed_warning_mm_s),
+            ("leg_speed_limit_mm_s", s.leg_speed_limit_mm_s),
+            ("leg_speed_hold_ms", s.leg_speed_hold_ms),
+            ("tension_warning_min_n", s.tension_warning_min_n),
+            ("tension_warning_max_n", s.tension_warning_max_n),
+            ("tension_limit_min_n", s.tension_limit_min_n),
+            ("tension_limit_max_n", s.tension_limit_max_n),
+            ("tension_hold_ms", s.tension_hold_ms),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                p.push(
+                    &format!("interlocks.{key}"),
+                    format!("must be a non-negative number, is {v}"),
+                );
+                numbers = false;
+            }
+        }
+        if numbers && let Err(name) = self.interlock_config().validate() {
             p.push(
                 &format!("interlocks.{}", interlock_key(name)),
-                "must be a non-negative number inside its fault level".to_string(),
+                "must lie inside its fault level (warning ≤ limit; tension limits outside the warning band)"
+                    .to_string(),
             );
         }
     }

@@ -33,12 +33,14 @@ use serde::{Deserialize, Serialize};
 
 mod control;
 mod faults;
+mod guard;
 mod save;
 mod sim;
 #[cfg(test)]
 mod tests;
 
 pub use faults::{FAULT_KINDS, FaultSpec, FaultSpecError, InterlocksSection};
+pub use guard::GainGuardSection;
 pub use save::{GainKeys, SaveError, edit_gains, save_gains};
 pub use sim::*;
 
@@ -69,6 +71,9 @@ pub struct Profile {
     pub supervisor: SupervisorSection,
     /// Actuator limits.
     pub limits: LimitsSection,
+    /// How live gain changes are watched (optional; defaults without it).
+    #[serde(default)]
+    pub gain_guard: GainGuardSection,
     /// One driver per device role.
     pub drivers: DriversSection,
     /// Following-error, leg-speed and cable-tension levels; absent: the defaults.
@@ -463,6 +468,7 @@ impl Profile {
         p.positive("limits.max_acceleration_m_s2", lim.max_acceleration_m_s2);
         p.non_negative("limits.stroke_fault_margin_mm", lim.stroke_fault_margin_mm);
         p.non_negative("limits.workspace_margin_mm", lim.workspace_margin_mm);
+        self.gain_guard.check(&mut p, self.control.rate_hz);
         for (role, d) in [
             ("tracker", &self.drivers.tracker),
             ("actuators", &self.drivers.actuators),

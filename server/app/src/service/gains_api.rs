@@ -352,10 +352,23 @@ async fn put_gains(
     let gains = req
         .apply(&current)
         .map_err(|e| ApiError::Unprocessable(format!("gains: {e}")))?;
+    // The pump alone writes the gains in force, in the loop's order, so a rollback
+    // (`rt::guard`) and this change land as the loop made them; the answer waits until
+    // the pump has seen this change, so a read after it sees it (or a later rollback).
+    let mut applied = state.pumped.gains_changes.subscribe();
+    let before = *applied.borrow_and_update();
     let rt = state.rt.clone();
-    tokio::task::spawn_blocking(move || rt.set_gains(gains))
-        .await
-        .map_err(|e| ApiError::Internal(e.into()))?
+    let sent = tokio::task::spawn_blocking(move || rt.set_gains(gains)).await;
+    if matches!(sent, Ok(Ok(()))) {
+        let seen = applied.wait_for(|n| *n > before);
+        if tokio::time::timeout(std::time::Duration::from_secs(2), seen)
+            .await
+            .is_err()
+        {
+            tracing::warn!("the loop took a gain change the pump has not reported within 2 s");
+        }
+    }
+    sent.map_err(|e| ApiError::Internal(e.into()))?
         .map_err(|e| match e {
             RequestError::Refused(Refusal::InvalidGains(e)) => {
                 ApiError::Unprocessable(format!("gains: {e}"))
@@ -363,7 +376,6 @@ async fn put_gains(
             RequestError::Refused(r) => ApiError::Conflict(r.to_string()),
             other => ApiError::Internal(anyhow::anyhow!("{other}")),
         })?;
-    *state.gains.lock().expect("no panic holds the lock") = gains;
     Ok(Json(state_of(&gains, &state)))
 }
 

@@ -3,6 +3,8 @@
 //! [`app`] builds the router from a [`AppState`] so tests can drive it without a socket;
 //! [`serve`] binds, prints the address, and shuts down cleanly on SIGINT or SIGTERM.
 
+mod alarm_list;
+mod alarms_api;
 pub mod auth;
 mod control_api;
 mod deadline;
@@ -104,6 +106,7 @@ pub fn app(state: AppState) -> Router {
         .merge(gains_api::router())
         .merge(auth::router())
         .merge(faults_api::router())
+        .merge(alarms_api::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     add_bearer_scheme(&mut doc);
@@ -223,6 +226,8 @@ pub struct ServeOptions {
     pub listen: SocketAddr,
     /// The run database.
     pub db: PathBuf,
+    /// Largest size of the run database, bytes.
+    pub db_max_bytes: Option<u64>,
     /// Where the simulated cabin starts.
     pub park: SimPark,
     /// Seed of the simulated plant.
@@ -246,6 +251,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     let ServeOptions {
         listen,
         ref db,
+        db_max_bytes,
         park,
         seed,
         stream_rate_hz,
@@ -262,9 +268,14 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         );
     }
     // Opening closes a run a crash left open as aborted.
-    let store = Store::open(db)
-        .await
-        .with_context(|| format!("run database {}", db.display()))?;
+    let store = Store::open_with(
+        db,
+        crate::recorder::StoreOptions {
+            max_size_bytes: db_max_bytes,
+        },
+    )
+    .await
+    .with_context(|| format!("run database {}", db.display()))?;
     let auth = Arc::new(auth::Auth::new(
         store.pool().clone(),
         auth_enabled,
@@ -304,10 +315,12 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         },
     )?);
     let stream = stream::channel();
+    let gains = Arc::new(std::sync::Mutex::new(rt.initial_gains()));
     let pump = pump::Pump::start(
         &rt,
         stream.clone(),
         recorder.clone(),
+        gains.clone(),
         tokio::runtime::Handle::current(),
     )?;
     let state = AppState {
@@ -318,7 +331,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         stream,
         store: store.clone(),
         recorder,
-        gains: Arc::new(std::sync::Mutex::new(rt.initial_gains())),
+        gains,
         gains_change: Arc::default(),
         stream_rate_hz,
         sim_faults,
