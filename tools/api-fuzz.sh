@@ -52,7 +52,9 @@ FEEDTRACK_API="$api" FEEDTRACK_TOKEN="$token" SCHEMATHESIS_HOOKS=api_fuzz_hooks 
     --header "Authorization: Bearer $token" \
     --workers 1 --max-examples "$examples" --seed "$seed" \
     --exclude-checks positive_data_acceptance \
-    --request-timeout 15
+    --request-timeout 15 \
+    || { echo "api-fuzz: failed; the service's warnings and errors:" >&2
+         grep -E "WARN|ERROR" "$work/serve.err" | tail -20 >&2; exit 1; }
 
 kill -0 "$pid" 2>/dev/null || { echo "api-fuzz: the service died under fuzzing" >&2; cat "$work/serve.err" >&2; exit 1; }
 code=$(curl -s -o /dev/null -w "%{http_code}" -H "Authorization: Bearer $token" "$api/status")

@@ -40,6 +40,9 @@ def _state():
 
 @schemathesis.hook
 def before_call(context, case, kwargs):
+    # The command lease is taken again before every call (a fuzzed DELETE /lease gives
+    # it up), so requests reach the handlers; the lease itself is tested in serve_auth.
+    _get("/lease", method="POST")
     if case.method.upper() != "GET":
         _before[case.id] = _state()
 

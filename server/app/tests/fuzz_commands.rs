@@ -95,6 +95,8 @@ fn raw_body() -> impl Strategy<Value = String> {
         Just("{\"declination_deg\": NaN}".to_string()),
         Just("[".repeat(5000)),
         Just("{\"declination_deg\": 30".to_string()),
+        // A valid observation by position: serde reads structs from arrays too.
+        Just("[30.0, -8.0, 8.0, 5.0, null, null, null]".to_string()),
         Just(String::new()),
         "\\PC{0,40}",
     ]

@@ -197,3 +197,40 @@ async fn a_running_run_cannot_be_deleted_and_exports_what_is_committed() {
     let mut csv = Vec::new();
     assert_eq!(export_csv(&store, id, &mut csv).await.unwrap(), 1000);
 }
+
+/// Finished runs are deleted while another connection writes chunks back to back: a
+/// delete reads before it writes, and in WAL mode a transaction that began by reading
+/// cannot take the write lock once another has committed (SQLITE_BUSY), so each
+/// write transaction must take the lock when it begins.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn deletes_succeed_while_chunks_are_written_back_to_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("runs.db")).await.unwrap();
+    let busy = store.create_run(&new_run("busy")).await.unwrap();
+    let writer = {
+        let store = store.clone();
+        tokio::spawn(async move {
+            for seq in 0..2000 {
+                store
+                    .write_chunk(busy, seq, seq as f64, 1, &[0u8; 64])
+                    .await
+                    .unwrap();
+            }
+        })
+    };
+    let mut deleted = 0;
+    while !writer.is_finished() {
+        let id = store.create_run(&new_run("short")).await.unwrap();
+        store
+            .finish_run(id, Outcome::Stopped, &json!({}))
+            .await
+            .unwrap();
+        store
+            .delete_run(id)
+            .await
+            .unwrap_or_else(|e| panic!("delete {id} after {deleted}: {e}"));
+        deleted += 1;
+    }
+    writer.await.unwrap();
+    assert!(deleted > 10, "only {deleted} deletes overlapped the writes");
+}

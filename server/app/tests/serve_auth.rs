@@ -677,3 +677,21 @@ async fn accepted_and_refused_commands_land_in_the_audit_log() {
     );
     assert_eq!(doc["paths"]["/health"]["get"]["security"], json!([{}]));
 }
+
+#[tokio::test]
+async fn a_method_no_endpoint_takes_is_a_405_for_anyone_and_changes_nothing() {
+    let server = Server::start(&["--sim-park", "paper-start"]);
+    let anonymous = reqwest::Client::new();
+    for (client, who) in [(&anonymous, "anonymous"), (&server.client(), "admin")] {
+        for path in ["estop", "observations", "faults", "alarms/estop/ack"] {
+            let r = client
+                .request(reqwest::Method::TRACE, server.url(path))
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status(), 405, "{who} TRACE {path}");
+        }
+    }
+    let status = get_value(&server.client(), &server, "status").await;
+    assert_eq!(status["mode"], "idle");
+}

@@ -483,7 +483,7 @@ impl Store {
         ticks: usize,
         data: &[u8],
     ) -> Result<(), StoreError> {
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         sqlx::query(
             "INSERT INTO telemetry_chunks (run_id, seq, first_t_s, ticks, data) \
              VALUES (?, ?, ?, ?, ?)",
@@ -613,7 +613,7 @@ impl Store {
 
     /// Deletes a finished run with its telemetry and events.
     pub async fn delete_run(&self, run: RunId) -> Result<(), StoreError> {
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let outcome: Option<String> = sqlx::query("SELECT outcome FROM runs WHERE id = ?")
             .bind(run)
             .fetch_optional(&mut *tx)

@@ -230,11 +230,17 @@ async fn start_observation(
     prepared.run_id = run_id as u64;
     if let Err(e) = command(&state, move |rt| rt.start(prepared)).await {
         // Refused by the loop: the run never happened.
-        let _ = state
+        let closed = state
             .recorder
             .finish_run(run_id, Outcome::Stopped, serde_json::json!({}))
             .await;
-        let _ = state.store.delete_run(run_id).await;
+        if let Err(why) = state.store.delete_run(run_id).await {
+            tracing::error!(
+                run_id,
+                ?closed,
+                "a refused start left its run behind: {why}"
+            );
+        }
         return Err(e);
     }
     let run_id = run_id as u64;

@@ -196,6 +196,16 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
         .get::<OriginalUri>()
         .map_or_else(|| request.uri().path(), |u| u.0.path())
         .to_string();
+    // A method no endpoint takes (TRACE, CONNECT, …) goes on to the router, which
+    // answers 405 before anything runs: not a command to sign in or hold the lease for.
+    if !rules::is_safe(&method)
+        && !matches!(
+            method,
+            Method::POST | Method::PUT | Method::DELETE | Method::PATCH
+        )
+    {
+        return next.run(request).await;
+    }
     let need = rules::need(&method, &path);
     // Read before any await: a request is not `Sync`, so no reference to it may be held
     // across one.
@@ -228,6 +238,13 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
             let summary = audit::summarise(&bytes);
             match refusal {
                 Some(refusal) => (refusal, summary),
+                // Every body the API takes is a JSON object; serde would also read a
+                // struct from an array by position, which no client means.
+                None if !is_object_or_empty(&bytes) => (
+                    ApiError::BadRequest("the request body must be a JSON object".into())
+                        .into_response(),
+                    summary,
+                ),
                 None => {
                     let mut request = Request::from_parts(parts, Body::from(bytes));
                     if let Some(p) = &principal {
@@ -258,4 +275,11 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
         tracing::error!("the audit log cannot be written: {e}");
     }
     response
+}
+
+/// Whether a body is empty or starts, after white space, as a JSON object.
+fn is_object_or_empty(body: &[u8]) -> bool {
+    body.iter()
+        .find(|b| !b.is_ascii_whitespace())
+        .is_none_or(|&b| b == b'{')
 }
