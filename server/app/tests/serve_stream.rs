@@ -59,3 +59,58 @@ fn a_stream_rate_outside_its_range_is_refused() {
         assert!(err.contains("--stream-rate-hz"), "{err}");
     }
 }
+
+#[tokio::test]
+async fn a_client_that_sends_data_is_told_the_stream_only_sends_and_closed() {
+    use futures_util::SinkExt;
+    use tokio_tungstenite::tungstenite::Message;
+    let server = Server::start(&[]);
+    let mut other = server.connect_stream().await;
+    for message in [
+        Message::Text("{\"type\": \"start\"}".into()),
+        Message::Binary(vec![0u8; 16].into()),
+    ] {
+        let mut ws = server.connect_stream().await;
+        ws.send(message).await.unwrap();
+        let close = tokio::time::timeout(Duration::from_secs(5), async {
+            while let Some(m) = ws.next().await {
+                if let Ok(Message::Close(frame)) = m {
+                    return frame;
+                }
+            }
+            None
+        })
+        .await
+        .expect("closed within 5 s")
+        .expect("with a close frame");
+        assert_eq!(u16::from(close.code), 1008);
+        assert!(
+            close.reason.contains("takes no messages"),
+            "{}",
+            close.reason
+        );
+    }
+    // A message over the limit ends that connection without a reply.
+    let mut big = server.connect_stream().await;
+    let _ = big.send(Message::Text("x".repeat(100_000).into())).await;
+    let ended = tokio::time::timeout(Duration::from_secs(5), async {
+        while let Some(m) = big.next().await {
+            if m.is_err() || matches!(m, Ok(Message::Close(_))) {
+                return;
+            }
+        }
+    })
+    .await;
+    assert!(ended.is_ok(), "the oversized client is still connected");
+    // The others stream on.
+    let t0 = Instant::now();
+    let mut snapshots = 0;
+    while snapshots < 3 && t0.elapsed() < Duration::from_secs(5) {
+        if let Some(Ok(Message::Text(t))) = other.next().await
+            && t.contains("\"type\":\"status\"")
+        {
+            snapshots += 1;
+        }
+    }
+    assert_eq!(snapshots, 3);
+}

@@ -254,9 +254,16 @@ pub async fn publish_status(state: AppState) {
     }
 }
 
+/// The largest message a stream client may send.
+const MAX_CLIENT_MESSAGE_BYTES: usize = 4096;
+
 /// Upgrades to a WebSocket and streams.
 pub async fn stream(ws: WebSocketUpgrade, State(state): State<AppState>) -> Response {
-    ws.on_upgrade(move |socket| client(socket, state))
+    // Clients send nothing but control frames: a small limit keeps a large message from
+    // being buffered at all.
+    ws.max_message_size(MAX_CLIENT_MESSAGE_BYTES)
+        .max_frame_size(MAX_CLIENT_MESSAGE_BYTES)
+        .on_upgrade(move |socket| client(socket, state))
 }
 
 async fn client(socket: WebSocket, state: AppState) {
@@ -307,16 +314,28 @@ async fn client(socket: WebSocket, state: AppState) {
         }
     };
     // Clients send nothing the service acts on; reading keeps pings answered and
-    // notices a close.
+    // notices a close. A data message is a client that misunderstands the stream: it is
+    // told so and closed (a message over the size limit ends the connection at once).
     let receive = async {
         while let Some(Ok(m)) = rx.next().await {
-            if matches!(m, Message::Close(_)) {
-                break;
+            match m {
+                Message::Close(_) => return None,
+                Message::Text(_) | Message::Binary(_) => {
+                    return Some(CloseFrame {
+                        code: axum::extract::ws::close_code::POLICY,
+                        reason: "this stream takes no messages: it only sends".into(),
+                    });
+                }
+                Message::Ping(_) | Message::Pong(_) => {}
             }
         }
+        None
     };
-    tokio::select! {
-        () = send => {},
-        () = receive => {},
+    let refusal = tokio::select! {
+        () = send => None,
+        r = receive => r,
+    };
+    if let Some(frame) = refusal {
+        let _ = tx.send(Message::Close(Some(frame))).await;
     }
 }
