@@ -99,20 +99,29 @@ fn main() -> anyhow::Result<()> {
     let started = now_utc();
     let machine = machine();
     let mut phases = Vec::new();
-    for (name, load) in [("no load", false), ("load", true)] {
+    for (name, load, faults) in [
+        ("no load", false, false),
+        ("load", true, false),
+        ("load + faults", true, true),
+    ] {
         eprintln!(
             "loadbench: phase \"{name}\": {} s{}",
             args.seconds,
             if load {
                 format!(
-                    " with {} WebSocket clients and one REST client",
-                    args.clients
+                    " with {} WebSocket clients and one REST client{}",
+                    args.clients,
+                    if faults {
+                        ", a gust or a tracker noise burst injected every 5 s"
+                    } else {
+                        ""
+                    }
                 )
             } else {
                 String::new()
             }
         );
-        let phase = runtime.block_on(run_phase(&args, &bin, name, load))?;
+        let phase = runtime.block_on(run_phase(&args, &bin, name, load, faults))?;
         phases.push(phase);
     }
     let report = json!({
@@ -140,11 +149,27 @@ fn main() -> anyhow::Result<()> {
 }
 
 /// One phase: a fresh service, the observation for `args.seconds`, with or without load.
-async fn run_phase(args: &Args, bin: &Path, name: &str, load: bool) -> anyhow::Result<Value> {
+async fn run_phase(
+    args: &Args,
+    bin: &Path,
+    name: &str,
+    load: bool,
+    faults: bool,
+) -> anyhow::Result<Value> {
     let dir = tempfile::tempdir()?;
     let db = dir.path().join("loadbench.db");
     let mut server = Server::start(bin, &db, &dir.path().join("server.log"))?;
-    let http = reqwest::Client::new();
+    // Signed in as the first start's admin, holding the command lease.
+    let mut headers = reqwest::header::HeaderMap::new();
+    headers.insert(
+        reqwest::header::AUTHORIZATION,
+        format!("Bearer {}", server.token).parse()?,
+    );
+    let http = reqwest::Client::builder()
+        .default_headers(headers)
+        .build()?;
+    let r = http.post(server.url("lease")).send().await?;
+    ensure!(r.status().is_success(), "taking the lease: {}", r.status());
     let root = server.base.trim_end_matches("api/v1/").to_string();
     wait_idle(&http, &server).await?;
 
@@ -153,7 +178,11 @@ async fn run_phase(args: &Args, bin: &Path, name: &str, load: bool) -> anyhow::R
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let mut ws_tasks = Vec::new();
     if load {
-        let ws_url = server.base.replace("http://", "ws://") + "stream";
+        let ws_url = format!(
+            "{}?access_token={}",
+            server.base.replace("http://", "ws://") + "stream",
+            server.token
+        );
         for _ in 0..args.clients {
             let (ws, _) = tokio_tungstenite::connect_async(&ws_url)
                 .await
@@ -220,6 +249,8 @@ async fn run_phase(args: &Args, bin: &Path, name: &str, load: bool) -> anyhow::R
     let at_start = metrics(&http, &root).await?;
     let cpu_at_start = cpu_ticks(server.child.id())?;
     let loadavg_at_start = loadavg();
+    let injector =
+        faults.then(|| tokio::spawn(inject_faults(http.clone(), server.url("faults"), t1)));
     let rest = if load {
         Some(tokio::spawn(rest_client(
             http.clone(),
@@ -241,6 +272,10 @@ async fn run_phase(args: &Args, bin: &Path, name: &str, load: bool) -> anyhow::R
         clients.push(t.await??);
     }
     let rest = match rest {
+        Some(t) => Some(t.await??),
+        None => None,
+    };
+    let injected = match injector {
         Some(t) => Some(t.await??),
         None => None,
     };
@@ -353,7 +388,14 @@ async fn run_phase(args: &Args, bin: &Path, name: &str, load: bool) -> anyhow::R
             "status_per_s_max": per_client.iter().copied().fold(0.0, f64::max),
             "messages_total": clients.iter().map(|c| c.messages).sum::<u64>(),
             "longest_gap_ms": clients.iter().map(|c| c.longest_gap_ms).fold(0.0, f64::max),
+            "events_per_client_min": clients.iter().map(|c| c.events).min().unwrap_or(0),
+            "events_per_client_max": clients.iter().map(|c| c.events).max().unwrap_or(0),
+            "event_seq_gaps": clients.iter().map(|c| c.seq_gaps).sum::<u64>(),
+            "alarm_events_per_client_min": clients.iter().map(|c| c.alarm_events).min().unwrap_or(0),
+            "events_sent_in_window": d(&at_end, "feedtrack_stream_events_total") - d(&at_start, "feedtrack_stream_events_total"),
+            "clients_cut_off_for_overflow": d(&after, "feedtrack_stream_clients_overflowed_total") - d(&before, "feedtrack_stream_clients_overflowed_total"),
         }) } else { Value::Null },
+        "faults": injected.map(|n| json!({"injected": n, "every_s": 5.0})).unwrap_or(Value::Null),
         "rest": rest.map(|r| json!({
             "requests": r.requests,
             "errors": r.errors,
@@ -369,6 +411,8 @@ async fn run_phase(args: &Args, bin: &Path, name: &str, load: bool) -> anyhow::R
 struct Server {
     child: Child,
     base: String,
+    /// The admin token of the first start's sign-in URL.
+    token: String,
     spawned: Instant,
     log: PathBuf,
 }
@@ -403,6 +447,13 @@ impl Server {
         // The service prints its root (the dashboard); the API is under /api/v1/.
         let root = line[start..].split_whitespace().next().unwrap_or_default();
         let base = format!("{}/api/v1/", root.trim_end_matches('/'));
+        // A fresh database: the next line is the first admin's sign-in URL.
+        line.clear();
+        stdout.read_line(&mut line)?;
+        let token = line
+            .split_once("#token=")
+            .map(|(_, t)| t.split_whitespace().next().unwrap_or_default().to_string())
+            .with_context(|| format!("no sign-in URL printed: {line:?}"))?;
         // Keep reading so the service never blocks on a full pipe.
         std::thread::spawn(move || {
             let mut rest = String::new();
@@ -413,6 +464,7 @@ impl Server {
         Ok(Server {
             child,
             base,
+            token,
             spawned,
             log: log.to_path_buf(),
         })
@@ -516,12 +568,20 @@ struct WsCount {
     status: u64,
     messages: u64,
     longest_gap_ms: f64,
+    /// Events received in the window, alarm changes among them.
+    events: u64,
+    alarm_events: u64,
+    /// Events missing between two received ones (by their `seq`), the whole connection.
+    seq_gaps: u64,
 }
 
 #[derive(Deserialize)]
 struct Typed {
     #[serde(rename = "type")]
     kind: String,
+    seq: Option<u64>,
+    next_seq: Option<u64>,
+    event: Option<Value>,
 }
 
 type Ws =
@@ -537,8 +597,12 @@ async fn ws_client(
         status: 0,
         messages: 0,
         longest_gap_ms: 0.0,
+        events: 0,
+        alarm_events: 0,
+        seq_gaps: 0,
     };
     let mut last: Option<Instant> = None;
+    let mut next_seq: Option<u64> = None;
     loop {
         let m = tokio::select! {
             m = ws.next() => m,
@@ -548,15 +612,34 @@ async fn ws_client(
             bail!("the stream closed during the window");
         };
         let now = Instant::now();
+        let Message::Text(text) = m? else { continue };
+        let typed = serde_json::from_str::<Typed>(text.as_str())?;
+        // Every event's number, the whole connection long: none may be missing.
+        match (typed.kind.as_str(), typed.next_seq, typed.seq) {
+            ("hello", Some(n), _) => next_seq = Some(n),
+            ("event", _, Some(seq)) => {
+                if let Some(want) = next_seq {
+                    count.seq_gaps += seq.saturating_sub(want);
+                }
+                next_seq = Some(seq + 1);
+            }
+            _ => {}
+        }
         let Some(&(t0, t1)) = window.get() else {
             continue;
         };
         if now < t0 || now >= t1 {
             continue;
         }
-        if let Message::Text(text) = m? {
+        {
             count.messages += 1;
-            if serde_json::from_str::<Typed>(text.as_str())?.kind == "status" {
+            if typed.kind == "event" {
+                count.events += 1;
+                if typed.event.as_ref().is_some_and(|e| e["kind"] == "alarm") {
+                    count.alarm_events += 1;
+                }
+            }
+            if typed.kind == "status" {
                 count.status += 1;
                 let since = last.unwrap_or(t0);
                 count.longest_gap_ms = count.longest_gap_ms.max((now - since).as_secs_f64() * 1e3);
@@ -566,6 +649,31 @@ async fn ws_client(
     }
     let _ = ws.close(None).await;
     Ok(count)
+}
+
+/// Every 5 s until `until`, a 2 s fault the observation rides through: a 300 N gust on
+/// the cabin (northwards) and a 0.5 mm tracker noise burst, in turn. Returns how many were injected.
+async fn inject_faults(http: reqwest::Client, url: String, until: Instant) -> anyhow::Result<u64> {
+    let faults = [
+        json!({"kind": "gust", "duration_s": 2.0, "force_n": [300.0, 0.0, 0.0], "rise_s": 0.5}),
+        json!({"kind": "tracker_noise", "duration_s": 2.0, "sigma_mm": 0.5, "sigma_mrad": 0.05}),
+    ];
+    let mut injected = 0u64;
+    let mut next = Instant::now() + Duration::from_secs(1);
+    while next + Duration::from_secs(2) < until {
+        tokio::time::sleep_until(next.into()).await;
+        let fault = &faults[injected as usize % faults.len()];
+        let r = http.post(&url).json(fault).send().await?;
+        ensure!(
+            r.status().as_u16() == 201,
+            "injecting {fault}: {} {}",
+            r.status(),
+            r.text().await?
+        );
+        injected += 1;
+        next += Duration::from_secs(5);
+    }
+    Ok(injected)
 }
 
 /// What the REST client did in the window.
@@ -931,6 +1039,37 @@ fn markdown(report: &Value) -> String {
             }
         },
         "30",
+    );
+    row(
+        "stream events per client in the window (min / max; alarm changes), event numbers missing, clients cut off",
+        &|p| {
+            let w = &p["websocket"];
+            if w.is_null() {
+                "—".into()
+            } else {
+                format!(
+                    "{} / {} ({}); **{}** missing; {} cut off",
+                    w["events_per_client_min"],
+                    w["events_per_client_max"],
+                    w["alarm_events_per_client_min"],
+                    w["event_seq_gaps"],
+                    w["clients_cut_off_for_overflow"]
+                )
+            }
+        },
+        "0 missing",
+    );
+    row(
+        "faults injected in the window (gust, tracker noise, in turn)",
+        &|p| {
+            let f = &p["faults"];
+            if f.is_null() {
+                "—".into()
+            } else {
+                format!("{} every 5 s", f["injected"])
+            }
+        },
+        "",
     );
     row(
         "REST GET /status: requests/s, latency p50 / p99 / max, µs",
