@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod experiment;
+pub mod net;
 pub mod preflight;
 pub mod profile;
 pub mod recorder;
