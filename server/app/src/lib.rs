@@ -11,3 +11,4 @@ pub mod rt;
 pub mod service;
 pub mod sim;
 pub mod simulate;
+pub mod utc;
