@@ -8,8 +8,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use feedtrack::recorder::codec::Row;
-use feedtrack::recorder::{NewRun, Outcome, Recorder, RecorderConfig, Store};
-use recorder_common::{assert_within_steps, paper_track};
+use feedtrack::recorder::{Outcome, Recorder, RecorderConfig, Store};
+use recorder_common::{assert_within_steps, bare_run, paper_track};
 
 /// Set in the child's environment: the database it writes to before it aborts.
 const CHILD_DB: &str = "FEEDTRACK_RECORDER_CRASH_CHILD_DB";
@@ -27,15 +27,7 @@ fn crash_child() {
     rt.block_on(async {
         let store = Store::open(path.as_ref()).await.unwrap();
         let (recorder, _task) = Recorder::start(store, RecorderConfig::default());
-        let id = recorder
-            .create_run(NewRun {
-                label: "cut short".into(),
-                parameters: serde_json::json!({}),
-                profile: "sim-50m".into(),
-                gains: serde_json::json!({}),
-            })
-            .await
-            .unwrap();
+        let id = recorder.create_run(bare_run("cut short")).await.unwrap();
         for s in &samples {
             recorder.append(id, s).await.unwrap();
         }

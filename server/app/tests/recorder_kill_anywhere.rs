@@ -12,8 +12,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use feedtrack::recorder::codec::Row;
-use feedtrack::recorder::{NewRun, Outcome, Recorder, RecorderConfig, Store};
-use recorder_common::{assert_within_steps, paper_track};
+use feedtrack::recorder::{Outcome, Recorder, RecorderConfig, Store};
+use recorder_common::{assert_within_steps, bare_run, paper_track};
 
 /// Set in the child's environment: the database it records into until it is killed.
 const CHILD_DB: &str = "FEEDTRACK_RECORDER_KILL_CHILD_DB";
@@ -33,15 +33,7 @@ fn kill_child() {
         let samples = paper_track(RUN_SECONDS);
         let (recorder, _task) = Recorder::start(store, RecorderConfig::default());
         loop {
-            let id = recorder
-                .create_run(NewRun {
-                    label: "until killed".into(),
-                    parameters: serde_json::json!({}),
-                    profile: "sim-50m".into(),
-                    gains: serde_json::json!({}),
-                })
-                .await
-                .unwrap();
+            let id = recorder.create_run(bare_run("until killed")).await.unwrap();
             for s in &samples {
                 recorder.append(id, s).await.unwrap();
             }

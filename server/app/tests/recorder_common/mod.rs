@@ -89,3 +89,13 @@ pub fn assert_within_steps(want: &[[f64; 92]], got: &[[f64; 92]]) {
         }
     }
 }
+
+/// A run with nothing but its label, as the crash tests record them.
+pub fn bare_run(label: &str) -> feedtrack::recorder::NewRun {
+    feedtrack::recorder::NewRun {
+        label: label.into(),
+        parameters: serde_json::json!({}),
+        profile: "sim-50m".into(),
+        gains: serde_json::json!({}),
+    }
+}
