@@ -40,6 +40,40 @@ pub enum Command {
         #[command(subcommand)]
         action: TokenAction,
     },
+    /// Run a device computer: one role (or the whole plant) on the device bus.
+    Node(NodeArgs),
+}
+
+/// Options of `feedtrack node`.
+#[derive(Args, Debug, Clone)]
+pub struct NodeArgs {
+    /// What this computer serves: one device, or all three from one simulated plant.
+    #[arg(value_enum)]
+    pub kind: crate::net::node::NodeKind,
+    /// Hardware profile with a [network] section (and [sim] for the simulated devices).
+    #[arg(long)]
+    pub profile: PathBuf,
+    /// The console's bus endpoint (e.g. tcp/10.0.0.1:7447), in place of the profile's.
+    #[arg(long, value_parser = parse_endpoint)]
+    pub bus: Option<String>,
+    /// Seed of the simulated plant (the console's `--sim-seed` for the same machine).
+    #[arg(long, default_value_t = 1)]
+    pub sim_seed: u64,
+    /// Where the simulated cabin hangs at start-up.
+    #[arg(long, value_enum, default_value_t = SimParkArg::Zenith)]
+    pub sim_park: SimParkArg,
+    /// SCHED_FIFO and pinning for the plant thread where permitted (`off`: normal
+    /// scheduling, e.g. several nodes on one small machine).
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub realtime: Switch,
+    /// Adds this much to every clock reading the node sends, ms: a drill of an
+    /// unsynchronised clock, which the console's offset estimate must absorb.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub clock_skew_ms: f64,
+}
+
+fn parse_endpoint(s: &str) -> Result<String, String> {
+    crate::profile::check_endpoint(s).map(|()| s.to_string())
 }
 
 /// A console role.
@@ -106,6 +140,10 @@ pub struct ServeArgs {
     /// The run database (SQLite); created if missing.
     #[arg(long, default_value = "feedtrack.db")]
     pub db: PathBuf,
+    /// The device bus endpoint the console listens on (e.g. tcp/0.0.0.0:7447), in
+    /// place of the profile's `[network] console_endpoint` (`zenoh` drivers).
+    #[arg(long, value_parser = parse_endpoint)]
+    pub bus: Option<String>,
     /// Largest size of the run database, bytes (default: the disk's): when it is full
     /// the recorder loses chunks, counts them and raises `recorder_write_failed`.
     #[arg(long)]
@@ -322,6 +360,7 @@ pub fn run() -> ExitCode {
             action: ProfileAction::Check { file },
         } => check_profile(&file),
         Command::Token { action } => token(action),
+        Command::Node(args) => node(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -380,8 +419,81 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             auth: args.auth == Switch::On,
             tls_proxy: args.tls_proxy,
             lease_timeout: std::time::Duration::from_secs_f64(args.lease_timeout_s),
+            bus: args.bus.clone(),
         },
     ))
+}
+
+fn node(args: &NodeArgs) -> anyhow::Result<()> {
+    use crate::net::node::{NodeCounters, NodeOptions};
+    use crate::rt::realtime_thread::{CpuChoice, RealtimePolicy};
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    if !args.clock_skew_ms.is_finite() || args.clock_skew_ms.abs() > 3.6e6 {
+        anyhow::bail!(
+            "--clock-skew-ms: {} is not a skew of at most an hour",
+            args.clock_skew_ms
+        );
+    }
+    crate::net::bus::set_clock_skew_ns((args.clock_skew_ms * 1e6).round() as i64);
+    let profile = profile::Profile::load(&args.profile)?;
+    let park_cabin = match args.sim_park {
+        SimParkArg::Zenith => None,
+        SimParkArg::PaperStart => Some(crate::service::paper_start_park(&profile)?),
+    };
+    let policy = match args.realtime {
+        // The console's loop takes the last CPU; a node on the same computer the first.
+        Switch::On => RealtimePolicy {
+            fifo_priority: Some(70),
+            cpu: CpuChoice::Index(0),
+            ..RealtimePolicy::realtime()
+        },
+        Switch::Off => RealtimePolicy::ordinary(),
+    };
+    let endpoint = args
+        .bus
+        .clone()
+        .or_else(|| profile.network.as_ref().map(|n| n.console_endpoint.clone()));
+    eprintln!(
+        "feedtrack node {}: serving {} to the console at {} (profile {:?}, seed {})",
+        match args.kind {
+            crate::net::node::NodeKind::Tracker => "tracker",
+            crate::net::node::NodeKind::Actuators => "actuators",
+            crate::net::node::NodeKind::Winches => "winches",
+            crate::net::node::NodeKind::Plant => "plant",
+        },
+        args.kind
+            .roles()
+            .iter()
+            .map(|r| r.name())
+            .collect::<Vec<_>>()
+            .join(", "),
+        endpoint.as_deref().unwrap_or("(no [network] section)"),
+        profile.name,
+        args.sim_seed,
+    );
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    crate::net::node::run(
+        &profile,
+        NodeOptions {
+            kind: args.kind,
+            bus_endpoint: args.bus.clone(),
+            sim: crate::rt::SimOptions {
+                seed: args.sim_seed,
+                park_cabin,
+                ..Default::default()
+            },
+            policy,
+            gains_report_ticks: 1000,
+        },
+        stop,
+        std::sync::Arc::new(NodeCounters::default()),
+    )
 }
 
 fn token(action: TokenAction) -> anyhow::Result<()> {

@@ -149,6 +149,8 @@ impl Scenario {
                 legs,
                 truth,
                 cable_tensions_n,
+                link_lost: None,
+                legs_lag_ticks: 0,
             },
             &mut self.events,
         );

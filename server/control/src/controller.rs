@@ -10,6 +10,7 @@ use nalgebra::Vector3;
 use crate::aipid::{AipidConfig, AipidError, Supervisor};
 use crate::cable_robot::{CableRobot, CableRobotError, SagStatics, Wrench};
 use crate::frames::axis_angle_between;
+use crate::history::LegHistory;
 use crate::interlocks::{InterlockConfig, Interlocks};
 use crate::limits::{LimitsConfig, LimitsError, Shaper};
 use crate::predictor::{
@@ -123,6 +124,11 @@ pub struct TickInput {
     pub cabin_true: Pose,
     /// The cable tensions at the cabin, N, when a driver measures them.
     pub cable_tensions_n: Option<Legs>,
+    /// How many ticks late `legs` answer the commands, beyond the one period a drive
+    /// that reads back at once takes (0: the simulator or a local drive; a drive across
+    /// a network adds its round trip). The supervisor and the following-error interlock
+    /// compare `legs` with what was asked this many ticks earlier.
+    pub legs_lag_ticks: u32,
 }
 
 /// Conditions worth an operator's attention that do not stop tracking.
@@ -298,8 +304,11 @@ pub struct Controller {
     supervisor: Supervisor,
     shaper: Shaper,
     interlocks: Interlocks,
-    /// What the legs should measure at this tick (planned one tick ago), m.
-    plan_now: Option<Legs>,
+    /// What the legs should measure, tick by tick (newest: planned one tick ago for
+    /// now), m.
+    plans: LegHistory,
+    /// The shaped commands sent, newest last tick's, m.
+    commands: LegHistory,
     cabin_meas: Option<Pose>,
     /// Last feed-platform pose from the leg feedback (cabin frame): the FK warm start.
     platform_meas: Pose,
@@ -360,7 +369,8 @@ impl Controller {
             supervisor,
             shaper: Shaper::new(config.limits, legs),
             interlocks: Interlocks::default(),
-            plan_now: None,
+            plans: LegHistory::default(),
+            commands: LegHistory::default(),
             cabin_meas: None,
             platform_meas: stewart.home,
             macro_correction_m: Vector3::zeros(),
@@ -469,7 +479,8 @@ impl Controller {
             return Err(Fault::NonFiniteLegs);
         }
         // What the legs were told to be at now: the last shaped command.
-        let commanded = *self.shaper.command();
+        let lag = input.legs_lag_ticks as usize;
+        let commanded = self.commands.ago(lag).unwrap_or(*self.shaper.command());
         self.interlocks.check(
             &self.config.interlocks,
             &commanded,
@@ -511,18 +522,19 @@ impl Controller {
         let plan_next = self.stewart.geometry.inverse(&platform);
 
         // 5. Supervisory control in joint space.
-        let plan_now = self.plan_now.unwrap_or(input.legs);
+        let plan_then = self.plans.ago(lag).unwrap_or(input.legs);
         let revised = self
             .supervisor
-            .update(&plan_now, &input.legs, &plan_next, dt)
+            .update(&plan_then, &input.legs, &plan_next, dt)
             .map_err(Fault::Supervisor)?;
-        self.plan_now = Some(plan_next);
+        self.plans.push(plan_next);
 
         // 6. Command shaping.
         if !revised.iter().all(|l| l.is_finite()) {
             return Err(Fault::NonFiniteCommand);
         }
         let shaped = self.shaper.shape(&revised, dt).map_err(Fault::Limits)?;
+        self.commands.push(shaped.command);
         if shaped.any_limited() {
             alarms.raise(Alarms::LEG_LIMITED);
         }

@@ -31,6 +31,7 @@
 //!     feed_true: unknown_pose(),
 //!     cabin_true: unknown_pose(),
 //!     cable_tensions_n: None,
+//!     legs_lag_ticks: 0,
 //! });
 //! assert!(out.fault.is_none());
 //! assert!(out.telemetry.feed_pos_err_m < 1e-6);
@@ -53,6 +54,7 @@ pub mod controller;
 pub mod executive;
 pub mod frames;
 pub mod hexapod;
+pub mod history;
 pub mod interlocks;
 pub mod limits;
 pub mod predictor;

@@ -56,6 +56,7 @@ fn main() {
             feed_true: plant.feed_true(),
             cabin_true: plant.cabin_true(),
             cable_tensions_n: Some(plant.cable_tensions_n()),
+            legs_lag_ticks: 0,
         });
         if out.fault.is_some() {
             faults += 1;

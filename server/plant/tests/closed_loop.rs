@@ -46,6 +46,7 @@ fn run(config: &PlantConfig, control: ControllerConfig, seconds: f64, settle_s: 
             feed_true: plant.feed_true(),
             cabin_true: unknown_pose(),
             cable_tensions_n: Some(plant.cable_tensions_n()),
+            legs_lag_ticks: 0,
         });
         if out.fault.is_some() {
             // Before the first tracker sample arrives (2 ms of latency) there is

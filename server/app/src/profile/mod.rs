@@ -34,6 +34,7 @@ use serde::{Deserialize, Serialize};
 mod control;
 mod faults;
 mod guard;
+mod network;
 mod save;
 mod sim;
 #[cfg(test)]
@@ -41,6 +42,7 @@ mod tests;
 
 pub use faults::{FAULT_KINDS, FaultSpec, FaultSpecError, InterlocksSection};
 pub use guard::GainGuardSection;
+pub use network::{NetworkSection, check_endpoint};
 pub use save::{GainKeys, SaveError, edit_gains, save_gains};
 pub use sim::*;
 
@@ -79,6 +81,9 @@ pub struct Profile {
     /// Following-error, leg-speed and cable-tension levels; absent: the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interlocks: Option<InterlocksSection>,
+    /// The device bus; required when any driver is `zenoh`, and by `feedtrack node`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<NetworkSection>,
     /// The simulated plant; required when any driver is `sim`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sim: Option<SimSection>,
@@ -245,7 +250,8 @@ pub struct DriversSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DriverSection {
-    /// `sim`: the built-in simulator.
+    /// `sim`: the built-in simulator; `zenoh`: a device node on the bus of
+    /// `[network]`.
     pub kind: String,
 }
 
@@ -274,7 +280,7 @@ impl DriversSection {
 }
 
 /// Driver kinds this build knows.
-pub const DRIVER_KINDS: [&str; 1] = ["sim"];
+pub const DRIVER_KINDS: [&str; 2] = ["sim", "zenoh"];
 
 impl Profile {
     /// The built-in default profile.
@@ -483,6 +489,32 @@ impl Profile {
                         DRIVER_KINDS.join(", ")
                     ),
                 );
+            }
+        }
+        let kinds = [
+            &self.drivers.tracker.kind,
+            &self.drivers.actuators.kind,
+            &self.drivers.winches.kind,
+        ];
+        if kinds.iter().all(|k| DRIVER_KINDS.contains(&k.as_str()))
+            && kinds.iter().any(|k| *k != kinds[0])
+        {
+            p.push(
+                "drivers",
+                "every role must have the same kind: the simulated roles share one plant, and                  a node on the bus can simulate any of them (`feedtrack node`)"
+                    .into(),
+            );
+        }
+        match &self.network {
+            Some(n) => n.check(&mut p),
+            None => {
+                if kinds.iter().any(|k| *k == "zenoh") {
+                    p.push(
+                        "network",
+                        "missing: a zenoh driver is configured, so the [network] section is                          required"
+                            .into(),
+                    );
+                }
             }
         }
         match &self.sim {

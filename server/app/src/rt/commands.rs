@@ -14,6 +14,7 @@ use feedtrack_control::trajectory::Track;
 use feedtrack_plant::faults::{FaultError, FaultKind};
 
 use crate::preflight;
+use crate::rt::drivers::LinkLoss;
 
 /// Mode of the loop as a small number, for atomics, telemetry and the API.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -69,6 +70,9 @@ pub enum FaultReason {
     /// The controller refused to go on.
     #[error("controller: {0}")]
     Controller(Fault),
+    /// A device on the network fell silent during a track.
+    #[error("device link: {0}")]
+    DeviceLink(LinkLoss),
 }
 
 /// An observation ready to run: preflighted, with its controller built off the
@@ -327,6 +331,9 @@ pub enum Refusal {
     /// No fresh cabin measurement: the run would fault at once.
     #[error("no fresh cabin measurement")]
     TrackerStale,
+    /// A device on the network is silent: the run would fault at once.
+    #[error("device link: {0}")]
+    LinkLost(LinkLoss),
     /// Reset while nothing is latched.
     #[error("nothing to reset while {mode}")]
     NothingToReset {

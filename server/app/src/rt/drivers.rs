@@ -8,9 +8,10 @@
 //!
 //! Times are seconds on the loop's clock: tick `k` happens at `k · period`.
 //!
-//! To add a kind (e.g. `zenoh`): write `rt/<kind>_drivers.rs` implementing the three
-//! traits (its I/O on a thread of its own), add its name to `profile::DRIVER_KINDS`,
-//! and add an arm to the `match` in [`build`] that returns a factory building it.
+//! To add a kind: write `rt/<kind>_drivers.rs` implementing the three traits (its I/O
+//! on a thread of its own, as `zenoh_drivers.rs` does), add its name to
+//! `profile::DRIVER_KINDS`, and add an arm to the `match` in [`build`] that returns a
+//! factory building it. A driver whose devices can fall silent also gives [`Links`].
 
 use feedtrack_control::controller::CabinSample;
 use feedtrack_control::executive::ServoGains;
@@ -34,6 +35,9 @@ pub struct LegReading {
     pub t_s: f64,
     /// Joint-to-joint lengths, m.
     pub lengths_m: Legs,
+    /// The loop tick of the command the drives were following when they read, when
+    /// they say (`None`: they follow each command within the tick, as the simulator).
+    pub answers_tick: Option<u64>,
 }
 
 /// The six linear actuators of the Stewart platform.
@@ -81,6 +85,69 @@ pub trait Simulation {
     fn clear_faults(&mut self);
 }
 
+/// A device role, for what is said about its link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Role {
+    /// The laser tracker.
+    Tracker,
+    /// The Stewart platform's actuators.
+    Actuators,
+    /// The winches.
+    Winches,
+}
+
+impl Role {
+    /// Every role.
+    pub const ALL: [Role; 3] = [Role::Tracker, Role::Actuators, Role::Winches];
+
+    /// Its name in profiles, keys and messages.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Role::Tracker => "tracker",
+            Role::Actuators => "actuators",
+            Role::Winches => "winches",
+        }
+    }
+}
+
+impl std::fmt::Display for Role {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A device heard from too long ago.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("the {role} node {}", silent(.silent_s))]
+pub struct LinkLoss {
+    /// Whose link.
+    pub role: Role,
+    /// How long nothing came, s (`INFINITY`: never heard).
+    pub silent_s: f64,
+}
+
+fn silent(s: &f64) -> String {
+    if s.is_finite() {
+        format!("silent for {:.0} ms", s * 1e3)
+    } else {
+        "never heard".into()
+    }
+}
+
+/// The links to devices that can fall silent (network drivers). Called on the
+/// real-time thread; no allocation, lock or blocking.
+pub trait Links {
+    /// Once before the first tick: the Unix time of loop time 0, ns, so device clocks
+    /// can be put on the loop's.
+    fn start_clock(&mut self, epoch_unix_ns: u64);
+    /// At the start of every tick, before the drivers are read: takes in what arrived.
+    /// `allow_restarts`: whether a device that restarted may be taken back (the loop
+    /// allows it only while no track runs).
+    fn begin_tick(&mut self, tick: u64, now_s: f64, allow_restarts: bool);
+    /// The role silent longest past its timeout, if any.
+    fn lost(&self) -> Option<LinkLoss>;
+}
+
 /// One driver per role, plus the simulation behind them if there is one.
 pub struct Drivers {
     /// The cabin tracker.
@@ -92,18 +159,32 @@ pub struct Drivers {
     /// The simulator, when any role is simulated: the loop advances it once per tick
     /// and fills the telemetry's true poses from it.
     pub simulation: Option<Box<dyn Simulation>>,
+    /// The device links, when the devices are remote.
+    pub links: Option<Box<dyn Links>>,
 }
 
 /// Builds the drivers on the thread that will use them (sim drivers share their plant
 /// through an `Rc`, so the set is not `Send`). Runs at start-up and may allocate.
 pub type DriverFactory = Box<dyn FnOnce() -> anyhow::Result<Drivers> + Send>;
 
-/// The factory for the drivers `profile` names: today `sim` for every role.
-/// `options` sets the simulator (seed, park pose, fault switches).
+/// What [`build`] makes: the factory, and the bus's statistics when the devices are on
+/// the network.
+pub struct DriverPlan {
+    /// Builds the drivers on the loop's thread.
+    pub factory: DriverFactory,
+    /// The device bus as measured, for the API (`zenoh` drivers).
+    pub bus: Option<std::sync::Arc<super::zenoh_drivers::BusStats>>,
+}
+
+/// The factory for the drivers `profile` names (`sim` or `zenoh` for every role).
+/// `options` sets the simulator (seed, park pose, fault switches); `bus_endpoint`
+/// replaces the profile's `[network] console_endpoint`. A `zenoh` bus is opened here,
+/// so a taken port is reported before the loop starts.
 pub fn build(
     profile: &Profile,
     options: super::sim_drivers::SimOptions,
-) -> anyhow::Result<DriverFactory> {
+    bus_endpoint: Option<&str>,
+) -> anyhow::Result<DriverPlan> {
     let d = &profile.drivers;
     let kinds = (
         d.tracker.kind.as_str(),
@@ -115,19 +196,29 @@ pub fn build(
             let plant = profile.plant_config()?;
             let controller = profile.controller_config()?;
             let site = profile.site();
-            Ok(Box::new(move || {
-                super::sim_drivers::SimMachine::new(&plant, &controller, site, options)
-                    .map(super::sim_drivers::SimMachine::into_drivers)
-            }))
+            Ok(DriverPlan {
+                factory: Box::new(move || {
+                    super::sim_drivers::SimMachine::new(&plant, &controller, site, options)
+                        .map(super::sim_drivers::SimMachine::into_drivers)
+                }),
+                bus: None,
+            })
         }
-        // The simulated roles share one plant, so they come as a set.
-        (t, a, w) => {
-            for (role, kind) in [("tracker", t), ("actuators", a), ("winches", w)] {
-                if kind != "sim" {
-                    anyhow::bail!("drivers.{role}.kind: unknown driver kind {kind:?} (known: sim)");
-                }
-            }
-            unreachable!("three sim kinds are matched above")
+        ("zenoh", "zenoh", "zenoh") => {
+            let network = profile
+                .network
+                .as_ref()
+                .ok_or_else(|| anyhow::anyhow!("network: missing, and the drivers are zenoh"))?;
+            let setup = super::zenoh_drivers::ZenohSetup::open(&network.config(bus_endpoint))?;
+            let bus = Some(setup.stats.clone());
+            Ok(DriverPlan {
+                factory: Box::new(move || setup.into_drivers()),
+                bus,
+            })
         }
+        (t, a, w) => anyhow::bail!(
+            "drivers: tracker {t:?}, actuators {a:?}, winches {w:?}: every role must be \"sim\" \
+             or every role \"zenoh\""
+        ),
     }
 }

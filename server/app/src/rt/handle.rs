@@ -24,7 +24,9 @@ use super::runner::{
     self, Counters, CountersSnapshot, Ends, LoopConfig, LoopReport, RtSample, Status,
 };
 use super::sim_drivers::SimOptions;
+use super::zenoh_drivers::BusStats;
 use crate::profile::Profile;
+use anyhow::Context;
 
 /// How long [`RtHandle::request`] waits by default.
 pub const DEFAULT_REPLY_TIMEOUT: Duration = Duration::from_secs(2);
@@ -66,6 +68,7 @@ pub struct RtHandle {
     initial_gains: GainSet,
     site: Site,
     max_cable_speed_m_s: f64,
+    bus: Option<Arc<BusStats>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -82,24 +85,44 @@ impl RtHandle {
         config: LoopConfig,
         options: SimOptions,
     ) -> anyhow::Result<Self> {
+        Self::spawn_on_bus(profile, config, options, None)
+    }
+
+    /// As [`Self::spawn`], with `bus_endpoint` in place of the profile's
+    /// `[network] console_endpoint` for `zenoh` drivers.
+    pub fn spawn_on_bus(
+        profile: &Profile,
+        config: LoopConfig,
+        options: SimOptions,
+        bus_endpoint: Option<&str>,
+    ) -> anyhow::Result<Self> {
         let problems = profile.problems();
         if let Some(p) = problems.first() {
             anyhow::bail!("profile: {p}");
         }
         let controller = profile.controller_config()?;
-        let max_cable_speed_m_s = profile.plant_config()?.winches.max_speed_m_per_s();
-        let factory = drivers::build(profile, options)?;
+        let max_cable_speed_m_s = profile
+            .plant_config()
+            .context(
+                "the start preflight takes the winches' speed limit from [sim.winches], so a \
+                 console profile keeps the [sim] section",
+            )?
+            .winches
+            .max_speed_m_per_s();
+        let plan = drivers::build(profile, options, bus_endpoint)?;
         let config = LoopConfig {
             guard: profile.gain_guard.config(),
             ..config
         };
-        Self::spawn_with(
+        let mut handle = Self::spawn_with(
             controller,
             profile.site(),
             max_cable_speed_m_s,
-            factory,
+            plan.factory,
             config,
-        )
+        )?;
+        handle.bus = plan.bus;
+        Ok(handle)
     }
 
     /// Spawns the loop with any drivers. `controller` is the profile's configuration
@@ -204,7 +227,13 @@ impl RtHandle {
             controller,
             site,
             max_cable_speed_m_s,
+            bus: None,
         })
+    }
+
+    /// The device bus as measured, when the drivers are `zenoh`.
+    pub fn bus(&self) -> Option<&BusStats> {
+        self.bus.as_deref()
     }
 
     /// Sends `command` and waits up to `timeout` for the loop's answer.

@@ -44,6 +44,7 @@ pub mod mode;
 pub mod realtime_thread;
 pub mod runner;
 pub mod sim_drivers;
+pub mod zenoh_drivers;
 
 pub use commands::{Command, Event, GainSet, ModeKind, Refusal, RunOutcome, StartRequest};
 pub use handle::{RequestError, RtHandle};

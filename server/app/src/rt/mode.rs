@@ -18,7 +18,7 @@ use super::commands::{
     Command, CommandResult, Event, FaultReason, GainSet, ModeKind, Refusal, RunOutcome,
     StartRequest,
 };
-use super::drivers::Truth;
+use super::drivers::{LinkLoss, Truth};
 use super::guard::{GainGuard, GuardConfig, Rollback};
 use feedtrack_control::executive::ServoGains;
 
@@ -89,6 +89,10 @@ pub struct Readings {
     pub truth: Option<Truth>,
     /// Cable tensions at the cabin, N, if the winch driver measures them.
     pub cable_tensions_n: Option<Legs>,
+    /// A device on the network silent past its timeout, if any.
+    pub link_lost: Option<LinkLoss>,
+    /// How many ticks late the leg lengths answer the commands (`TickInput`).
+    pub legs_lag_ticks: u32,
 }
 
 /// What the drivers must write this tick, and its telemetry.
@@ -224,6 +228,7 @@ pub struct Machine {
     legs_now: Legs,
     legs_before: Legs,
     tensions_now: Option<Legs>,
+    link_lost: Option<LinkLoss>,
     alarms: AlarmEdges,
     /// The gains in force, once the loop has been told them: what a rollback restores.
     gains: Option<GainSet>,
@@ -252,6 +257,7 @@ impl Machine {
             legs_now: legs,
             legs_before: legs,
             tensions_now: None,
+            link_lost: None,
             alarms: AlarmEdges::default(),
             gains: None,
             guard: GainGuard::new(cfg.guard),
@@ -492,6 +498,7 @@ impl Machine {
             }
             // The rest belong to the run, which is over once the stop has finished.
             FaultReason::Controller(_) => false,
+            FaultReason::DeviceLink(_) => self.link_lost.is_some(),
         }
     }
 
@@ -511,6 +518,9 @@ impl Machine {
         let moved_m = (request.initial_legs - self.leg_cmd).amax();
         if moved_m.is_nan() || moved_m > START_LEG_TOLERANCE_M {
             return Err(Refusal::LegsMoved { moved_m });
+        }
+        if let Some(loss) = self.link_lost {
+            return Err(Refusal::LinkLost(loss));
         }
         if !self.tracker_fresh(now_s) {
             return Err(Refusal::TrackerStale);
@@ -561,6 +571,7 @@ impl Machine {
         self.legs_before = self.legs_now;
         self.legs_now = r.legs;
         self.tensions_now = r.cable_tensions_n;
+        self.link_lost = r.link_lost;
         let held = self.leg_cmd;
         if let Some(rollback) = self.guard.tick(&held, &r.legs, r.now_s, dt) {
             self.roll_back(rollback, events);
@@ -572,6 +583,10 @@ impl Machine {
         let mut finished = false;
         match &mut self.state {
             State::Idle | State::EStopped => {}
+            // A silent device: nothing it reports or is told can be trusted to arrive.
+            State::Tracking(_) if r.link_lost.is_some() => {
+                fault = r.link_lost.map(FaultReason::DeviceLink);
+            }
             State::Tracking(run) => match run.phase {
                 Phase::Approach(ramp) => {
                     let (cables, arrived) = ramp.at(r.now_s);
@@ -607,6 +622,7 @@ impl Machine {
                         feed_true: truth.map_or_else(unknown_pose, |x| x.feed),
                         cabin_true: truth.map_or_else(unknown_pose, |x| x.cabin),
                         cable_tensions_n: r.cable_tensions_n,
+                        legs_lag_ticks: r.legs_lag_ticks,
                     });
                     alarms = out.alarms.bits();
                     match out.fault {

@@ -246,6 +246,9 @@ pub(super) fn run(
     let counters = ends.counters.clone();
     counters.running.store(true, Ordering::Relaxed);
     let start = Instant::now() + Duration::from_nanos(period_ns);
+    if let Some(links) = drivers.links.as_mut() {
+        links.start_clock(crate::net::bus::unix_ns() + period_ns);
+    }
     let mut missed = 0u64;
     let mut max_late_ns = 0u64;
     let mut max_compute_ns = 0u64;
@@ -312,9 +315,20 @@ pub(super) fn run(
             sink.emit(Event::Command { tick: k, reply });
         }
 
+        // A device that restarted is taken back only while no track uses what it says.
+        let allow_restarts = !matches!(machine.mode(), ModeKind::Tracking | ModeKind::Stopping);
+        let link_lost = drivers.links.as_mut().and_then(|l| {
+            l.begin_tick(k, now_s, allow_restarts);
+            l.lost()
+        });
         let cable_tensions_n = drivers.winches.tensions_n();
         let cabin = drivers.tracker.newest();
         let legs = drivers.actuators.read();
+        // Tick k reads what the command of tick k − 1 did; a drive that says it was
+        // following an older one is that many ticks late.
+        let legs_lag_ticks = legs.answers_tick.map_or(0, |t| {
+            k.saturating_sub(1).saturating_sub(t).min(u32::MAX as u64) as u32
+        });
         let truth = drivers.simulation.as_ref().map(|s| s.truth());
         let step = machine.tick(
             k,
@@ -324,6 +338,8 @@ pub(super) fn run(
                 legs: legs.lengths_m,
                 truth,
                 cable_tensions_n,
+                link_lost,
+                legs_lag_ticks,
             },
             &mut sink,
         );

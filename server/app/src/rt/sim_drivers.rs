@@ -161,6 +161,7 @@ impl SimMachine {
                 plant: self.plant,
                 table: self.table,
             })),
+            links: None,
         }
     }
 }
@@ -195,6 +196,7 @@ impl ActuatorDriver for SimActuators {
         LegReading {
             t_s: plant.time_s(),
             lengths_m: plant.leg_feedback(),
+            answers_tick: None,
         }
     }
     fn command(&mut self, lengths_m: &Legs) {

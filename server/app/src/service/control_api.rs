@@ -101,6 +101,23 @@ async fn status(State(state): State<AppState>) -> Json<StatusBody> {
     Json(status_body(&state))
 }
 
+/// The device bus: each node's link (silence, messages refused as stale or
+/// reordered, restarts, clock offset and round trip) and the tracker's latencies.
+#[utoipa::path(get, path = "/bus", tag = "control", responses(
+    (status = OK, body = crate::rt::zenoh_drivers::BusReport),
+    (status = NOT_FOUND, description = "The devices are not on a bus (the drivers are `sim`)", body = super::error::ErrorBody),
+))]
+async fn bus(
+    State(state): State<AppState>,
+) -> Result<Json<crate::rt::zenoh_drivers::BusReport>, ApiError> {
+    let rt = &state.rt;
+    let stats = rt.bus().ok_or_else(|| {
+        ApiError::NotFound("the devices are not on a bus: the profile's drivers are sim".into())
+    })?;
+    let now_s = rt.counters().ticks as f64 * rt.controller_config().period_s;
+    Ok(Json(stats.report(now_s)))
+}
+
 /// The status as `GET /status` and the stream show it.
 pub(super) fn status_body(state: &AppState) -> StatusBody {
     status_body_of(state, &state.rt.status())
@@ -147,6 +164,7 @@ fn refused(e: RequestError) -> ApiError {
             | Refusal::StopInProgress
             | Refusal::CausePersists(_)
             | Refusal::TrackerStale
+            | Refusal::LinkLost(_)
             | Refusal::LegsMoved { .. }),
         ) => ApiError::Conflict(r.to_string()),
         RequestError::Refused(r) => ApiError::Unprocessable(r.to_string()),
@@ -278,6 +296,7 @@ async fn reset(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
 pub(super) fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(status))
+        .routes(routes!(bus))
         .routes(routes!(start_observation))
         .routes(routes!(stop_observation))
         .routes(routes!(estop))

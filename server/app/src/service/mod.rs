@@ -244,6 +244,23 @@ pub struct ServeOptions {
     pub tls_proxy: bool,
     /// How long the command lease lasts without a request from its holder.
     pub lease_timeout: std::time::Duration,
+    /// The device bus endpoint, in place of the profile's (`zenoh` drivers).
+    pub bus: Option<String>,
+}
+
+/// The nominal cabin pose at the start of the paper's track: a park from which its
+/// observation starts without an approach.
+pub fn paper_start_park(profile: &Profile) -> anyhow::Result<feedtrack_control::Pose> {
+    let config = profile.controller_config()?;
+    let home = feedtrack_control::stewart::Stewart::new(&config.stewart).home;
+    let track = crate::sim::Observation {
+        declination_deg: 30.0,
+        hour_angle_start_deg: -8.0,
+        hour_angle_end_deg: 8.0,
+        feed_speed_mm_s: Some(5.0),
+    }
+    .track(profile.site())?;
+    Ok(track.nominal_cabin_pose_at(0.0, &home))
 }
 
 /// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
@@ -260,6 +277,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         auth: auth_enabled,
         tls_proxy,
         lease_timeout,
+        ref bus,
     } = options;
     if !auth_enabled && !listen.ip().is_loopback() {
         anyhow::bail!(
@@ -291,21 +309,10 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     let name = profile.name.clone();
     let park_cabin = match park {
         SimPark::Zenith => None,
-        SimPark::PaperStart => {
-            let config = profile.controller_config()?;
-            let home = feedtrack_control::stewart::Stewart::new(&config.stewart).home;
-            let track = crate::sim::Observation {
-                declination_deg: 30.0,
-                hour_angle_start_deg: -8.0,
-                hour_angle_end_deg: 8.0,
-                feed_speed_mm_s: Some(5.0),
-            }
-            .track(profile.site())?;
-            Some(track.nominal_cabin_pose_at(0.0, &home))
-        }
+        SimPark::PaperStart => Some(paper_start_park(&profile)?),
     };
     let sim_faults = Arc::new(crate::rt::SimFaults::default());
-    let rt = Arc::new(RtHandle::spawn(
+    let rt = Arc::new(RtHandle::spawn_on_bus(
         &profile,
         LoopConfig::default(),
         SimOptions {
@@ -313,6 +320,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
             park_cabin,
             faults: sim_faults.clone(),
         },
+        bus.as_deref(),
     )?);
     let stream = stream::channel();
     let gains = Arc::new(std::sync::Mutex::new(rt.initial_gains()));

@@ -227,6 +227,7 @@ pub fn run(
             feed_true: plant.feed_true(),
             cabin_true: plant.cabin_true(),
             cable_tensions_n: Some(plant.cable_tensions_n()),
+            legs_lag_ticks: 0,
         });
         if let Some(fault) = out.fault {
             // The tracker's first sample arrives after its latency: until then the

@@ -97,6 +97,7 @@ pub fn run_closed_loop(
             feed_true,
             cabin_true: unknown_pose(),
             cable_tensions_n: None,
+            legs_lag_ticks: 0,
         });
         each(k, &out, &feed_true);
         legs = out.leg_cmd;

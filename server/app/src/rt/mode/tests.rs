@@ -10,6 +10,7 @@ struct Bench {
     k: u64,
     legs: Legs,
     tracker_on: bool,
+    link_lost: Option<LinkLoss>,
     events: Vec<Event>,
     last: Option<Step>,
     run_t0: Option<f64>,
@@ -37,6 +38,7 @@ impl Bench {
             k: 0,
             legs,
             tracker_on: true,
+            link_lost: None,
             events: Vec::new(),
             last: None,
             run_t0: None,
@@ -69,6 +71,8 @@ impl Bench {
                 legs: self.legs,
                 truth: None,
                 cable_tensions_n: None,
+                link_lost: self.link_lost,
+                legs_lag_ticks: 0,
             },
             &mut self.events,
         );
@@ -600,4 +604,36 @@ fn a_gain_change_the_legs_follow_well_is_kept() {
     );
     assert_eq!(b.m.gains_in_force(), Some(changed));
     assert_eq!(b.m.take_rolled_back_executive(), None);
+}
+
+#[test]
+fn a_silent_device_link_faults_a_track_refuses_a_start_and_holds_the_reset() {
+    use crate::rt::drivers::Role;
+    let mut b = Bench::home();
+    assert_eq!(b.start(1), Ok(()));
+    b.run(100);
+    let loss = LinkLoss {
+        role: Role::Winches,
+        silent_s: 0.021,
+    };
+    b.link_lost = Some(loss);
+    b.run(1);
+    assert_eq!(b.m.mode(), ModeKind::Fault);
+    assert_eq!(b.m.fault(), Some(FaultReason::DeviceLink(loss)));
+    b.run_until(ModeKind::Fault, 10);
+    b.run(2000); // the controlled stop finishes
+    assert_eq!(
+        b.command(Command::Reset),
+        Err(Refusal::CausePersists(FaultReason::DeviceLink(loss)))
+    );
+    b.link_lost = None;
+    b.run(1);
+    assert_eq!(b.command(Command::Reset), Ok(()));
+    b.link_lost = Some(loss);
+    b.run(1);
+    assert_eq!(b.start(2), Err(Refusal::LinkLost(loss)));
+    assert_eq!(b.m.mode(), ModeKind::Idle);
+    b.link_lost = None;
+    b.run(1);
+    assert_eq!(b.start(2), Ok(()));
 }

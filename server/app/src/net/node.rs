@@ -1,0 +1,292 @@
+//! `feedtrack node`: one device computer on the bus. It bridges a device to the bus;
+//! the devices here are simulated, so a node runs the simulated plant in real time on a
+//! thread of its own, as the console's `sim` drivers would, and serves one role of it
+//! (`tracker`, `actuators`, `winches`) or all three (`plant`).
+//!
+//! Every node hears every command stream, so the plant of a single-role node moves as
+//! the console commands it: three single-role nodes started together with one seed are
+//! three copies of one machine, each reporting its own device.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use feedtrack_control::Legs;
+
+use super::bus::{self, OutboxOptions, Side, Topic};
+use super::fresh::FreshGate;
+use super::wire::{Body, Envelope, PingAnswer, WirePose};
+use crate::profile::Profile;
+use crate::rt::drivers::Role;
+use crate::rt::realtime_thread::{RealtimePolicy, configure_current_thread, wait_until};
+use crate::rt::sim_drivers::{SimMachine, SimOptions};
+use crate::rt::zenoh_drivers::{gains_from_wire, gains_to_wire};
+
+/// What a node serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum NodeKind {
+    /// The laser tracker.
+    Tracker,
+    /// The Stewart platform's actuators.
+    Actuators,
+    /// The winches.
+    Winches,
+    /// All three from one simulated plant.
+    Plant,
+}
+
+impl NodeKind {
+    /// The roles it serves.
+    pub fn roles(self) -> &'static [Role] {
+        match self {
+            NodeKind::Tracker => &[Role::Tracker],
+            NodeKind::Actuators => &[Role::Actuators],
+            NodeKind::Winches => &[Role::Winches],
+            NodeKind::Plant => &Role::ALL,
+        }
+    }
+}
+
+/// How a node runs.
+#[derive(Debug, Clone)]
+pub struct NodeOptions {
+    /// What it serves.
+    pub kind: NodeKind,
+    /// Replaces the profile's `[network] console_endpoint`.
+    pub bus_endpoint: Option<String>,
+    /// The simulated plant.
+    pub sim: SimOptions,
+    /// The plant thread's scheduling.
+    pub policy: RealtimePolicy,
+    /// Drive gains in force are reported every this many ticks (and after a change).
+    pub gains_report_ticks: u64,
+}
+
+/// A node's counters.
+#[derive(Debug, Default)]
+pub struct NodeCounters {
+    /// Plant steps.
+    pub ticks: AtomicU64,
+    /// Commands taken.
+    pub commands: AtomicU64,
+    /// Commands refused as stale or reordered.
+    pub refused: AtomicU64,
+    /// Steps that began more than a period late.
+    pub missed_deadlines: AtomicU64,
+}
+
+/// One command stream into the plant thread.
+struct Commands {
+    rx: rtrb::Consumer<Envelope>,
+    gate: FreshGate,
+}
+
+impl Commands {
+    fn newest(&mut self, counters: &NodeCounters) -> Option<Body> {
+        let mut newest = None;
+        while let Ok(e) = self.rx.pop() {
+            // A restarted console is always taken: the node has no run to protect.
+            if self.gate.admit(e.incarnation, e.seq, true).is_fresh() {
+                newest = Some(e.body);
+                counters.commands.fetch_add(1, Ordering::Relaxed);
+            } else {
+                counters.refused.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        newest
+    }
+}
+
+/// Runs a node until `stop` is set: opens the bus, subscribes, and steps the plant in
+/// real time. Returns once the plant thread has ended.
+pub fn run(
+    profile: &Profile,
+    options: NodeOptions,
+    stop: Arc<AtomicBool>,
+    counters: Arc<NodeCounters>,
+) -> anyhow::Result<()> {
+    if let Some(p) = profile.problems().first() {
+        anyhow::bail!("profile: {p}");
+    }
+    let network = profile.network.as_ref().ok_or_else(|| {
+        anyhow::anyhow!("network: missing: a node needs the profile's [network] section")
+    })?;
+    let plant_config = profile
+        .plant_config()
+        .map_err(|e| anyhow::anyhow!("a node simulates its devices from [sim]: {e:#}"))?;
+    let controller = profile.controller_config()?;
+    let site = profile.site();
+    let config = network.config(options.bus_endpoint.as_deref());
+    let session = bus::open(&config, Side::Node)?;
+    let prefix = config.key_prefix.clone();
+    let roles = options.kind.roles();
+    let serves = |r: Role| roles.contains(&r);
+
+    let mut topics = Vec::new();
+    if serves(Role::Tracker) {
+        topics.push(Topic::Cabin);
+    }
+    if serves(Role::Actuators) {
+        topics.extend([Topic::Legs, Topic::GainsInForce]);
+    }
+    if serves(Role::Winches) {
+        topics.push(Topic::Winches);
+    }
+    topics.extend(roles.iter().map(|&r| Topic::Pong(r)));
+    let (mut outbox, door, _outbox_thread) = bus::outbox(
+        &session,
+        &prefix,
+        &topics,
+        bus::incarnation(),
+        OutboxOptions {
+            ping_interval_s: None,
+        },
+    )?;
+
+    let mut subscriptions = Vec::new();
+    let mut commands = |topic: Topic| -> anyhow::Result<Commands> {
+        let (tx, rx) = rtrb::RingBuffer::new(128);
+        let tx = Mutex::new(tx);
+        subscriptions.push(bus::subscribe(
+            &session,
+            &prefix,
+            topic,
+            Arc::new(AtomicU64::new(0)),
+            move |e, _| {
+                let _ = tx.lock().unwrap_or_else(|p| p.into_inner()).push(e);
+            },
+        )?);
+        Ok(Commands {
+            rx,
+            gate: FreshGate::default(),
+        })
+    };
+    let mut leg_commands = commands(Topic::LegCommands)?;
+    let mut set_gains = commands(Topic::SetGains)?;
+    let mut cable_commands = commands(Topic::CableCommands)?;
+    let answering: Vec<Role> = roles.to_vec();
+    subscriptions.push(bus::subscribe(
+        &session,
+        &prefix,
+        Topic::Ping,
+        Arc::new(AtomicU64::new(0)),
+        move |e, heard_ns| {
+            if let Body::Ping { answers: None } = e.body {
+                let mut door = door.lock().unwrap_or_else(|p| p.into_inner());
+                for &role in &answering {
+                    let _ = door.push((
+                        Topic::Pong(role),
+                        Body::Ping {
+                            answers: Some(PingAnswer {
+                                ping_sent_ns: e.sent_ns,
+                                received_ns: heard_ns,
+                            }),
+                        },
+                    ));
+                }
+            }
+        },
+    )?);
+
+    let period_s = controller.period_s;
+    let policy = options.policy;
+    let gains_every = options.gains_report_ticks.max(1);
+    let sim = options.sim.clone();
+    let served: Vec<Role> = roles.to_vec();
+    let plant_thread = std::thread::Builder::new()
+        .name("feedtrack-node-plant".into())
+        .spawn(move || -> anyhow::Result<()> {
+            let obtained = configure_current_thread(&policy);
+            tracing::info!("node plant thread: {obtained}");
+            let mut d = SimMachine::new(&plant_config, &controller, site, sim)?.into_drivers();
+            let serves = |r: Role| served.contains(&r);
+            let period_ns = (period_s * 1e9).round() as u64;
+            let start = Instant::now() + Duration::from_nanos(period_ns);
+            let epoch_ns = bus::unix_ns() + period_ns;
+            let spin = Duration::from_secs_f64(policy.spin_s.max(0.0));
+            let mut gains_changed = true;
+            let mut answers_tick = None;
+            let mut k = 0u64;
+            while !stop.load(Ordering::Relaxed) {
+                let deadline = start + Duration::from_nanos(period_ns.saturating_mul(k));
+                wait_until(deadline, spin);
+                if Instant::now()
+                    .saturating_duration_since(deadline)
+                    .as_nanos() as u64
+                    > period_ns
+                {
+                    counters.missed_deadlines.fetch_add(1, Ordering::Relaxed);
+                }
+                if let Some(Body::LegCommands { tick, lengths_m }) = leg_commands.newest(&counters)
+                {
+                    d.actuators.command(&Legs::from(lengths_m));
+                    answers_tick = Some(tick);
+                }
+                if let Some(Body::ServoGains(g)) = set_gains.newest(&counters) {
+                    d.actuators.set_servo_gains(&gains_from_wire(&g));
+                    gains_changed = true;
+                }
+                if let Some(Body::CableCommands(l)) = cable_commands.newest(&counters) {
+                    d.winches.command(&Legs::from(l));
+                }
+                // The step answers the commands just taken; what is read after it is
+                // what they did.
+                if let Some(s) = d.simulation.as_mut() {
+                    s.advance(period_s);
+                }
+                // The tracker's sample is taken every step, so none arrives late.
+                let cabin = d.tracker.newest();
+                if serves(Role::Tracker)
+                    && let Some(s) = cabin
+                {
+                    let q = s.pose.rotation.into_inner();
+                    let t = s.pose.translation.vector;
+                    outbox.send(
+                        Topic::Cabin,
+                        Body::CabinPose {
+                            measured_ns: epoch_ns + (s.t_s.max(0.0) * 1e9).round() as u64,
+                            pose: WirePose {
+                                position_m: [t.x, t.y, t.z],
+                                quaternion_wxyz: [q.w, q.i, q.j, q.k],
+                            },
+                        },
+                    );
+                }
+                if serves(Role::Actuators) {
+                    let legs: [f64; 6] = d.actuators.read().lengths_m.into();
+                    outbox.send(
+                        Topic::Legs,
+                        Body::LegState {
+                            lengths_m: legs,
+                            answers_tick,
+                        },
+                    );
+                    if gains_changed || k.is_multiple_of(gains_every) {
+                        let g = d.actuators.servo_gains();
+                        outbox.send(Topic::GainsInForce, Body::ServoGains(gains_to_wire(&g)));
+                        gains_changed = false;
+                    }
+                }
+                if serves(Role::Winches)
+                    && let Some(held) = d.winches.read_back()
+                {
+                    let tensions_n = d.winches.tensions_n().map(Into::into);
+                    outbox.send(
+                        Topic::Winches,
+                        Body::WinchState {
+                            held_m: held.into(),
+                            tensions_n,
+                        },
+                    );
+                }
+                k += 1;
+                counters.ticks.store(k, Ordering::Relaxed);
+            }
+            Ok(())
+        })?;
+    let result = plant_thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("the node's plant thread panicked"))?;
+    drop(subscriptions);
+    result
+}
