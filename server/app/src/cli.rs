@@ -47,9 +47,15 @@ pub enum Command {
 /// Options of `feedtrack node`.
 #[derive(Args, Debug, Clone)]
 pub struct NodeArgs {
-    /// What this computer serves: one device, or all three from one simulated plant.
-    #[arg(value_enum)]
-    pub kind: crate::net::node::NodeKind,
+    /// What this computer serves: one device or several (`actuators winches`), or all
+    /// three from one simulated plant (`plant`).
+    #[arg(value_enum, required = true, num_args = 1..)]
+    pub kind: Vec<crate::net::node::NodeKind>,
+    /// Where a tracker's cabin samples come from: the node's own copy of the simulated
+    /// plant, or the laser head of a plant node on the bus that does not serve the
+    /// tracker (so the tracker node can stop and come back while the plant goes on).
+    #[arg(long, value_enum, default_value_t = crate::net::node::Laser::Plant)]
+    pub laser: crate::net::node::Laser,
     /// Hardware profile with a [network] section (and [sim] for the simulated devices).
     #[arg(long)]
     pub profile: PathBuf,
@@ -447,41 +453,39 @@ fn node(args: &NodeArgs) -> anyhow::Result<()> {
         SimParkArg::PaperStart => Some(crate::service::paper_start_park(&profile)?),
     };
     let policy = match args.realtime {
-        // The console's loop takes the last CPU; a node on the same computer the first.
+        // Below the console's loop (80), not pinned: nodes may share a computer with the
+        // console and with each other. A short spin: a simulated device steps at the
+        // period, and a late step is no worse than a late sample.
         Switch::On => RealtimePolicy {
             fifo_priority: Some(70),
-            cpu: CpuChoice::Index(0),
-            ..RealtimePolicy::realtime()
+            cpu: CpuChoice::Any,
+            spin_s: 50e-6,
         },
-        Switch::Off => RealtimePolicy::ordinary(),
+        Switch::Off => RealtimePolicy {
+            spin_s: 50e-6,
+            ..RealtimePolicy::ordinary()
+        },
     };
     let endpoint = args
         .bus
         .clone()
         .or_else(|| profile.network.as_ref().map(|n| n.console_endpoint.clone()));
+    let roles = crate::net::node::roles_of(&args.kind);
+    let names: Vec<&str> = roles.iter().map(|r| r.name()).collect();
     eprintln!(
-        "feedtrack node {}: serving {} to the console at {} (profile {:?}, seed {})",
-        match args.kind {
-            crate::net::node::NodeKind::Tracker => "tracker",
-            crate::net::node::NodeKind::Actuators => "actuators",
-            crate::net::node::NodeKind::Winches => "winches",
-            crate::net::node::NodeKind::Plant => "plant",
-        },
-        args.kind
-            .roles()
-            .iter()
-            .map(|r| r.name())
-            .collect::<Vec<_>>()
-            .join(", "),
+        "feedtrack node: serving {} to the console at {} (profile {:?}, seed {}, laser {:?})",
+        names.join(", "),
         endpoint.as_deref().unwrap_or("(no [network] section)"),
         profile.name,
         args.sim_seed,
+        args.laser,
     );
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     crate::net::node::run(
         &profile,
         NodeOptions {
-            kind: args.kind,
+            roles,
+            laser: args.laser,
             bus_endpoint: args.bus.clone(),
             sim: crate::rt::SimOptions {
                 seed: args.sim_seed,

@@ -69,30 +69,32 @@ pub enum Side {
     Node,
 }
 
-/// Opens a Zenoh session: peer mode, no multicast scouting, only the one configured
-/// endpoint, so the layout is exactly the profile's (gossip stays on, but a node
-/// listens nowhere, so it finds no other way in).
+/// Opens a Zenoh session: the console a router, each node a client of it (every
+/// stream goes through the console, also one node's stream to another, such as a
+/// bridged laser head); no multicast scouting and only the one configured endpoint, so
+/// the layout is exactly the profile's.
 pub fn open(config: &BusConfig, side: Side) -> anyhow::Result<zenoh::Session> {
     let mut c = zenoh::Config::default();
     let endpoint = serde_json::to_string(&[&config.console_endpoint])?;
-    let settings: [(&str, String); 5] = [
-        ("mode", "\"peer\"".into()),
-        ("scouting/multicast/enabled", "false".into()),
-        match side {
-            Side::Console => ("listen/endpoints", endpoint),
-            Side::Node => ("connect/endpoints", endpoint),
-        },
-        match side {
-            // A node listens nowhere: it is reached through the console's endpoint.
-            Side::Console => ("connect/endpoints", "[]".into()),
-            Side::Node => ("listen/endpoints", "[]".into()),
-        },
-        // A node whose console went away tries again at least every second.
-        (
-            "connect/retry",
-            "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2.0}".into(),
-        ),
-    ];
+    let mut settings: Vec<(&str, String)> = vec![("scouting/multicast/enabled", "false".into())];
+    match side {
+        Side::Console => settings.extend([
+            ("mode", "\"router\"".into()),
+            ("listen/endpoints", endpoint),
+        ]),
+        Side::Node => settings.extend([
+            ("mode", "\"client\"".into()),
+            ("connect/endpoints", endpoint),
+            // A node started before its console, or whose console went away, keeps
+            // trying, at least every second.
+            ("connect/timeout_ms", "-1".into()),
+            ("connect/exit_on_failure", "false".into()),
+            (
+                "connect/retry",
+                "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2.0}".into(),
+            ),
+        ]),
+    }
     for (key, value) in settings {
         c.insert_json5(key, &value)
             .map_err(|e| anyhow::anyhow!("zenoh configuration {key} = {value}: {e}"))?;
@@ -133,6 +135,10 @@ pub enum Topic {
     Ping,
     /// A node → console: the answer to a ping for one role.
     Pong(Role),
+    /// A plant node → a tracker node: the simulated laser head's samples, when the
+    /// plant node does not serve the tracker itself (`feedtrack node tracker --laser
+    /// bus` bridges them).
+    Laser,
 }
 
 impl Topic {
@@ -148,6 +154,7 @@ impl Topic {
             Topic::CableCommands => "winches/command".into(),
             Topic::Ping => "console/ping".into(),
             Topic::Pong(role) => format!("{role}/pong"),
+            Topic::Laser => "sim/laser".into(),
         };
         format!("{prefix}/{tail}")
     }
@@ -323,6 +330,7 @@ mod tests {
             Topic::Pong(Role::Tracker),
             Topic::Pong(Role::Actuators),
             Topic::Pong(Role::Winches),
+            Topic::Laser,
         ];
         let keys: std::collections::HashSet<String> =
             topics.iter().map(|t| t.key("ft/a")).collect();

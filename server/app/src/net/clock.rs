@@ -34,6 +34,8 @@ impl Exchange {
 /// The last [`WINDOW`] exchanges of one node.
 #[derive(Debug, Clone, Default)]
 pub struct OffsetEstimator {
+    /// The node's incarnation the exchanges are with (0: none yet).
+    pub incarnation: u64,
     ring: [Option<Exchange>; WINDOW],
     next: usize,
     /// Exchanges taken in all.

@@ -22,6 +22,9 @@ use crate::rt::realtime_thread::{RealtimePolicy, configure_current_thread, wait_
 use crate::rt::sim_drivers::{SimMachine, SimOptions};
 use crate::rt::zenoh_drivers::{gains_from_wire, gains_to_wire};
 
+/// How often a node logs its counters.
+const REPORT_EVERY: Duration = Duration::from_secs(10);
+
 /// What a node serves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum NodeKind {
@@ -47,11 +50,32 @@ impl NodeKind {
     }
 }
 
+/// Where a tracker node's cabin samples come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Laser {
+    /// The node's own copy of the simulated plant.
+    Plant,
+    /// The laser head of a plant node on the bus that does not serve the tracker
+    /// (`Topic::Laser`): the node only bridges it, as a tracker computer bridges its
+    /// laser, so it can stop and come back while the plant goes on.
+    Bus,
+}
+
+/// The roles `kinds` serve together, each once, in [`Role::ALL`] order.
+pub fn roles_of(kinds: &[NodeKind]) -> Vec<Role> {
+    Role::ALL
+        .into_iter()
+        .filter(|r| kinds.iter().any(|k| k.roles().contains(r)))
+        .collect()
+}
+
 /// How a node runs.
 #[derive(Debug, Clone)]
 pub struct NodeOptions {
     /// What it serves.
-    pub kind: NodeKind,
+    pub roles: Vec<Role>,
+    /// Where the tracker's samples come from.
+    pub laser: Laser,
     /// Replaces the profile's `[network] console_endpoint`.
     pub bus_endpoint: Option<String>,
     /// The simulated plant.
@@ -73,6 +97,8 @@ pub struct NodeCounters {
     pub refused: AtomicU64,
     /// Steps that began more than a period late.
     pub missed_deadlines: AtomicU64,
+    /// Largest lateness of a step, ns.
+    pub max_late_ns: AtomicU64,
 }
 
 /// One command stream into the plant thread.
@@ -119,8 +145,14 @@ pub fn run(
     let config = network.config(options.bus_endpoint.as_deref());
     let session = bus::open(&config, Side::Node)?;
     let prefix = config.key_prefix.clone();
-    let roles = options.kind.roles();
+    let roles = options.roles.as_slice();
     let serves = |r: Role| roles.contains(&r);
+    if options.laser == Laser::Bus {
+        if roles != [Role::Tracker] {
+            anyhow::bail!("--laser bus is for a node that serves the tracker alone");
+        }
+        return bridge_laser(&session, &prefix, stop);
+    }
 
     let mut topics = Vec::new();
     if serves(Role::Tracker) {
@@ -131,6 +163,10 @@ pub fn run(
     }
     if serves(Role::Winches) {
         topics.push(Topic::Winches);
+    }
+    let laser_out = !serves(Role::Tracker);
+    if laser_out {
+        topics.push(Topic::Laser);
     }
     topics.extend(roles.iter().map(|&r| Topic::Pong(r)));
     let (mut outbox, door, _outbox_thread) = bus::outbox(
@@ -190,6 +226,8 @@ pub fn run(
 
     let period_s = controller.period_s;
     let policy = options.policy;
+    let report_counters = counters.clone();
+    let outbox_dropped = outbox.dropped.clone();
     let gains_every = options.gains_report_ticks.max(1);
     let sim = options.sim.clone();
     let served: Vec<Role> = roles.to_vec();
@@ -210,13 +248,13 @@ pub fn run(
             while !stop.load(Ordering::Relaxed) {
                 let deadline = start + Duration::from_nanos(period_ns.saturating_mul(k));
                 wait_until(deadline, spin);
-                if Instant::now()
+                let late_ns = Instant::now()
                     .saturating_duration_since(deadline)
-                    .as_nanos() as u64
-                    > period_ns
-                {
+                    .as_nanos() as u64;
+                if late_ns > period_ns {
                     counters.missed_deadlines.fetch_add(1, Ordering::Relaxed);
                 }
+                counters.max_late_ns.fetch_max(late_ns, Ordering::Relaxed);
                 if let Some(Body::LegCommands { tick, lengths_m }) = leg_commands.newest(&counters)
                 {
                     d.actuators.command(&Legs::from(lengths_m));
@@ -236,13 +274,15 @@ pub fn run(
                 }
                 // The tracker's sample is taken every step, so none arrives late.
                 let cabin = d.tracker.newest();
-                if serves(Role::Tracker)
-                    && let Some(s) = cabin
-                {
+                if let Some(s) = cabin {
                     let q = s.pose.rotation.into_inner();
                     let t = s.pose.translation.vector;
                     outbox.send(
-                        Topic::Cabin,
+                        if laser_out {
+                            Topic::Laser
+                        } else {
+                            Topic::Cabin
+                        },
                         Body::CabinPose {
                             measured_ns: epoch_ns + (s.t_s.max(0.0) * 1e9).round() as u64,
                             pose: WirePose {
@@ -284,9 +324,83 @@ pub fn run(
             }
             Ok(())
         })?;
+    // A line now and then, for whoever watches the node's computer.
+    let mut next_report = Instant::now() + REPORT_EVERY;
+    while !plant_thread.is_finished() {
+        std::thread::sleep(Duration::from_millis(100));
+        if Instant::now() >= next_report {
+            next_report += REPORT_EVERY;
+            let r = |a: &AtomicU64| a.load(Ordering::Relaxed);
+            tracing::info!(
+                "node: {} steps, {} late by more than a period (worst {:.1} ms), {} commands \
+                 taken, {} refused as stale, outbox dropped {}",
+                r(&report_counters.ticks),
+                r(&report_counters.missed_deadlines),
+                r(&report_counters.max_late_ns) as f64 * 1e-6,
+                r(&report_counters.commands),
+                r(&report_counters.refused),
+                r(&outbox_dropped),
+            );
+        }
+    }
     let result = plant_thread
         .join()
         .map_err(|_| anyhow::anyhow!("the node's plant thread panicked"))?;
     drop(subscriptions);
     result
+}
+
+/// A tracker node whose laser is a plant node's: every head sample goes on as this
+/// node's own, with its own incarnation and sequence (the measurement time is kept).
+fn bridge_laser(
+    session: &zenoh::Session,
+    prefix: &str,
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<()> {
+    let (_outbox, door, _outbox_thread) = bus::outbox(
+        session,
+        prefix,
+        &[Topic::Cabin, Topic::Pong(Role::Tracker)],
+        bus::incarnation(),
+        OutboxOptions {
+            ping_interval_s: None,
+        },
+    )?;
+    let laser_door = door.clone();
+    let _laser = bus::subscribe(
+        session,
+        prefix,
+        Topic::Laser,
+        Arc::new(AtomicU64::new(0)),
+        move |e, _| {
+            if let Body::CabinPose { .. } = e.body {
+                let mut door = laser_door.lock().unwrap_or_else(|p| p.into_inner());
+                let _ = door.push((Topic::Cabin, e.body));
+            }
+        },
+    )?;
+    let _pings = bus::subscribe(
+        session,
+        prefix,
+        Topic::Ping,
+        Arc::new(AtomicU64::new(0)),
+        move |e, heard_ns| {
+            if let Body::Ping { answers: None } = e.body {
+                let mut door = door.lock().unwrap_or_else(|p| p.into_inner());
+                let _ = door.push((
+                    Topic::Pong(Role::Tracker),
+                    Body::Ping {
+                        answers: Some(PingAnswer {
+                            ping_sent_ns: e.sent_ns,
+                            received_ns: heard_ns,
+                        }),
+                    },
+                ));
+            }
+        },
+    )?;
+    while !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Ok(())
 }

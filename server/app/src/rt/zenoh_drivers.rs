@@ -90,8 +90,14 @@ impl RoleStats {
         (o != i64::MIN).then_some(o)
     }
 
-    fn take_exchange(&self, e: Exchange) {
+    /// Takes an exchange with the node started at `incarnation`: a restarted node's
+    /// clock may be another, so its predecessor's exchanges are forgotten.
+    fn take_exchange(&self, incarnation: u64, e: Exchange) {
         let mut est = self.estimator.lock().unwrap_or_else(|p| p.into_inner());
+        if est.incarnation != incarnation {
+            *est = OffsetEstimator::default();
+            est.incarnation = incarnation;
+        }
         est.add(e);
         if let Some(best) = est.best() {
             self.rtt_ns.store(best.rtt_ns, Ordering::Relaxed);
@@ -114,6 +120,8 @@ pub struct BusStats {
     age_at_use: Mutex<LatenessReader>,
     /// Sent → heard for every tracker message, ns, clocks put together by the offset.
     transport: Mutex<Histogram<u64>>,
+    /// Between two tracker messages heard, ns, with when the last was heard.
+    gaps: Mutex<(Histogram<u64>, u64)>,
 }
 
 impl BusStats {
@@ -165,6 +173,7 @@ impl BusStats {
             outbox_dropped: self.outbox_dropped.load(Ordering::Relaxed),
             tracker_age_at_use: age,
             tracker_transport: LatencyReport::of(&transport),
+            tracker_gaps: LatencyReport::of(&self.gaps.lock().unwrap_or_else(|p| p.into_inner()).0),
         }
     }
 }
@@ -242,6 +251,8 @@ pub struct BusReport {
     pub tracker_age_at_use: LatencyReport,
     /// Tracker messages sent → heard.
     pub tracker_transport: LatencyReport,
+    /// Between two tracker messages heard (the tracker samples at 330 Hz: 3 ms).
+    pub tracker_gaps: LatencyReport,
 }
 
 /// One stream into the loop.
@@ -319,13 +330,14 @@ pub fn gains_from_wire(g: &[[f64; 5]; 6]) -> [ServoGains; 6] {
 }
 
 impl ConsoleBus {
-    /// A node's clock reading, ns, on the loop's clock, s.
-    fn loop_time(&self, role: Role, node_ns: u64) -> f64 {
+    /// A node's clock reading, ns, on the loop's clock, s; `None` while the node's
+    /// offset is still unknown and has to be estimated.
+    fn loop_time(&self, role: Role, node_ns: u64) -> Option<f64> {
         let offset = match self.config.clock {
-            ClockMode::Estimate => self.stats.role(role).offset().unwrap_or(0),
+            ClockMode::Estimate => self.stats.role(role).offset()?,
             ClockMode::Synchronized => 0,
         };
-        (node_ns as i128 - offset as i128 - self.epoch_unix_ns as i128) as f64 * 1e-9
+        Some((node_ns as i128 - offset as i128 - self.epoch_unix_ns as i128) as f64 * 1e-9)
     }
 
     fn take_in(&mut self, tick: u64, now_s: f64, allow_restarts: bool) {
@@ -336,9 +348,11 @@ impl ConsoleBus {
             .cabin
             .drain(allow_restarts, &mut heard[Role::Tracker as usize])
             && let Body::CabinPose { measured_ns, pose } = e.body
+            // A sample whose time is not yet known on the loop's clock is not used.
+            && let Some(t_s) = self.loop_time(Role::Tracker, measured_ns)
         {
             self.pending_cabin = Some(CabinSample {
-                t_s: self.loop_time(Role::Tracker, measured_ns),
+                t_s,
                 pose: pose_of(&pose),
             });
         }
@@ -351,7 +365,9 @@ impl ConsoleBus {
             } = e.body
         {
             self.leg_reading = Some(LegReading {
-                t_s: self.loop_time(Role::Actuators, e.sent_ns),
+                t_s: self
+                    .loop_time(Role::Actuators, e.sent_ns)
+                    .unwrap_or(f64::NAN),
                 lengths_m: Legs::from(lengths_m),
                 answers_tick,
             });
@@ -488,18 +504,18 @@ impl WinchDriver for Shared {
     }
 }
 
-/// The session and its statistics, opened off the loop's thread; [`Self::into_drivers`]
-/// finishes on it.
+/// The console's end of the bus, opened off the loop's thread (so Zenoh's threads and
+/// the outbox's are not born real-time and pinned beside the loop); [`Self::into_drivers`]
+/// finishes on the loop's thread.
 pub struct ZenohSetup {
-    session: zenoh::Session,
-    config: BusConfig,
+    bus: ConsoleBus,
     /// What the API shows of the bus.
     pub stats: Arc<BusStats>,
-    age_at_use: LatenessRecorder,
 }
 
 impl ZenohSetup {
-    /// Opens the console's end of the bus (listening on the endpoint).
+    /// Opens the console's end of the bus (listening on the endpoint), subscribes and
+    /// starts the outbox.
     pub fn open(config: &BusConfig) -> anyhow::Result<Self> {
         let session = bus::open(config, Side::Console)?;
         let (age_at_use, age_reader) = lateness_channel();
@@ -509,27 +525,16 @@ impl ZenohSetup {
             outbox_dropped: Arc::new(AtomicU64::new(0)),
             age_at_use: Mutex::new(age_reader),
             transport: Mutex::new(super::lateness::new_histogram()),
+            gaps: Mutex::new((super::lateness::new_histogram(), 0)),
         });
-        Ok(ZenohSetup {
-            session,
-            config: config.clone(),
-            stats,
-            age_at_use,
-        })
-    }
-
-    /// Subscribes, starts the outbox, and waits up to the start-up timeout for the
-    /// actuators' legs and gains and the winches' lengths, which the loop starts from.
-    pub fn into_drivers(self) -> anyhow::Result<Drivers> {
-        let prefix = self.config.key_prefix.clone();
-        let stats = self.stats.clone();
+        let prefix = config.key_prefix.clone();
         let (outbox, _door, outbox_thread) = bus::outbox(
-            &self.session,
+            &session,
             &prefix,
             &[Topic::LegCommands, Topic::SetGains, Topic::CableCommands],
             bus::incarnation(),
             OutboxOptions {
-                ping_interval_s: Some(self.config.ping_interval_s),
+                ping_interval_s: Some(config.ping_interval_s),
             },
         )?;
         let mut subscriptions = Vec::new();
@@ -541,7 +546,7 @@ impl ZenohSetup {
             let track_transport = topic == Topic::Cabin;
             let m2 = malformed.clone();
             subscriptions.push(bus::subscribe(
-                &self.session,
+                &session,
                 &prefix,
                 topic,
                 malformed,
@@ -551,6 +556,13 @@ impl ZenohSetup {
                     s.malformed
                         .store(m2.load(Ordering::Relaxed), Ordering::Relaxed);
                     if track_transport {
+                        let mut gaps = st.gaps.lock().unwrap_or_else(|p| p.into_inner());
+                        if gaps.1 != 0 {
+                            let gap = heard_ns.saturating_sub(gaps.1);
+                            gaps.0.saturating_record(gap);
+                        }
+                        gaps.1 = heard_ns;
+                        drop(gaps);
                         let offset = s.offset().unwrap_or(0) as i128;
                         let ns = heard_ns as i128 - e.sent_ns as i128 + offset;
                         st.transport
@@ -576,7 +588,7 @@ impl ZenohSetup {
         for role in Role::ALL {
             let st = stats.clone();
             subscriptions.push(bus::subscribe(
-                &self.session,
+                &session,
                 &prefix,
                 Topic::Pong(role),
                 Arc::new(AtomicU64::new(0)),
@@ -585,13 +597,13 @@ impl ZenohSetup {
                         && let Some(x) =
                             Exchange::of(a.ping_sent_ns, a.received_ns, e.sent_ns, heard_ns)
                     {
-                        st.role(role).take_exchange(x);
+                        st.role(role).take_exchange(e.incarnation, x);
                     }
                 },
             )?);
         }
-        let mut console = ConsoleBus {
-            config: self.config.clone(),
+        let bus = ConsoleBus {
+            config: config.clone(),
             epoch_unix_ns: bus::unix_ns(),
             tick: 0,
             now_s: 0.0,
@@ -607,13 +619,21 @@ impl ZenohSetup {
             tensions: None,
             outbox,
             stats: stats.clone(),
-            age_at_use: self.age_at_use,
+            age_at_use,
             ticks: 0,
             _subscriptions: subscriptions,
             _outbox_thread: outbox_thread,
-            _session: self.session,
+            _session: session,
         };
-        let deadline = Instant::now() + Duration::from_secs_f64(self.config.startup_timeout_s);
+        Ok(ZenohSetup { bus, stats })
+    }
+
+    /// Waits up to the start-up timeout for the actuators' legs and gains and the
+    /// winches' lengths, which the loop starts from, and hands out the drivers.
+    pub fn into_drivers(self) -> anyhow::Result<Drivers> {
+        let mut console = self.bus;
+        let config = console.config.clone();
+        let deadline = Instant::now() + Duration::from_secs_f64(config.startup_timeout_s);
         loop {
             console.take_in(0, 0.0, true);
             let missing: Vec<&str> = [
@@ -641,9 +661,9 @@ impl ZenohSetup {
                     "no {} within {:.1} s on the device bus {} (prefix {:?}): are the device \
                      nodes (`feedtrack node ...`) running and connected to it?",
                     missing.join(", no "),
-                    self.config.startup_timeout_s,
-                    self.config.console_endpoint,
-                    self.config.key_prefix
+                    config.startup_timeout_s,
+                    config.console_endpoint,
+                    config.key_prefix
                 );
             }
             std::thread::sleep(Duration::from_millis(5));

@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod nodes;
+
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 
@@ -82,10 +84,22 @@ impl Server {
 
     /// [`Server::start`], optionally without taking the lease.
     pub fn start_with(args: &[&str], take_lease: bool) -> Server {
-        let mut command = Command::new(env!("CARGO_BIN_EXE_feedtrack"));
-        command
-            .args(["serve", "--listen", "127.0.0.1:0"])
-            .args(args);
+        Self::start_in(&[], "127.0.0.1:0", args, take_lease)
+    }
+
+    /// [`Server::start_with`] behind `prefix` (e.g. `ip netns exec NS`), listening on
+    /// `listen`.
+    pub fn start_in(prefix: &[&str], listen: &str, args: &[&str], take_lease: bool) -> Server {
+        let bin = env!("CARGO_BIN_EXE_feedtrack");
+        let mut command = match prefix.split_first() {
+            Some((first, rest)) => {
+                let mut c = Command::new(first);
+                c.args(rest).arg(bin);
+                c
+            }
+            None => Command::new(bin),
+        };
+        command.args(["serve", "--listen", listen]).args(args);
         let db = match args.iter().position(|a| *a == "--db") {
             Some(i) => std::path::PathBuf::from(args[i + 1]),
             None => {

@@ -1,0 +1,252 @@
+//! The console and its devices as separate processes on loopback, over Zenoh with
+//! multicast scouting off and one explicit endpoint (`sim-50m-zenoh.toml`): an
+//! observation runs and is recorded as with the built-in simulator; a killed tracker
+//! node faults the run within the watchdog time, and once restarted is taken back by a
+//! fault reset.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::nodes::{Node, ZENOH_PROFILE, free_port};
+use common::{Server, get_value, post_json, wait_for_mode};
+use serde_json::{Value, json};
+
+/// The paper's track from its start for half a degree of hour angle at 5 mm/s: about
+/// 28 s of tracking after the 5 s settle.
+fn short_observation() -> Value {
+    json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0,
+        "hour_angle_end_deg": -7.5, "feed_speed_mm_s": 5.0})
+}
+
+/// One test at a time: each runs a console and its nodes in real time on a small
+/// machine.
+static SERIAL: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
+/// The console on the bus at `endpoint`.
+fn console(endpoint: &str) -> Server {
+    Server::start(&[
+        "--profile",
+        ZENOH_PROFILE,
+        "--bus",
+        endpoint,
+        "--sim-park",
+        "paper-start",
+    ])
+}
+
+/// Waits until the console hears every device and knows its clock offset.
+async fn wait_for_devices(c: &reqwest::Client, s: &Server) {
+    let t0 = Instant::now();
+    loop {
+        let bus = get_value(c, s, "bus").await;
+        let ready = ["tracker", "actuators", "winches"].iter().all(|name| {
+            let r = role(&bus, name);
+            r["silent_ms"].as_f64().is_some_and(|ms| ms < 100.0) && !r["clock_offset_us"].is_null()
+        });
+        if ready {
+            return;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "devices not all heard: {bus}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// Runs `observation` to its end; the run as `GET /runs/{id}` gives it.
+async fn run_to_end(c: &reqwest::Client, s: &Server, observation: &Value) -> Value {
+    let (code, body) = post_json(c, s, "observations", Some(observation)).await;
+    assert_eq!(code, 201, "{body}");
+    let run = body["run_id"].as_u64().unwrap();
+    let t0 = Instant::now();
+    loop {
+        let d = get_value(c, s, &format!("runs/{run}")).await;
+        if d["outcome"] != "running" {
+            return d;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "still running: {d}"
+        );
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+}
+
+fn metric(run: &Value, name: &str, stat: &str) -> f64 {
+    run["metrics"][name][stat]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no {name}.{stat} in {run}"))
+}
+
+fn role<'a>(bus: &'a Value, name: &str) -> &'a Value {
+    bus["roles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["role"] == name)
+        .unwrap()
+}
+
+#[tokio::test]
+async fn an_observation_over_the_bus_is_recorded_as_with_the_built_in_simulator() {
+    let _one = SERIAL.lock().await;
+    let builtin = Server::start(&["--sim-park", "paper-start"]);
+    let c = builtin.client();
+    let reference = run_to_end(&c, &builtin, &short_observation()).await;
+    drop(builtin);
+    assert_eq!(reference["outcome"], "completed", "{reference}");
+
+    // The plant node's clock runs 250 ms ahead: the console must find that out.
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let node = Node::start("plant", &endpoint, &["--clock-skew-ms", "250"]);
+    let server = console(&endpoint);
+    let c = server.client();
+    wait_for_devices(&c, &server).await;
+    let run = run_to_end(&c, &server, &short_observation()).await;
+    let bus = get_value(&c, &server, "bus").await;
+    assert_eq!(
+        run["outcome"],
+        "completed",
+        "{run}\n{bus}\n{}",
+        node.log_text()
+    );
+
+    // The same track stored tick for tick, with the same accuracy. The measured feed
+    // (leg feedback composed with the tracker's cabin) is what both can report; only
+    // the built-in simulator knows the true feed.
+    let ticks = |r: &Value| r["ticks"].as_i64().unwrap();
+    assert!(
+        (ticks(&run) - ticks(&reference)).abs() <= 2,
+        "{} ticks on the bus, {} built in",
+        ticks(&run),
+        ticks(&reference)
+    );
+    for (name, tolerance) in [
+        ("feed_meas_pos_err_mm", 0.10),
+        ("feed_meas_point_err_deg", 0.10),
+    ] {
+        let (bus, local) = (metric(&run, name, "rms"), metric(&reference, name, "rms"));
+        assert!(
+            (bus - local).abs() <= tolerance * local,
+            "{name}: RMS {bus} on the bus against {local} built in (±{}%)",
+            tolerance * 100.0
+        );
+    }
+    assert!(metric(&run, "feed_meas_pos_err_mm", "max") < 4.0);
+    assert!(run["metrics"]["feed_pos_err_mm"]["rms"].is_null());
+    assert!(metric(&reference, "feed_pos_err_mm", "rms") > 0.0);
+
+    for name in ["tracker", "actuators", "winches"] {
+        let r = role(&bus, name);
+        assert_eq!(r["refused"], 0, "{bus}");
+        assert_eq!(r["malformed"], 0, "{bus}");
+        assert_eq!(r["queue_full"], 0, "{bus}");
+        let offset = r["clock_offset_us"].as_f64().unwrap();
+        let rtt = r["rtt_us"].as_f64().unwrap();
+        assert!(
+            (offset - 250_000.0).abs() <= rtt.max(1000.0),
+            "{name}: estimated offset {offset} µs, round trip {rtt} µs"
+        );
+    }
+    let age = &bus["tracker_age_at_use"];
+    assert!(age["count"].as_u64().unwrap() > 5000, "{bus}");
+    // The simulated tracker delivers 2 ms after it measures; the bus and the wait for
+    // the tick add to that.
+    let p50 = age["p50_us"].as_f64().unwrap();
+    assert!((2000.0..5000.0).contains(&p50), "{bus}");
+    assert_eq!(bus["outbox_dropped"], 0);
+}
+
+#[tokio::test]
+async fn the_built_in_simulator_has_no_bus_to_report() {
+    let server = Server::start(&[]);
+    let r = server.client().get(server.url("bus")).send().await.unwrap();
+    assert_eq!(r.status(), 404);
+    assert!(r.text().await.unwrap().contains("not on a bus"));
+}
+
+#[tokio::test]
+async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after_the_reset() {
+    let _one = SERIAL.lock().await;
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    // One simulated machine serving the actuators and winches and publishing its laser
+    // head; the tracker node only bridges the head, as a tracker computer does.
+    let plant = Node::start("actuators winches", &endpoint, &[]);
+    let mut tracker = Node::start("tracker", &endpoint, &["--laser", "bus"]);
+    let server = console(&endpoint);
+    let c = server.client();
+    wait_for_devices(&c, &server).await;
+    let (code, body) = post_json(&c, &server, "observations", Some(&short_observation())).await;
+    assert_eq!(code, 201, "{body}");
+    // Into the track, past the settle.
+    tokio::time::sleep(Duration::from_secs(7)).await;
+    let st = get_value(&c, &server, "status").await;
+    assert_eq!(
+        st["mode"],
+        "tracking",
+        "{st}\n{}\n{}",
+        plant.log_text(),
+        tracker.log_text()
+    );
+
+    let killed = Instant::now();
+    tracker.kill();
+    let faulted = loop {
+        let st = get_value(&c, &server, "status").await;
+        if st["mode"] != "tracking" {
+            break st;
+        }
+        assert!(killed.elapsed() < Duration::from_secs(2), "{st}");
+        tokio::time::sleep(Duration::from_millis(2)).await;
+    };
+    let reaction = killed.elapsed();
+    assert_eq!(faulted["mode"], "fault", "{faulted}");
+    let reason = faulted["fault"].as_str().unwrap();
+    assert!(
+        reason.contains("cabin measurement") || reason.contains("tracker node"),
+        "{reason}"
+    );
+    // The profile's watchdog is 50 ms; the rest is this poll's own HTTP round trip.
+    assert!(
+        reaction < Duration::from_millis(200),
+        "fault seen {reaction:?} after the kill"
+    );
+    // The alarm list follows the loop's events a moment later.
+    let t0 = Instant::now();
+    loop {
+        let alarms = get_value(&c, &server, "alarms").await;
+        if alarms["state"] == "fault" {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(2), "{alarms}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+
+    // The controlled stop runs, then the reset waits for the tracker.
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    let (code, body) = post_json(&c, &server, "faults/reset", None).await;
+    assert_eq!(code, 409, "{body}");
+    assert!(body.to_string().contains("persists"), "{body}");
+
+    let _tracker = Node::start("tracker", &endpoint, &["--laser", "bus"]);
+    let t0 = Instant::now();
+    loop {
+        let (code, body) = post_json(&c, &server, "faults/reset", None).await;
+        if code == 200 {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(10), "{code} {body}");
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+    wait_for_mode(&c, &server, "idle", Duration::from_secs(2)).await;
+    let bus = get_value(&c, &server, "bus").await;
+    assert_eq!(role(&bus, "tracker")["restarts"], 1, "{bus}");
+    let (code, body) = post_json(&c, &server, "observations", Some(&short_observation())).await;
+    assert_eq!(code, 201, "{body}");
+    tokio::time::sleep(Duration::from_secs(7)).await;
+    let st = get_value(&c, &server, "status").await;
+    assert_eq!(st["mode"], "tracking", "{st}");
+    assert!(st["feed_pos_err_mm"].as_f64().unwrap() < 4.0, "{st}");
+}
