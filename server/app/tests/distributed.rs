@@ -8,7 +8,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::nodes::{Node, ZENOH_PROFILE, free_port};
+use common::nodes::{Node, TEST_WATCHDOG_MS, free_port, test_profile};
 use common::{Server, get_value, post_json, wait_for_mode};
 use serde_json::{Value, json};
 
@@ -25,9 +25,10 @@ static SERIAL: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
 /// The console on the bus at `endpoint`.
 fn console(endpoint: &str) -> Server {
+    let profile = test_profile();
     Server::start(&[
         "--profile",
-        ZENOH_PROFILE,
+        profile.to_str().unwrap(),
         "--bus",
         endpoint,
         "--sim-park",
@@ -171,10 +172,10 @@ async fn the_built_in_simulator_has_no_bus_to_report() {
 async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after_the_reset() {
     let _one = SERIAL.lock().await;
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    // One simulated machine serving the actuators and winches and publishing its laser
-    // head; the tracker node only bridges the head, as a tracker computer does.
+    // One simulated machine serving the actuators and winches, and a tracker node with
+    // its own copy of it (the same seed, moved by the same commands it hears).
     let plant = Node::start("actuators winches", &endpoint, &[]);
-    let mut tracker = Node::start("tracker", &endpoint, &["--laser", "bus"]);
+    let mut tracker = Node::start("tracker", &endpoint, &[]);
     let server = console(&endpoint);
     let c = server.client();
     wait_for_devices(&c, &server).await;
@@ -208,9 +209,9 @@ async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after
         reason.contains("cabin measurement") || reason.contains("tracker node"),
         "{reason}"
     );
-    // The profile's watchdog is 50 ms; the rest is this poll's own HTTP round trip.
+    // The watchdog, and this poll's own HTTP round trip.
     assert!(
-        reaction < Duration::from_millis(200),
+        reaction < Duration::from_secs_f64(TEST_WATCHDOG_MS * 1e-3 + 0.15),
         "fault seen {reaction:?} after the kill"
     );
     // The alarm list follows the loop's events a moment later.
@@ -230,7 +231,9 @@ async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after
     assert_eq!(code, 409, "{body}");
     assert!(body.to_string().contains("persists"), "{body}");
 
-    let _tracker = Node::start("tracker", &endpoint, &["--laser", "bus"]);
+    let _tracker = Node::start("tracker", &endpoint, &[]);
+    // The new copy's cabin starts at the park pose and swings into the cables' hold.
+    tokio::time::sleep(Duration::from_secs(5)).await;
     let t0 = Instant::now();
     loop {
         let (code, body) = post_json(&c, &server, "faults/reset", None).await;

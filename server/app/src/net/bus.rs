@@ -58,6 +58,9 @@ pub struct BusConfig {
     pub clock: ClockMode,
     /// How long the console waits at start-up for every device's first report, s.
     pub startup_timeout_s: f64,
+    /// Compare leg readings with the commands they answer (false: as of now, the
+    /// paper's way, which the round trip destabilises: docs/PERFORMANCE.md).
+    pub compensate_leg_lag: bool,
 }
 
 /// Which end of the bus a process is.

@@ -16,6 +16,13 @@ pub struct NetworkSection {
     pub ping_interval_ms: f64,
     pub clock: String,
     pub startup_timeout_s: f64,
+    /// Absent: true.
+    #[serde(default = "yes")]
+    pub compensate_leg_lag: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Transports this build's Zenoh has.
@@ -36,6 +43,7 @@ impl NetworkSection {
                 ClockMode::Estimate
             },
             startup_timeout_s: self.startup_timeout_s,
+            compensate_leg_lag: self.compensate_leg_lag,
         }
     }
 

@@ -369,7 +369,7 @@ impl ConsoleBus {
                     .loop_time(Role::Actuators, e.sent_ns)
                     .unwrap_or(f64::NAN),
                 lengths_m: Legs::from(lengths_m),
-                answers_tick,
+                answers_tick: answers_tick.filter(|_| self.config.compensate_leg_lag),
             });
         }
         if let Some(e) = self

@@ -8,6 +8,42 @@ pub const ZENOH_PROFILE: &str = concat!(
     "/../profiles/sim-50m-zenoh.toml"
 );
 
+/// Watchdog times of the tests' profile, ms.
+pub const TEST_WATCHDOG_MS: f64 = 100.0;
+
+/// [`ZENOH_PROFILE`] with the tracker and link watchdogs at [`TEST_WATCHDOG_MS`]: the
+/// test machine's two virtual CPUs, shared by the console, its nodes and the test, stall
+/// for up to about 50 ms at times (the console loop's worst lateness in these runs:
+/// 47 ms), which a 50 ms watchdog would take for a lost device. The accuracy checks
+/// are the same.
+pub fn test_profile() -> std::path::PathBuf {
+    let text = std::fs::read_to_string(ZENOH_PROFILE).unwrap();
+    let mut changed = 0;
+    let text: String = text
+        .lines()
+        .map(|line| {
+            for key in ["tracker_timeout_ms", "link_timeout_ms"] {
+                if line.starts_with(key) {
+                    changed += 1;
+                    return format!("{key} = {TEST_WATCHDOG_MS}\n");
+                }
+            }
+            // For the comparison in docs/PERFORMANCE.md, not for a test.
+            if line.starts_with("compensate_leg_lag")
+                && std::env::var("FEEDTRACK_TEST_LEG_LAG").is_ok_and(|v| v == "off")
+            {
+                return "compensate_leg_lag = false\n".into();
+            }
+            format!("{line}\n")
+        })
+        .collect();
+    assert_eq!(changed, 2, "both watchdog keys are in {ZENOH_PROFILE}");
+    let path =
+        std::env::temp_dir().join(format!("feedtrack-test-{}-zenoh.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 /// A free TCP port on loopback (free when asked; the bus binds it a moment later).
 pub fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
@@ -26,7 +62,7 @@ pub struct Node {
 }
 
 impl Node {
-    /// `feedtrack node KIND... --profile ZENOH_PROFILE --bus ENDPOINT --sim-park paper-start
+    /// `feedtrack node KIND... --profile test_profile() --bus ENDPOINT --sim-park paper-start
     /// ARGS` (SCHED_FIFO where permitted), optionally behind `prefix` (e.g. `ip netns exec NS`).
     pub fn start_in(prefix: &[&str], kind: &str, endpoint: &str, args: &[&str]) -> Node {
         static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
@@ -48,7 +84,9 @@ impl Node {
         let child = command
             .arg("node")
             .args(kind.split_whitespace())
-            .args(["--profile", ZENOH_PROFILE, "--bus", endpoint])
+            .arg("--profile")
+            .arg(test_profile())
+            .args(["--bus", endpoint])
             .args(["--sim-park", "paper-start"])
             .args(args)
             .stdout(Stdio::null())
