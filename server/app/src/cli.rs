@@ -381,7 +381,8 @@ pub fn run() -> ExitCode {
     }
 }
 
-fn serve(args: &ServeArgs) -> anyhow::Result<()> {
+/// Log lines on stderr, `info` and up unless `RUST_LOG` says otherwise.
+fn init_logging() {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -389,6 +390,10 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         )
         .with_writer(std::io::stderr)
         .init();
+}
+
+fn serve(args: &ServeArgs) -> anyhow::Result<()> {
+    init_logging();
     let profile = match &args.profile {
         Some(path) => profile::Profile::load(path)?,
         None => profile::Profile::default_sim(),
@@ -433,13 +438,7 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
 fn node(args: &NodeArgs) -> anyhow::Result<()> {
     use crate::net::node::{NodeCounters, NodeOptions};
     use crate::rt::realtime_thread::{CpuChoice, RealtimePolicy};
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    init_logging();
     if !args.clock_skew_ms.is_finite() || args.clock_skew_ms.abs() > 3.6e6 {
         anyhow::bail!(
             "--clock-skew-ms: {} is not a skew of at most an hour",

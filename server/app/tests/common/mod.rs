@@ -41,6 +41,19 @@ pub fn token_add(db: &std::path::Path, role: &str, name: &str) -> String {
     String::from_utf8(out.stdout).unwrap().trim().to_string()
 }
 
+/// The binary as a command, behind `prefix` if any (e.g. `ip netns exec NS`).
+pub fn command_in(prefix: &[&str]) -> Command {
+    let bin = env!("CARGO_BIN_EXE_feedtrack");
+    match prefix.split_first() {
+        Some((first, rest)) => {
+            let mut c = Command::new(first);
+            c.args(rest).arg(bin);
+            c
+        }
+        None => Command::new(bin),
+    }
+}
+
 /// A fresh database file name of this test process's own.
 pub fn fresh_db() -> std::path::PathBuf {
     static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
@@ -90,15 +103,7 @@ impl Server {
     /// [`Server::start_with`] behind `prefix` (e.g. `ip netns exec NS`), listening on
     /// `listen`.
     pub fn start_in(prefix: &[&str], listen: &str, args: &[&str], take_lease: bool) -> Server {
-        let bin = env!("CARGO_BIN_EXE_feedtrack");
-        let mut command = match prefix.split_first() {
-            Some((first, rest)) => {
-                let mut c = Command::new(first);
-                c.args(rest).arg(bin);
-                c
-            }
-            None => Command::new(bin),
-        };
+        let mut command = command_in(prefix);
         command.args(["serve", "--listen", listen]).args(args);
         let db = match args.iter().position(|a| *a == "--db") {
             Some(i) => std::path::PathBuf::from(args[i + 1]),

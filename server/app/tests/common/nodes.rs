@@ -1,6 +1,6 @@
 //! Device nodes (`feedtrack node`) as processes of their own, for the distributed tests.
 
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 
 /// The profile whose drivers are on the bus (and whose `[sim]` the nodes simulate).
 pub const ZENOH_PROFILE: &str = concat!(
@@ -72,16 +72,7 @@ impl Node {
             std::process::id(),
             kind.replace(' ', "-")
         ));
-        let bin = env!("CARGO_BIN_EXE_feedtrack");
-        let mut command = match prefix.split_first() {
-            Some((first, rest)) => {
-                let mut c = Command::new(first);
-                c.args(rest).arg(bin);
-                c
-            }
-            None => Command::new(bin),
-        };
-        let child = command
+        let child = super::command_in(prefix)
             .arg("node")
             .args(kind.split_whitespace())
             .arg("--profile")
