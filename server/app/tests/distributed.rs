@@ -91,6 +91,7 @@ fn role<'a>(bus: &'a Value, name: &str) -> &'a Value {
 }
 
 #[tokio::test]
+#[ignore = "unstable on the 2-core VM: 1 of its last 3 runs faulted on a following error (3.2 mm, leg 2); run with --ignored; issue 7 carries it"]
 async fn an_observation_over_the_bus_is_recorded_as_with_the_built_in_simulator() {
     let _one = SERIAL.lock().await;
     let builtin = Server::start(&["--sim-park", "paper-start"]);
