@@ -200,29 +200,7 @@ pub fn run(
     let mut leg_commands = commands(Topic::LegCommands)?;
     let mut set_gains = commands(Topic::SetGains)?;
     let mut cable_commands = commands(Topic::CableCommands)?;
-    let answering: Vec<Role> = roles.to_vec();
-    subscriptions.push(bus::subscribe(
-        &session,
-        &prefix,
-        Topic::Ping,
-        Arc::new(AtomicU64::new(0)),
-        move |e, heard_ns| {
-            if let Body::Ping { answers: None } = e.body {
-                let mut door = door.lock().unwrap_or_else(|p| p.into_inner());
-                for &role in &answering {
-                    let _ = door.push((
-                        Topic::Pong(role),
-                        Body::Ping {
-                            answers: Some(PingAnswer {
-                                ping_sent_ns: e.sent_ns,
-                                received_ns: heard_ns,
-                            }),
-                        },
-                    ));
-                }
-            }
-        },
-    )?);
+    subscriptions.push(answer_pings(&session, &prefix, roles.to_vec(), door)?);
 
     let period_s = controller.period_s;
     let policy = options.policy;
@@ -379,28 +357,39 @@ fn bridge_laser(
             }
         },
     )?;
-    let _pings = bus::subscribe(
+    let _pings = answer_pings(session, prefix, vec![Role::Tracker], door)?;
+    while !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Ok(())
+}
+
+/// Answers every ping of the console once for each of `roles`, through the outbox's
+/// side door (the answer's own `sent_ns` is stamped when it leaves).
+fn answer_pings(
+    session: &zenoh::Session,
+    prefix: &str,
+    roles: Vec<Role>,
+    door: bus::SideDoor,
+) -> anyhow::Result<bus::Subscription> {
+    bus::subscribe(
         session,
         prefix,
         Topic::Ping,
         Arc::new(AtomicU64::new(0)),
         move |e, heard_ns| {
             if let Body::Ping { answers: None } = e.body {
+                let answer = Body::Ping {
+                    answers: Some(PingAnswer {
+                        ping_sent_ns: e.sent_ns,
+                        received_ns: heard_ns,
+                    }),
+                };
                 let mut door = door.lock().unwrap_or_else(|p| p.into_inner());
-                let _ = door.push((
-                    Topic::Pong(Role::Tracker),
-                    Body::Ping {
-                        answers: Some(PingAnswer {
-                            ping_sent_ns: e.sent_ns,
-                            received_ns: heard_ns,
-                        }),
-                    },
-                ));
+                for &role in &roles {
+                    let _ = door.push((Topic::Pong(role), answer));
+                }
             }
         },
-    )?;
-    while !stop.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    Ok(())
+    )
 }
