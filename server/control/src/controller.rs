@@ -522,10 +522,20 @@ impl Controller {
         let plan_next = self.stewart.geometry.inverse(&platform);
 
         // 5. Supervisory control in joint space.
-        let plan_then = self.plans.ago(lag).unwrap_or(input.legs);
+        // A reading `lag` ticks late answers the command of then; the commands sent
+        // since carry corrections the legs have not shown yet. Fed back as they are, a
+        // late reading makes the supervisor push again for what it already asked, and
+        // a disturbance grows into a limit cycle of the leg (docs/PERFORMANCE.md,
+        // "Device bus"). So the reading is carried forward by what is still on its way
+        // (a Smith predictor whose model of a drive is that it follows its command) and
+        // compared with the newest plan. With no lag this is the reading and the plan
+        // of the last tick, as without a network.
+        let newest = self.commands.ago(0).unwrap_or(*self.shaper.command());
+        let measured = input.legs + (newest - commanded);
+        let plan_then = self.plans.ago(0).unwrap_or(input.legs);
         let revised = self
             .supervisor
-            .update(&plan_then, &input.legs, &plan_next, dt)
+            .update(&plan_then, &measured, &plan_next, dt)
             .map_err(Fault::Supervisor)?;
         self.plans.push(plan_next);
 

@@ -4,9 +4,10 @@
 
 use crate::Legs;
 
-/// Ticks of history kept: 64 ms at 1 kHz, far beyond any round trip the tracker
-/// timeout lets a run live through.
-pub const HISTORY_TICKS: usize = 64;
+/// Ticks of history kept: 256 ms at 1 kHz, beyond the longest silence a device link's
+/// watchdog lets a run live through (a profile's `link_timeout_ms` is checked against
+/// it).
+pub const HISTORY_TICKS: usize = 256;
 
 /// The last [`HISTORY_TICKS`] values of one leg vector, newest first.
 #[derive(Debug, Clone, PartialEq)]
