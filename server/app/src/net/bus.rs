@@ -15,6 +15,7 @@ use zenoh::Wait;
 
 use super::wire::{Body, Envelope, encode};
 use crate::rt::drivers::Role;
+use crate::rt::realtime_thread::{CpuChoice, RealtimePolicy, configure_current_thread};
 
 /// The Unix time now, ns: every clock on the wire (synchronise the computers' clocks
 /// with PTP or NTP; the console also estimates each node's offset from pings), plus
@@ -76,7 +77,39 @@ pub enum Side {
 /// stream goes through the console, also one node's stream to another, such as a
 /// bridged laser head); no multicast scouting and only the one configured endpoint, so
 /// the layout is exactly the profile's.
-pub fn open(config: &BusConfig, side: Side) -> anyhow::Result<zenoh::Session> {
+///
+/// The engine's threads (its transport, its receive callbacks) are started from a
+/// thread at SCHED_FIFO `io_priority` where the OS permits, and inherit it: the bus is
+/// part of the control loop, and under normal scheduling a busy computer delayed its
+/// messages by up to 100 ms (docs/PERFORMANCE.md, "Device bus"). `None`: normal
+/// scheduling.
+pub fn open(
+    config: &BusConfig,
+    side: Side,
+    io_priority: Option<u8>,
+) -> anyhow::Result<zenoh::Session> {
+    let config = config.clone();
+    std::thread::Builder::new()
+        .name("feedtrack-bus-open".into())
+        .spawn(move || {
+            let obtained = configure_current_thread(&io_policy(io_priority));
+            tracing::info!("device bus threads: {obtained}");
+            open_here(&config, side)
+        })?
+        .join()
+        .map_err(|_| anyhow::anyhow!("opening the device bus panicked"))?
+}
+
+/// The bus's threads: SCHED_FIFO at `priority`, not pinned, no spin.
+fn io_policy(priority: Option<u8>) -> RealtimePolicy {
+    RealtimePolicy {
+        fifo_priority: priority,
+        cpu: CpuChoice::Any,
+        spin_s: 0.0,
+    }
+}
+
+fn open_here(config: &BusConfig, side: Side) -> anyhow::Result<zenoh::Session> {
     let mut c = zenoh::Config::default();
     let endpoint = serde_json::to_string(&[&config.console_endpoint])?;
     let mut settings: Vec<(&str, String)> = vec![("scouting/multicast/enabled", "false".into())];
@@ -168,7 +201,13 @@ impl Topic {
 pub struct OutboxOptions {
     /// The console pings every this often, s (`None`: a node, which does not ping).
     pub ping_interval_s: Option<f64>,
+    /// The outbox thread's SCHED_FIFO priority where permitted (as [`open`]'s).
+    pub io_priority: Option<u8>,
 }
+
+/// SCHED_FIFO priority of the bus's threads: below the console's loop (80) and a
+/// node's plant thread (70), above everything at normal scheduling.
+pub const IO_PRIORITY: u8 = 60;
 
 /// The sending end a real-time thread holds: bounded, lock-free, counted.
 pub struct Outbox {
@@ -239,6 +278,7 @@ pub fn outbox(
     let join = std::thread::Builder::new()
         .name("feedtrack-bus-out".into())
         .spawn(move || {
+            configure_current_thread(&io_policy(options.io_priority));
             let mut next_ping = Instant::now();
             let mut publish = |topic: Topic, body: Body| {
                 if let Some((_, p, seq)) = publishers.iter_mut().find(|(t, ..)| *t == topic) {

@@ -14,13 +14,17 @@ use std::time::{Duration, Instant};
 use feedtrack_control::Legs;
 
 use super::bus::{self, OutboxOptions, Side, Topic};
-use super::fresh::FreshGate;
+use super::fresh::{Admission, FreshGate};
+use super::playout::{Command, PENDING, Played, Playout, PlayoutConfig};
 use super::wire::{Body, Envelope, PingAnswer, WirePose};
 use crate::profile::Profile;
 use crate::rt::drivers::Role;
 use crate::rt::realtime_thread::{RealtimePolicy, configure_current_thread, wait_until};
 use crate::rt::sim_drivers::{SimMachine, SimOptions};
 use crate::rt::zenoh_drivers::{gains_from_wire, gains_to_wire};
+
+/// A late leg command is extrapolated for at most this long, s; then the drives hold.
+const EXTRAPOLATE_S: f64 = 0.02;
 
 /// How often a node logs its counters.
 const REPORT_EVERY: Duration = Duration::from_secs(10);
@@ -99,6 +103,46 @@ pub struct NodeCounters {
     pub missed_deadlines: AtomicU64,
     /// Largest lateness of a step, ns.
     pub max_late_ns: AtomicU64,
+    /// Steps whose leg command was late and extrapolated.
+    pub extrapolated: AtomicU64,
+    /// Leg commands superseded by a newer one due at the same step.
+    pub skipped: AtomicU64,
+}
+
+/// The leg commands into the plant thread, each with when it was heard, played at
+/// their ticks.
+struct LegCommands {
+    rx: rtrb::Consumer<(Envelope, u64)>,
+    gate: FreshGate,
+    playout: Playout,
+}
+
+impl LegCommands {
+    /// Takes what arrived, then what the drives get at `step`.
+    fn step(&mut self, step: u64, epoch_ns: u64, counters: &NodeCounters) -> Option<Played> {
+        while let Ok((e, heard_ns)) = self.rx.pop() {
+            let admission = self.gate.admit(e.incarnation, e.seq, true);
+            if admission == Admission::Restarted {
+                self.playout.restart();
+            }
+            if !admission.is_fresh() {
+                counters.refused.fetch_add(1, Ordering::Relaxed);
+                continue;
+            }
+            counters.commands.fetch_add(1, Ordering::Relaxed);
+            if let Body::LegCommands { tick, lengths_m } = e.body {
+                self.playout
+                    .heard(Command { tick, lengths_m }, heard_ns, epoch_ns);
+            }
+        }
+        let played = self.playout.step(step);
+        let s = self.playout.stats;
+        counters
+            .extrapolated
+            .store(s.extrapolated, Ordering::Relaxed);
+        counters.skipped.store(s.skipped, Ordering::Relaxed);
+        played
+    }
 }
 
 /// One command stream into the plant thread.
@@ -143,7 +187,9 @@ pub fn run(
     let controller = profile.controller_config()?;
     let site = profile.site();
     let config = network.config(options.bus_endpoint.as_deref());
-    let session = bus::open(&config, Side::Node)?;
+    // A node's bus runs at real-time priority when its plant thread does.
+    let io_priority = options.policy.fifo_priority.map(|_| bus::IO_PRIORITY);
+    let session = bus::open(&config, Side::Node, io_priority)?;
     let prefix = config.key_prefix.clone();
     let roles = options.roles.as_slice();
     let serves = |r: Role| roles.contains(&r);
@@ -151,7 +197,7 @@ pub fn run(
         if roles != [Role::Tracker] {
             anyhow::bail!("--laser bus is for a node that serves the tracker alone");
         }
-        return bridge_laser(&session, &prefix, stop);
+        return bridge_laser(&session, &prefix, io_priority, stop);
     }
 
     let mut topics = Vec::new();
@@ -176,10 +222,38 @@ pub fn run(
         bus::incarnation(),
         OutboxOptions {
             ping_interval_s: None,
+            io_priority,
         },
     )?;
 
     let mut subscriptions = Vec::new();
+    let mut leg_commands = {
+        let (tx, rx) = rtrb::RingBuffer::new(PENDING);
+        let tx = Mutex::new(tx);
+        subscriptions.push(bus::subscribe(
+            &session,
+            &prefix,
+            Topic::LegCommands,
+            Arc::new(AtomicU64::new(0)),
+            move |e, heard_ns| {
+                let _ = tx
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .push((e, heard_ns));
+            },
+        )?);
+        LegCommands {
+            rx,
+            gate: FreshGate::default(),
+            playout: Playout::new(PlayoutConfig {
+                period_s: controller.period_s,
+                margin_s: network.command_playout_ms * 1e-3,
+                max_extrapolate_ticks: (EXTRAPOLATE_S / controller.period_s).round() as u64,
+                min_length_m: controller.limits.min_length(),
+                max_length_m: controller.limits.max_length(),
+            }),
+        }
+    };
     let mut commands = |topic: Topic| -> anyhow::Result<Commands> {
         let (tx, rx) = rtrb::RingBuffer::new(128);
         let tx = Mutex::new(tx);
@@ -197,7 +271,6 @@ pub fn run(
             gate: FreshGate::default(),
         })
     };
-    let mut leg_commands = commands(Topic::LegCommands)?;
     let mut set_gains = commands(Topic::SetGains)?;
     let mut cable_commands = commands(Topic::CableCommands)?;
     subscriptions.push(answer_pings(&session, &prefix, roles.to_vec(), door)?);
@@ -233,10 +306,9 @@ pub fn run(
                     counters.missed_deadlines.fetch_add(1, Ordering::Relaxed);
                 }
                 counters.max_late_ns.fetch_max(late_ns, Ordering::Relaxed);
-                if let Some(Body::LegCommands { tick, lengths_m }) = leg_commands.newest(&counters)
-                {
-                    d.actuators.command(&Legs::from(lengths_m));
-                    answers_tick = Some(tick);
+                if let Some(p) = leg_commands.step(k, epoch_ns, &counters) {
+                    d.actuators.command(&Legs::from(p.command.lengths_m));
+                    answers_tick = Some(p.command.tick);
                 }
                 if let Some(Body::ServoGains(g)) = set_gains.newest(&counters) {
                     d.actuators.set_servo_gains(&gains_from_wire(&g));
@@ -311,12 +383,15 @@ pub fn run(
             let r = |a: &AtomicU64| a.load(Ordering::Relaxed);
             tracing::info!(
                 "node: {} steps, {} late by more than a period (worst {:.1} ms), {} commands \
-                 taken, {} refused as stale, outbox dropped {}",
+                 taken, {} refused as stale, leg commands late and extrapolated {}, \
+                 superseded {}, outbox dropped {}",
                 r(&report_counters.ticks),
                 r(&report_counters.missed_deadlines),
                 r(&report_counters.max_late_ns) as f64 * 1e-6,
                 r(&report_counters.commands),
                 r(&report_counters.refused),
+                r(&report_counters.extrapolated),
+                r(&report_counters.skipped),
                 r(&outbox_dropped),
             );
         }
@@ -333,6 +408,7 @@ pub fn run(
 fn bridge_laser(
     session: &zenoh::Session,
     prefix: &str,
+    io_priority: Option<u8>,
     stop: Arc<AtomicBool>,
 ) -> anyhow::Result<()> {
     let (_outbox, door, _outbox_thread) = bus::outbox(
@@ -342,6 +418,7 @@ fn bridge_laser(
         bus::incarnation(),
         OutboxOptions {
             ping_interval_s: None,
+            io_priority,
         },
     )?;
     let laser_door = door.clone();

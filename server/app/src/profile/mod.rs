@@ -506,7 +506,7 @@ impl Profile {
             );
         }
         match &self.network {
-            Some(n) => n.check(&mut p),
+            Some(n) => n.check(self.control.rate_hz, &mut p),
             None => {
                 if kinds.iter().any(|k| *k == "zenoh") {
                     p.push(

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use feedtrack_control::history::HISTORY_TICKS;
+
 use super::Checker;
 use crate::net::bus::{BusConfig, ClockMode};
 
@@ -19,10 +21,20 @@ pub struct NetworkSection {
     /// Absent: true.
     #[serde(default = "yes")]
     pub compensate_leg_lag: bool,
+    /// Absent: [`DEFAULT_COMMAND_PLAYOUT_MS`].
+    #[serde(default = "default_playout")]
+    pub command_playout_ms: f64,
 }
 
 fn yes() -> bool {
     true
+}
+
+/// A node plays a leg command this long after the earliest such commands arrive, ms.
+pub const DEFAULT_COMMAND_PLAYOUT_MS: f64 = 1.0;
+
+fn default_playout() -> f64 {
+    DEFAULT_COMMAND_PLAYOUT_MS
 }
 
 /// Transports this build's Zenoh has.
@@ -47,7 +59,8 @@ impl NetworkSection {
         }
     }
 
-    pub(super) fn check(&self, p: &mut Checker) {
+    /// `rate_hz`: the control rate, which turns the link timeout into ticks.
+    pub(super) fn check(&self, rate_hz: f64, p: &mut Checker) {
         let prefix_ok = !self.key_prefix.is_empty()
             && !self.key_prefix.starts_with('/')
             && !self.key_prefix.ends_with('/')
@@ -67,8 +80,32 @@ impl NetworkSection {
             p.push("network.console_endpoint", e);
         }
         p.positive("network.link_timeout_ms", self.link_timeout_ms);
+        // The controller compares a late leg reading with the commands of its tick: it
+        // keeps that many, and a link silent longer is lost.
+        let kept_ms = HISTORY_TICKS as f64 / rate_hz * 1e3;
+        if self.link_timeout_ms >= kept_ms {
+            p.push(
+                "network.link_timeout_ms",
+                format!(
+                    "{} ms: must be below {kept_ms:.0} ms, the leg commands the controller \
+                     keeps at control.rate_hz = {rate_hz}",
+                    self.link_timeout_ms
+                ),
+            );
+        }
         p.positive("network.ping_interval_ms", self.ping_interval_ms);
         p.positive("network.startup_timeout_s", self.startup_timeout_s);
+        p.non_negative("network.command_playout_ms", self.command_playout_ms);
+        if self.command_playout_ms >= self.link_timeout_ms {
+            p.push(
+                "network.command_playout_ms",
+                format!(
+                    "{} ms: must be below link_timeout_ms ({} ms), or every command would \
+                     come too late for the link",
+                    self.command_playout_ms, self.link_timeout_ms
+                ),
+            );
+        }
         if !["estimate", "synchronized"].contains(&self.clock.as_str()) {
             p.push(
                 "network.clock",

@@ -672,3 +672,41 @@ fn initial_gains_are_one_table_or_six() {
     let e = format!("{:#}", Profile::parse(&five).unwrap_err());
     assert!(e.contains("array of six"), "{e}");
 }
+
+#[test]
+fn the_bus_timings_are_checked_against_each_other_and_the_kept_commands() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../profiles/sim-50m-zenoh.toml"
+    ))
+    .unwrap();
+    let p = Profile::parse(&text).unwrap();
+    assert_eq!(p.problems(), vec![]);
+    let network = p.network.clone().unwrap();
+    assert_eq!(network.command_playout_ms, 1.0);
+    let problem_paths = |n: NetworkSection| {
+        let mut q = p.clone();
+        q.network = Some(n);
+        q.problems().into_iter().map(|x| x.path).collect::<Vec<_>>()
+    };
+    let mut late = network.clone();
+    late.command_playout_ms = late.link_timeout_ms;
+    assert_eq!(problem_paths(late), ["network.command_playout_ms"]);
+    let mut negative = network.clone();
+    negative.command_playout_ms = -0.5;
+    assert_eq!(problem_paths(negative), ["network.command_playout_ms"]);
+    let mut nan = network.clone();
+    nan.command_playout_ms = f64::NAN;
+    assert!(problem_paths(nan).contains(&"network.command_playout_ms".to_string()));
+    // 256 commands kept at 1 kHz: a link may be silent for less than 256 ms.
+    let mut long = network.clone();
+    long.link_timeout_ms = 256.0;
+    assert_eq!(problem_paths(long), ["network.link_timeout_ms"]);
+    let mut fine = network;
+    fine.link_timeout_ms = 255.0;
+    assert_eq!(problem_paths(fine), Vec::<String>::new());
+    // Absent, the playout is the default.
+    let without = text.replace("command_playout_ms = 1.0", "");
+    let q = Profile::parse(&without).unwrap();
+    assert_eq!(q.network.unwrap().command_playout_ms, 1.0);
+}

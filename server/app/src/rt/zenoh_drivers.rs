@@ -517,7 +517,8 @@ impl ZenohSetup {
     /// Opens the console's end of the bus (listening on the endpoint), subscribes and
     /// starts the outbox.
     pub fn open(config: &BusConfig) -> anyhow::Result<Self> {
-        let session = bus::open(config, Side::Console)?;
+        // The loop runs at SCHED_FIFO where permitted, and so does its bus.
+        let session = bus::open(config, Side::Console, Some(bus::IO_PRIORITY))?;
         let (age_at_use, age_reader) = lateness_channel();
         let stats = Arc::new(BusStats {
             config: config.clone(),
@@ -535,6 +536,7 @@ impl ZenohSetup {
             bus::incarnation(),
             OutboxOptions {
                 ping_interval_s: Some(config.ping_interval_s),
+                io_priority: Some(bus::IO_PRIORITY),
             },
         )?;
         let mut subscriptions = Vec::new();
