@@ -91,7 +91,6 @@ fn role<'a>(bus: &'a Value, name: &str) -> &'a Value {
 }
 
 #[tokio::test]
-#[ignore = "unstable on the 2-core VM: 1 of its last 3 runs faulted on a following error (3.2 mm, leg 2); run with --ignored; issue 7 carries it"]
 async fn an_observation_over_the_bus_is_recorded_as_with_the_built_in_simulator() {
     let _one = SERIAL.lock().await;
     let builtin = Server::start(&["--sim-park", "paper-start"]);
@@ -172,7 +171,6 @@ async fn the_built_in_simulator_has_no_bus_to_report() {
 }
 
 #[tokio::test]
-#[ignore = "unstable on the 2-core VM: its run after the restart faulted on a following error (13 mm, leg 1) once; run with --ignored; issue 7 carries it"]
 async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after_the_reset() {
     let _one = SERIAL.lock().await;
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());

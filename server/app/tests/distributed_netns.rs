@@ -280,7 +280,6 @@ fn run_through(ns: &Namespaces, port: u16, delay: Delay) -> Figures {
 }
 
 #[test]
-#[ignore = "a full observation on the bus, which faulted intermittently on following errors on the 2-core VM; run with --ignored; issue 7 carries it"]
 fn the_feed_stays_within_specification_through_namespaces_with_a_2_ms_delay() {
     let ns = match Namespaces::make() {
         Ok(ns) => ns,

@@ -17,6 +17,13 @@ pub const TEST_WATCHDOG_MS: f64 = 100.0;
 /// 47 ms), which a 50 ms watchdog would take for a lost device. The accuracy checks
 /// are the same.
 pub fn test_profile() -> std::path::PathBuf {
+    // Written once per test process: every node and console of the process reads it,
+    // and a rewrite while one of them reads would show it an empty file.
+    static PATH: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    PATH.get_or_init(write_test_profile).clone()
+}
+
+fn write_test_profile() -> std::path::PathBuf {
     let text = std::fs::read_to_string(ZENOH_PROFILE).unwrap();
     let mut changed = 0;
     let text: String = text
@@ -40,7 +47,9 @@ pub fn test_profile() -> std::path::PathBuf {
     assert_eq!(changed, 2, "both watchdog keys are in {ZENOH_PROFILE}");
     let path =
         std::env::temp_dir().join(format!("feedtrack-test-{}-zenoh.toml", std::process::id()));
-    std::fs::write(&path, text).unwrap();
+    let partial = path.with_extension("toml.partial");
+    std::fs::write(&partial, text).unwrap();
+    std::fs::rename(&partial, &path).unwrap();
     path
 }
 
