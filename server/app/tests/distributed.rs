@@ -155,10 +155,12 @@ async fn an_observation_over_the_bus_is_recorded_as_with_the_built_in_simulator(
     }
     let age = &bus["tracker_age_at_use"];
     assert!(age["count"].as_u64().unwrap() > 5000, "{bus}");
-    // The simulated tracker delivers 2 ms after it measures; the bus and the wait for
-    // the tick add to that.
+    // The simulated tracker delivers 2 ms after it measures. A node publishes what its
+    // step has just computed, the plant one period on, where the built-in loop reads it
+    // a tick later: so 1 ms at least, plus the bus and the wait for the console's tick
+    // (whose phase to the node's step differs from run to run: p50 1.83–2.46 ms here).
     let p50 = age["p50_us"].as_f64().unwrap();
-    assert!((2000.0..5000.0).contains(&p50), "{bus}");
+    assert!((1000.0..5000.0).contains(&p50), "{bus}");
     assert_eq!(bus["outbox_dropped"], 0);
 }
 
