@@ -304,9 +304,8 @@ pub struct Controller {
     supervisor: Supervisor,
     shaper: Shaper,
     interlocks: Interlocks,
-    /// What the legs should measure, tick by tick (newest: planned one tick ago for
-    /// now), m.
-    plans: LegHistory,
+    /// What the legs should measure now, planned last tick, m.
+    last_plan: Option<Legs>,
     /// The shaped commands sent, newest last tick's, m.
     commands: LegHistory,
     cabin_meas: Option<Pose>,
@@ -369,7 +368,7 @@ impl Controller {
             supervisor,
             shaper: Shaper::new(config.limits, legs),
             interlocks: Interlocks::default(),
-            plans: LegHistory::default(),
+            last_plan: None,
             commands: LegHistory::default(),
             cabin_meas: None,
             platform_meas: stewart.home,
@@ -532,12 +531,12 @@ impl Controller {
         // of the last tick, as without a network.
         let newest = self.commands.ago(0).unwrap_or(*self.shaper.command());
         let measured = input.legs + (newest - commanded);
-        let plan_then = self.plans.ago(0).unwrap_or(input.legs);
+        let plan_then = self.last_plan.unwrap_or(input.legs);
         let revised = self
             .supervisor
             .update(&plan_then, &measured, &plan_next, dt)
             .map_err(Fault::Supervisor)?;
-        self.plans.push(plan_next);
+        self.last_plan = Some(plan_next);
 
         // 6. Command shaping.
         if !revised.iter().all(|l| l.is_finite()) {

@@ -109,32 +109,54 @@ pub struct NodeCounters {
     pub skipped: AtomicU64,
 }
 
-/// The leg commands into the plant thread, each with when it was heard, played at
-/// their ticks.
-struct LegCommands {
+/// One command stream into the plant thread, each message with when it was heard.
+struct Commands {
     rx: rtrb::Consumer<(Envelope, u64)>,
     gate: FreshGate,
+}
+
+impl Commands {
+    /// Every message that arrived, in order: the fresh ones to `take` with when they
+    /// were heard and how the gate took them, the others counted.
+    fn drain(&mut self, counters: &NodeCounters, mut take: impl FnMut(Envelope, u64, Admission)) {
+        while let Ok((e, heard_ns)) = self.rx.pop() {
+            // A restarted console is always taken: the node has no run to protect.
+            let admission = self.gate.admit(e.incarnation, e.seq, true);
+            if admission.is_fresh() {
+                counters.commands.fetch_add(1, Ordering::Relaxed);
+                take(e, heard_ns, admission);
+            } else {
+                counters.refused.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+
+    /// The newest fresh message's body.
+    fn newest(&mut self, counters: &NodeCounters) -> Option<Body> {
+        let mut newest = None;
+        self.drain(counters, |e, _, _| newest = Some(e.body));
+        newest
+    }
+}
+
+/// The leg commands into the plant thread, played at their ticks.
+struct LegCommands {
+    stream: Commands,
     playout: Playout,
 }
 
 impl LegCommands {
     /// Takes what arrived, then what the drives get at `step`.
     fn step(&mut self, step: u64, epoch_ns: u64, counters: &NodeCounters) -> Option<Played> {
-        while let Ok((e, heard_ns)) = self.rx.pop() {
-            let admission = self.gate.admit(e.incarnation, e.seq, true);
+        let playout = &mut self.playout;
+        self.stream.drain(counters, |e, heard_ns, admission| {
             if admission == Admission::Restarted {
-                self.playout.restart();
+                playout.restart();
             }
-            if !admission.is_fresh() {
-                counters.refused.fetch_add(1, Ordering::Relaxed);
-                continue;
-            }
-            counters.commands.fetch_add(1, Ordering::Relaxed);
             if let Body::LegCommands { tick, lengths_m } = e.body {
-                self.playout
-                    .heard(Command { tick, lengths_m }, heard_ns, epoch_ns);
+                playout.heard(Command { tick, lengths_m }, heard_ns, epoch_ns);
             }
-        }
+        });
         let played = self.playout.step(step);
         let s = self.playout.stats;
         counters
@@ -142,28 +164,6 @@ impl LegCommands {
             .store(s.extrapolated, Ordering::Relaxed);
         counters.skipped.store(s.skipped, Ordering::Relaxed);
         played
-    }
-}
-
-/// One command stream into the plant thread.
-struct Commands {
-    rx: rtrb::Consumer<Envelope>,
-    gate: FreshGate,
-}
-
-impl Commands {
-    fn newest(&mut self, counters: &NodeCounters) -> Option<Body> {
-        let mut newest = None;
-        while let Ok(e) = self.rx.pop() {
-            // A restarted console is always taken: the node has no run to protect.
-            if self.gate.admit(e.incarnation, e.seq, true).is_fresh() {
-                newest = Some(e.body);
-                counters.commands.fetch_add(1, Ordering::Relaxed);
-            } else {
-                counters.refused.fetch_add(1, Ordering::Relaxed);
-            }
-        }
-        newest
     }
 }
 
@@ -227,13 +227,13 @@ pub fn run(
     )?;
 
     let mut subscriptions = Vec::new();
-    let mut leg_commands = {
-        let (tx, rx) = rtrb::RingBuffer::new(PENDING);
+    let mut commands = |topic: Topic, capacity: usize| -> anyhow::Result<Commands> {
+        let (tx, rx) = rtrb::RingBuffer::new(capacity);
         let tx = Mutex::new(tx);
         subscriptions.push(bus::subscribe(
             &session,
             &prefix,
-            Topic::LegCommands,
+            topic,
             Arc::new(AtomicU64::new(0)),
             move |e, heard_ns| {
                 let _ = tx
@@ -242,37 +242,23 @@ pub fn run(
                     .push((e, heard_ns));
             },
         )?);
-        LegCommands {
-            rx,
-            gate: FreshGate::default(),
-            playout: Playout::new(PlayoutConfig {
-                period_s: controller.period_s,
-                margin_s: network.command_playout_ms * 1e-3,
-                max_extrapolate_ticks: (EXTRAPOLATE_S / controller.period_s).round() as u64,
-                min_length_m: controller.limits.min_length(),
-                max_length_m: controller.limits.max_length(),
-            }),
-        }
-    };
-    let mut commands = |topic: Topic| -> anyhow::Result<Commands> {
-        let (tx, rx) = rtrb::RingBuffer::new(128);
-        let tx = Mutex::new(tx);
-        subscriptions.push(bus::subscribe(
-            &session,
-            &prefix,
-            topic,
-            Arc::new(AtomicU64::new(0)),
-            move |e, _| {
-                let _ = tx.lock().unwrap_or_else(|p| p.into_inner()).push(e);
-            },
-        )?);
         Ok(Commands {
             rx,
             gate: FreshGate::default(),
         })
     };
-    let mut set_gains = commands(Topic::SetGains)?;
-    let mut cable_commands = commands(Topic::CableCommands)?;
+    let mut leg_commands = LegCommands {
+        stream: commands(Topic::LegCommands, PENDING)?,
+        playout: Playout::new(PlayoutConfig {
+            period_s: controller.period_s,
+            margin_s: network.command_playout_ms * 1e-3,
+            max_extrapolate_ticks: (EXTRAPOLATE_S / controller.period_s).round() as u64,
+            min_length_m: controller.limits.min_length(),
+            max_length_m: controller.limits.max_length(),
+        }),
+    };
+    let mut set_gains = commands(Topic::SetGains, 128)?;
+    let mut cable_commands = commands(Topic::CableCommands, 128)?;
     subscriptions.push(answer_pings(&session, &prefix, roles.to_vec(), door)?);
 
     let period_s = controller.period_s;
