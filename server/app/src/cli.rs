@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::sim::PredictorKindName;
@@ -35,6 +36,8 @@ pub enum Command {
         #[command(subcommand)]
         action: ProfileAction,
     },
+    /// Map where on the focal surface the feed can be held, and what limits it.
+    Workspace(WorkspaceArgs),
     /// Access tokens for the console (stored hashed in the run database).
     Token {
         #[command(subcommand)]
@@ -233,6 +236,41 @@ pub enum ProfileAction {
         /// The profile file (TOML).
         file: PathBuf,
     },
+    /// Print the resolved machine: every joint and attachment, the pairing, the home
+    /// leg, the limits and the layout's margins over its task space.
+    Show {
+        /// The profile file (TOML).
+        file: PathBuf,
+        /// As JSON (the same document as `GET /api/v1/machine`).
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Options of `feedtrack workspace`.
+#[derive(Args, Debug, Clone)]
+pub struct WorkspaceArgs {
+    /// Hardware profile (default: the built-in simulated 50 m model).
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Output folder for workspace.json and workspace.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Zenith angle between rings of the grid, deg.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_positive)]
+    pub zenith_step_deg: f64,
+    /// Azimuth between points of a ring, deg.
+    #[arg(long, default_value_t = 5.0, value_parser = parse_positive)]
+    pub azimuth_step_deg: f64,
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be positive, got {v}"))
+    }
 }
 
 /// On or off.
@@ -365,6 +403,10 @@ pub fn run() -> ExitCode {
         Command::Profile {
             action: ProfileAction::Check { file },
         } => check_profile(&file),
+        Command::Profile {
+            action: ProfileAction::Show { file, json },
+        } => show_profile(&file, json),
+        Command::Workspace(args) => workspace(&args),
         Command::Token { action } => token(action),
         Command::Node(args) => node(&args),
     };
@@ -550,6 +592,62 @@ fn utc(ms: Option<i64>) -> String {
         rem % 3600 / 60,
         rem % 60
     )
+}
+
+/// A profile that passes validation, from `file` or the built-in one.
+fn valid_profile(file: Option<&std::path::Path>) -> anyhow::Result<profile::Profile> {
+    let profile = match file {
+        Some(f) => profile::Profile::load(f)?,
+        None => profile::Profile::default_sim(),
+    };
+    let problems = profile.problems();
+    if let Some(first) = problems.first() {
+        anyhow::bail!(
+            "the profile has {} problem(s), the first: {first} (`feedtrack profile check` lists them)",
+            problems.len()
+        );
+    }
+    Ok(profile)
+}
+
+fn show_profile(file: &std::path::Path, json: bool) -> anyhow::Result<()> {
+    let profile = profile::Profile::load(file)?;
+    // A layout that cannot be built is still shown, with why; other problems stop it.
+    let config = profile.controller_config().with_context(|| {
+        format!(
+            "{} cannot be resolved (`feedtrack profile check`)",
+            file.display()
+        )
+    })?;
+    let machine = crate::machine::MachineView::of(&profile, &config);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&machine)?);
+    } else {
+        print!("{}", machine.to_text());
+    }
+    Ok(())
+}
+
+fn workspace(args: &WorkspaceArgs) -> anyhow::Result<()> {
+    let profile = valid_profile(args.profile.as_deref())?;
+    let began = std::time::Instant::now();
+    let map = crate::workspace_map::run(
+        &profile,
+        &args.out,
+        crate::workspace_map::Grid {
+            zenith_step_deg: args.zenith_step_deg,
+            azimuth_step_deg: args.azimuth_step_deg,
+        },
+    )?;
+    println!(
+        "{}: {} of {} points feasible out to {:.0} deg from the zenith ({:.1} s); workspace.json and workspace.svg",
+        args.out.display(),
+        map.feasible_points,
+        map.points.len(),
+        map.max_zenith_deg,
+        began.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 fn check_profile(file: &std::path::Path) -> anyhow::Result<()> {

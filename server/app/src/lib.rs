@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod experiment;
+pub mod machine;
 pub mod net;
 pub mod preflight;
 pub mod profile;
@@ -12,3 +13,4 @@ pub mod service;
 pub mod sim;
 pub mod simulate;
 pub mod utc;
+pub mod workspace_map;

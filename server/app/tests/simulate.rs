@@ -198,7 +198,7 @@ fn an_unreachable_track_is_refused_and_writes_nothing() {
     let o = feedtrack(&["simulate", "--out", d, "--hour-angle-end-deg", "200"]);
     assert_one_line_error(&o, "hour angle");
     assert!(!dir.exists());
-    // Far from the zenith: the cables cannot hold the cabin there.
+    // 55° from the zenith: beyond what the machine is built for.
     let o = feedtrack(&[
         "simulate",
         "--out",
@@ -210,7 +210,21 @@ fn an_unreachable_track_is_refused_and_writes_nothing() {
         "--hour-angle-end-deg",
         "5",
     ]);
-    assert_one_line_error(&o, "cable workspace");
+    assert_one_line_error(&o, "zenith angle at hour angle -5.000 deg");
+    // 35° from the zenith: inside the build, but no tension-only balance holds the
+    // cabin there.
+    let o = feedtrack(&[
+        "simulate",
+        "--out",
+        d,
+        "--declination-deg",
+        "-10",
+        "--hour-angle-start-deg",
+        "-1",
+        "--hour-angle-end-deg",
+        "1",
+    ]);
+    assert_one_line_error(&o, "cable workspace at hour angle -1.000 deg");
     assert!(!dir.join("report.json").exists() && !dir.join("telemetry.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

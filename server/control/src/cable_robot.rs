@@ -24,6 +24,9 @@ use thiserror::Error;
 /// origin]`, global axes.
 pub type Wrench = Vector6<f64>;
 
+/// Points in a cable's curve ([`CableRobot::cable_curve`]).
+pub const CURVE_POINTS: usize = 24;
+
 /// Number of cables.
 pub const CABLES: usize = 6;
 
@@ -98,19 +101,39 @@ impl CableRobotGeometry {
     ///
     /// Each cable then pulls the cabin tangentially as well as inwards, so the six
     /// together resist yaw; the ring points coincide in pairs (towers `k` and `k + 3`
-    /// share one point), three points at 90°, 210° and 330°.
+    /// share one point), three points at 90°, 210° and 330°. Seen from above, the six
+    /// cables run along the sides of a triangle about the cabin and cross at its
+    /// corners, where by symmetry they are at one height: on one ring the cables of
+    /// neighbouring points touch. [`CableRobotGeometry::crossed_rings`] separates them.
     pub fn crossed(
         tower_radius_m: f64,
         anchor_height_m: f64,
         ring_radius_m: f64,
         ring_height_m: f64,
     ) -> Self {
+        Self::crossed_rings(
+            tower_radius_m,
+            anchor_height_m,
+            [(ring_radius_m, ring_height_m); 2],
+        )
+    }
+
+    /// The crossed layout with the even towers' cables on one ring and the odd
+    /// towers' on another: `rings[0]` and `rings[1]` are (radius, height above the
+    /// floor), m. Where two cables cross seen from above, one comes from each ring, so
+    /// the rings' height difference keeps them apart.
+    pub fn crossed_rings(
+        tower_radius_m: f64,
+        anchor_height_m: f64,
+        rings: [(f64, f64); 2],
+    ) -> Self {
         let quarter = std::f64::consts::FRAC_PI_2;
         Self {
             anchors_m: Self::tower_anchors(tower_radius_m, anchor_height_m),
             attachments_m: std::array::from_fn(|k| {
                 let offset = if k % 2 == 0 { quarter } else { -quarter };
-                on_circle(ring_radius_m, tower_azimuth_rad(k) + offset, ring_height_m)
+                let (radius_m, height_m) = rings[k % 2];
+                on_circle(radius_m, tower_azimuth_rad(k) + offset, height_m)
             }),
         }
     }
@@ -135,16 +158,22 @@ impl CableRobotGeometry {
     }
 
     /// The 50 m model: towers on the 25 m rim circle, anchors at 10.36 m + 21 m =
-    /// 31.36 m; crossed attachments on a ring of radius 0.45 m at 0.218 m above the
-    /// floor, which lies on the Ø 1.0 m hemispherical shell.
+    /// 31.36 m; crossed attachments on two rings of the Ø 1.0 m hemispherical shell,
+    /// the even towers' at 0.27 m above the floor (radius 0.421 m), the odd towers' at
+    /// 0.12 m (radius 0.485 m).
     ///
-    /// Along the paper's track a wider ring balances the six tensions better and
-    /// conditions the wrench matrix better (min/mean tension 0.45 on a 0.30 m ring,
-    /// 0.64 on 0.40 m, 0.72 on 0.45 m, 0.86 on the floor's rim); 0.45 m keeps the
-    /// points on the dome, clear of the floor's edge, with the largest tension under
-    /// 0.66 kN.
+    /// On one ring (0.45 m at 0.218 m, the layout first chosen for its balance:
+    /// min/mean tension 0.73) the cables of neighbouring points cross at one height and
+    /// touch. With 0.15 m between the rings they pass at least 71 mm apart along the
+    /// paper's track (surface to surface), leave the shell at 2.9° or more, and the
+    /// tensions stay within 414–693 N (min/mean 0.74, wrench-matrix condition ≤ 2.86).
+    /// Higher rings part the cables more but the closed loop loses its damping: with
+    /// the even ring at 0.30 m or above the platform's reaction makes the cabin's tilt
+    /// grow until the platform leaves its task space on the paper's track.
+    /// `docs/CONTROL.md` compares the ring pairs
+    /// (`cargo run --release -p feedtrack-control --example cable_layouts`).
     pub fn fifty_metre_model() -> Self {
-        Self::crossed(25.0, 31.36, 0.45, 0.218)
+        Self::crossed_rings(25.0, 31.36, [(0.421, 0.27), (0.485, 0.12)])
     }
 }
 
@@ -288,6 +317,31 @@ impl CableRobot {
             catenary_options: SolverOptions::default(),
             statics_options: StaticsOptions::default(),
         }
+    }
+
+    /// Cable `k`'s sagging curve for the cabin at `pose` with the sag-aware `statics`:
+    /// [`CURVE_POINTS`] points from the attachment to the anchor, global frame, m. The
+    /// points lie at unstretched arc lengths `L0·(i/(n−1))²`, dense near the cabin,
+    /// where cables come close to each other and to the shell; each is Irvine's span
+    /// ([`ElasticCable::span_of`]) of that much cable from the cabin end, laid in the
+    /// vertical plane through the two ends.
+    pub fn cable_curve(
+        &self,
+        k: usize,
+        pose: &Pose,
+        statics: &SagStatics,
+    ) -> [Point3<f64>; CURVE_POINTS] {
+        let lower = pose * self.geometry.attachments_m[k];
+        let upper = self.geometry.anchors_m[k];
+        let horizontal = Vector3::new(upper.x - lower.x, upper.y - lower.y, 0.0);
+        let along = horizontal.try_normalize(1e-12).unwrap_or_else(Vector3::x);
+        let l0 = statics.unstretched_m[k];
+        let last = (CURVE_POINTS - 1) as f64;
+        std::array::from_fn(|i| {
+            let f = i as f64 / last;
+            let span = self.cable.span_of(statics.cabin_ends[k], l0 * f * f);
+            lower + along * span.horizontal_m + Vector3::z() * span.vertical_m
+        })
     }
 
     /// Attachment points in the global frame for the cabin at `pose`, m.

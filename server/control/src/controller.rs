@@ -16,9 +16,10 @@ use crate::limits::{LimitsConfig, LimitsError, Shaper};
 use crate::predictor::{
     CabinPredictor, KalmanPredictorConfig, PaperPredictorConfig, Predictor, PredictorKind,
 };
-use crate::stewart::{Stewart, StewartConfig};
+use crate::stewart::{Stewart, StewartConfig, StewartError};
 use crate::telemetry::{TelemetrySample, unknown_pose};
 use crate::trajectory::Track;
+use crate::workspace::WorkspaceLimits;
 use crate::{Legs, Pose};
 
 /// Everything the controller needs to know about the machine and its tuning.
@@ -61,6 +62,9 @@ pub struct ControllerConfig {
     pub tracker_timeout_s: f64,
     /// Following-error, leg-speed and cable-tension levels.
     pub interlocks: InterlockConfig,
+    /// What a planned pose must leave in hand: checked along a track before it starts
+    /// ([`crate::workspace`]).
+    pub workspace: WorkspaceLimits,
 }
 
 impl ControllerConfig {
@@ -91,6 +95,7 @@ impl ControllerConfig {
             macro_correction_limit_m: 0.05,
             tracker_timeout_s: 0.02,
             interlocks: InterlockConfig::fifty_metre_model(),
+            workspace: WorkspaceLimits::fifty_metre_model(),
         }
     }
 
@@ -158,6 +163,11 @@ impl Alarms {
     pub const CABLE_SLACK: Alarms = Alarms(1 << 9);
     /// A cable's tension is above the warning level.
     pub const CABLE_OVERLOAD: Alarms = Alarms(1 << 10);
+    /// Two legs of the commanded pose have less than twice the required clearance
+    /// between their bodies.
+    pub const LEG_CLEARANCE_LOW: Alarms = Alarms(1 << 11);
+    /// A joint of the commanded pose is beyond 90 % of its angle limit.
+    pub const JOINT_NEAR_LIMIT: Alarms = Alarms(1 << 12);
 
     /// No alarm.
     pub const fn empty() -> Self {
@@ -244,6 +254,11 @@ pub enum Fault {
     /// A leg or cable command came out NaN or infinite; the last good ones hold.
     #[error("non-finite command")]
     NonFiniteCommand,
+    /// The shaped leg commands would put the platform where two legs' bodies come
+    /// closer than the clearance, or a joint beyond its angle (or the commanded pose
+    /// could not be solved to check it); the last good commands hold.
+    #[error("leg command refused: {0}")]
+    Buildability(StewartError),
 }
 
 /// Why a configuration was refused.
@@ -265,6 +280,9 @@ pub enum ConfigError {
     /// An interlock level is negative, non-finite or outside its fault level.
     #[error("interlocks.{0} is out of range")]
     Interlocks(&'static str),
+    /// A workspace limit is non-finite or out of its range.
+    #[error("workspace.{0} is out of range")]
+    Workspace(&'static str),
 }
 
 /// Why a change of the tuning between ticks was refused; nothing changed.
@@ -311,6 +329,9 @@ pub struct Controller {
     cabin_meas: Option<Pose>,
     /// Last feed-platform pose from the leg feedback (cabin frame): the FK warm start.
     platform_meas: Pose,
+    /// The feed-platform pose of the last leg commands (cabin frame): their FK's warm
+    /// start.
+    platform_cmd: Pose,
     macro_correction_m: Vector3<f64>,
     sag_warm: Option<SagStatics>,
     last_cable_cmd: Legs,
@@ -343,6 +364,10 @@ impl Controller {
             .interlocks
             .validate()
             .map_err(ConfigError::Interlocks)?;
+        config
+            .workspace
+            .validate()
+            .map_err(ConfigError::Workspace)?;
         let supervisor = Supervisor::new(config.supervisor).map_err(ConfigError::Supervisor)?;
         let stewart = Stewart::new(&config.stewart);
         let start = track.nominal_cabin_pose_at(0.0, &stewart.home);
@@ -372,6 +397,7 @@ impl Controller {
             commands: LegHistory::default(),
             cabin_meas: None,
             platform_meas: stewart.home,
+            platform_cmd: stewart.home,
             macro_correction_m: Vector3::zeros(),
             sag_warm,
             last_cable_cmd,
@@ -542,11 +568,19 @@ impl Controller {
         if !revised.iter().all(|l| l.is_finite()) {
             return Err(Fault::NonFiniteCommand);
         }
+        let shaper_before = self.shaper;
         let shaped = self.shaper.shape(&revised, dt).map_err(Fault::Limits)?;
-        self.commands.push(shaped.command);
         if shaped.any_limited() {
             alarms.raise(Alarms::LEG_LIMITED);
         }
+        // 6b. The pose the shaped commands put the platform in must be buildable: legs
+        // clear of each other, joints inside their angles. Refused, the shaper forgets
+        // the command and the last good one holds.
+        if let Err(e) = self.check_commanded_pose(&shaped.command, alarms) {
+            self.shaper = shaper_before;
+            return Err(Fault::Buildability(e));
+        }
+        self.commands.push(shaped.command);
 
         // 8. Macro side: the nominal cabin pose, nudged by the slow tracker feedback.
         let cabin_des = self.track.nominal_cabin_pose_at(t, &home);
@@ -600,6 +634,31 @@ impl Controller {
             loop_late_s: 0.0,
         };
         Ok((shaped.command, cable_cmd, telemetry))
+    }
+
+    /// Solves the platform pose of `legs` (warm from the last command's) and checks its
+    /// clearance and joint angles, raising the early-warning alarms.
+    fn check_commanded_pose(
+        &mut self,
+        legs: &Legs,
+        alarms: &mut Alarms,
+    ) -> Result<(), StewartError> {
+        let s = &self.stewart;
+        let pose = s
+            .geometry
+            .forward(legs, &self.platform_cmd, &s.newton)?
+            .pose;
+        let m = s.check_buildable(&pose)?;
+        if m.gap_m < 2.0 * s.min_clearance_m {
+            alarms.raise(Alarms::LEG_CLEARANCE_LOW);
+        }
+        if m.universal.1 > 0.9 * s.universal_joint_limit_rad
+            || m.spherical.1 > 0.9 * s.spherical_joint_limit_rad
+        {
+            alarms.raise(Alarms::JOINT_NEAR_LIMIT);
+        }
+        self.platform_cmd = pose;
+        Ok(())
     }
 
     fn cable_command(

@@ -262,3 +262,129 @@ fn a_non_finite_pose_or_tension_and_a_failed_forward_kinematics_are_named() {
     assert_eq!(out.fault, Some(Fault::NonFiniteTensions));
     assert_eq!(out.leg_cmd, held, "the legs hold their last command");
 }
+
+/// Ticks with the cabin measured tilted `tilt_rad` about its x axis off the track's start
+/// and ideal legs (each reading the last command), until a fault or `ticks`; calls
+/// `check` with each output and the pose its commands put the platform in.
+fn tilt_the_cabin(
+    config: ControllerConfig,
+    tilt_rad: f64,
+    ticks: usize,
+    mut check: impl FnMut(usize, &feedtrack_control::controller::TickOutput, &Pose),
+) -> Option<Fault> {
+    use feedtrack_control::stewart::Stewart;
+    use nalgebra::UnitQuaternion;
+    let stewart = Stewart::new(&config.stewart);
+    let mut c = controller(config);
+    let track = Track::paper();
+    let mut legs = Legs::repeat(stewart.home_length_m);
+    let mut platform = stewart.home;
+    for k in 0..ticks {
+        let t = k as f64 * 0.001;
+        let nominal = track.nominal_cabin_pose_at(t, &stewart.home);
+        let tilted = nominal * UnitQuaternion::from_scaled_axis(Vector3::x() * tilt_rad);
+        let out = c.tick(&TickInput {
+            t_s: t,
+            cabin: Some(CabinSample {
+                t_s: t,
+                pose: tilted,
+            }),
+            legs,
+            feed_true: unknown_pose(),
+            cabin_true: unknown_pose(),
+            cable_tensions_n: None,
+            legs_lag_ticks: 0,
+        });
+        platform = stewart
+            .geometry
+            .forward(&out.leg_cmd, &platform, &stewart.newton)
+            .expect("the commands have a pose")
+            .pose;
+        check(k, &out, &platform);
+        if out.fault.is_some() {
+            return out.fault;
+        }
+        legs = out.leg_cmd;
+    }
+    None
+}
+
+#[test]
+fn a_command_past_a_joint_limit_faults_and_the_last_good_one_holds() {
+    use feedtrack_control::stewart::{Joint, StewartError};
+    let mut config = ControllerConfig::fifty_metre_model();
+    // 2°: a 4° cabin tilt asks the platform to turn its spherical joints past it.
+    let limit = 2f64.to_radians();
+    config.stewart.spherical_joint_limit_rad = limit;
+    let stewart = feedtrack_control::stewart::Stewart::new(&config.stewart);
+    let (mut last_cmd, mut warned, mut sent) = (None, false, 0);
+    let fault = tilt_the_cabin(config, 4f64.to_radians(), 3000, |k, out, platform| {
+        if out.fault.is_some() {
+            assert_eq!(
+                Some(out.leg_cmd),
+                last_cmd,
+                "tick {k}: the last command holds"
+            );
+            return;
+        }
+        // Every command sent keeps every spherical joint inside the limit (measured
+        // here from the leg directions, not by the controller's code).
+        for i in 0..6 {
+            let leg = |p: &Pose| stewart.geometry.base[i] - p * stewart.geometry.platform[i];
+            let now = platform.rotation.inverse() * leg(platform);
+            let home = stewart.home.rotation.inverse() * leg(&stewart.home);
+            let angle = (now.dot(&home) / (now.norm() * home.norm()))
+                .clamp(-1.0, 1.0)
+                .acos();
+            assert!(
+                angle <= limit + 1e-7,
+                "tick {k}: leg {} at {angle} rad",
+                i + 1
+            );
+        }
+        warned |= out.alarms.contains(Alarms::JOINT_NEAR_LIMIT);
+        last_cmd = Some(out.leg_cmd);
+        sent += 1;
+    });
+    match fault {
+        Some(Fault::Buildability(StewartError::JointAngle {
+            joint: Joint::Spherical,
+            angle_rad,
+            limit_rad,
+            ..
+        })) => assert!(angle_rad > limit_rad && limit_rad == limit),
+        other => panic!("expected a spherical-joint fault, got {other:?}"),
+    }
+    assert!(sent > 10 && warned, "{sent} commands sent, warned {warned}");
+}
+
+#[test]
+fn a_command_that_brings_two_legs_too_close_faults() {
+    use feedtrack_control::hexapod::Pairing;
+    use feedtrack_control::stewart::StewartError;
+    // The near-radial layout: its closest legs come nearer as the platform tilts
+    // (14.8 mm between bodies at home); a clearance of 14.7 mm is crossed on the way.
+    let mut config = ControllerConfig::fifty_metre_model();
+    config.stewart.pairing = Pairing::BetweenPreviousSecond;
+    config.stewart.min_clearance_m = 0.0147;
+    let stewart = feedtrack_control::stewart::Stewart::new(&config.stewart);
+    assert!(stewart.margins(&stewart.home).gap_m > config.stewart.min_clearance_m);
+    let mut alarmed = false;
+    let fault = tilt_the_cabin(config, 4f64.to_radians(), 3000, |_, out, platform| {
+        if out.fault.is_none() {
+            assert!(stewart.margins(platform).gap_m >= 0.0147);
+            alarmed |= out.alarms.contains(Alarms::LEG_CLEARANCE_LOW);
+        }
+    });
+    match fault {
+        Some(Fault::Buildability(StewartError::Clearance {
+            legs,
+            gap_m,
+            min_gap_m,
+        })) => {
+            assert!(gap_m < min_gap_m && legs[0] < legs[1], "{legs:?} {gap_m}");
+        }
+        other => panic!("expected a clearance fault, got {other:?}"),
+    }
+    assert!(alarmed);
+}

@@ -31,33 +31,37 @@ fn home_leg_length_and_conditioning_match_the_design() {
     let s = stewart();
     let legs = s.geometry.inverse(&s.home);
     for l in legs.iter() {
-        assert!((l - 0.737).abs() < 0.001, "home leg {l}");
+        // V legs: √((0.36·cos 43.5° − 0.14·cos 15.5°)² + (0.36·sin 43.5° − 0.14·sin 15.5°)² + 0.63²)
+        let expected = ((0.36 * 43.5f64.to_radians().cos() - 0.14 * 15.5f64.to_radians().cos())
+            .powi(2)
+            + (0.36 * 43.5f64.to_radians().sin() - 0.14 * 15.5f64.to_radians().sin()).powi(2)
+            + 0.63f64.powi(2))
+        .sqrt();
+        assert!((l - expected).abs() < 1e-12, "home leg {l} vs {expected}");
+        assert!((l - 0.6761).abs() < 1e-4, "home leg {l}");
     }
-    let crossed = s.geometry.condition_number(&s.home, 0.14);
-    // Nearest-joint pairing: each base joint to the platform joint closest to it.
-    let mut nearest = s.geometry;
-    for (i, b) in s.geometry.base.iter().enumerate() {
-        let closest = s.geometry.platform.iter().min_by(|p, q| {
-            let dp = (p.coords.xy().normalize() - b.coords.xy().normalize()).norm();
-            let dq = (q.coords.xy().normalize() - b.coords.xy().normalize()).norm();
-            dp.total_cmp(&dq)
-        });
-        nearest.platform[i] = *closest.unwrap();
-    }
+    let v = s.geometry.condition_number(&s.home, 0.14);
+    // The near-radial pairing (platform pairs between the base pairs, each base joint
+    // to the joint 1° from it): the other layout whose legs do not touch.
+    let nearest = Stewart::new(&StewartConfig {
+        pairing: feedtrack_control::hexapod::Pairing::BetweenPreviousSecond,
+        ..StewartConfig::default()
+    })
+    .geometry;
     let near = nearest.condition_number(&s.home, 0.14);
-    println!("Jacobian condition at home: crossed {crossed:.2}, nearest-joint {near:.1}");
-    assert!(crossed < 3.0, "crossed layout condition {crossed}");
-    assert!(near > 50.0, "nearest-joint layout condition {near}");
+    println!("Jacobian condition at home: V legs {v:.2}, near-radial {near:.1}");
+    assert!(v < 7.0, "V layout condition {v}");
+    assert!(near > 50.0, "near-radial layout condition {near}");
 }
 
 #[test]
-fn legs_of_a_pair_cross_and_are_numbered_counter_clockwise() {
+fn legs_of_a_pair_converge_on_the_facing_pair_and_are_numbered_counter_clockwise() {
     let g = stewart().geometry;
     let az = |p: &nalgebra::Point3<f64>| p.y.atan2(p.x).to_degrees().rem_euclid(360.0);
     let base: Vec<f64> = g.base.iter().map(az).collect();
     let platform: Vec<f64> = g.platform.iter().map(az).collect();
     let expect_base = [316.5, 43.5, 76.5, 163.5, 196.5, 283.5];
-    let expect_platform = [44.5, 315.5, 164.5, 75.5, 284.5, 195.5];
+    let expect_platform = [344.5, 15.5, 104.5, 135.5, 224.5, 255.5];
     for i in 0..6 {
         assert!(
             (base[i] - expect_base[i]).abs() < 1e-9,

@@ -2,7 +2,10 @@
 //! plant with the default calibration errors: prints the cabin's and the feed's errors
 //! (after the first 2 s) and how much faster than real time it ran.
 //!
-//! `cargo run --release -p feedtrack-plant --example paper_track [seed]`
+//! `cargo run --release -p feedtrack-plant --example paper_track [seed] [even odd]`:
+//! with two heights (m above the cabin floor), the cable attachments are on those two
+//! rings of the shell instead of the model's (`CableRobotGeometry::crossed_rings`), in
+//! the controller and the plant alike — the stability column of `docs/CONTROL.md`.
 
 use feedtrack_control::Legs;
 use feedtrack_control::cable_robot::Wrench;
@@ -22,7 +25,21 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
-    let control = ControllerConfig::fifty_metre_model();
+    let mut control = ControllerConfig::fifty_metre_model();
+    let heights: Vec<f64> = std::env::args()
+        .skip(2)
+        .map(|s| s.parse().expect("ring heights are numbers of metres"))
+        .collect();
+    if let [even, odd] = heights[..] {
+        let on_dome = |z: f64| ((0.25 - z * z).sqrt(), z);
+        control.cables.geometry = feedtrack_control::cable_robot::CableRobotGeometry::crossed_rings(
+            25.0,
+            31.36,
+            [on_dome(even), on_dome(odd)],
+        );
+    }
+    let mut plant_config = PlantConfig::fifty_metre_model();
+    plant_config.model = control.cables;
     let track = Track::paper();
     let home = Stewart::new(&control.stewart);
     let start = track.nominal_cabin_pose_at(0.0, &home.home);
@@ -32,17 +49,12 @@ fn main() {
         .expect("the track's start is reachable")
         .unstretched_m;
     let legs = Legs::repeat(home.home_length_m);
-    let mut plant = Plant::new(
-        &PlantConfig::fifty_metre_model(),
-        seed,
-        &cables,
-        &legs,
-        &start,
-    )
-    .expect("the plant starts");
+    let mut plant =
+        Plant::new(&plant_config, seed, &cables, &legs, &start).expect("the plant starts");
     let mut controller = Controller::new(control, track, &legs).expect("controller starts");
     let ticks = (track.duration_s() * 1000.0) as usize;
     let (mut cabin_sq, mut feed_sq, mut n, mut faults) = (0.0, 0.0, 0usize, 0usize);
+    let mut first_fault = None;
     let (mut cabin_z_max, mut tilt_max, mut feed_max, mut point_max) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let began = Instant::now();
@@ -58,8 +70,12 @@ fn main() {
             cable_tensions_n: Some(plant.cable_tensions_n()),
             legs_lag_ticks: 0,
         });
-        if out.fault.is_some() {
+        if let Some(fault) = out.fault {
             faults += 1;
+            // The first tick has no tracker sample yet.
+            if first_fault.is_none() && t > SETTLE_S {
+                first_fault = Some((t, fault));
+            }
             continue;
         }
         plant.command_legs(&out.leg_cmd);
@@ -95,4 +111,7 @@ fn main() {
         feed_max * 1e3,
         point_max.to_degrees()
     );
+    if let Some((t, fault)) = first_fault {
+        println!("first fault at {t:.3} s: {fault}");
+    }
 }

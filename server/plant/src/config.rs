@@ -422,9 +422,10 @@ impl PlantConfig {
             ),
             ("tracker rate_hz", positive(self.tracker.rate_hz)),
             (
-                "tracker latency and station",
+                "tracker latency, station and range",
                 non_negative(self.tracker.latency_s)
-                    && self.tracker.station_m.iter().all(|v| v.is_finite()),
+                    && self.tracker.station_m.iter().all(|v| v.is_finite())
+                    && positive(self.tracker.rated_range_m),
             ),
             (
                 "tracker noise",

@@ -6,8 +6,12 @@
 //! integration step that contains it. Position noise is split by the line of sight from
 //! the station: `σ_lateral = (angular accuracy)·range` in the two directions across it,
 //! `σ_range` along it. Orientation noise is a small rotation with independent normal
-//! components of `σ_angle` in the cabin frame. A sample becomes available `latency` s
-//! after it was taken; a lost one never does.
+//! components of `σ_angle` in the cabin frame. Beyond the tracker's rated range every
+//! σ grows with the square of the range over the rated one: the data sheet gives no
+//! figure outside it, and a quadratic growth (the angular error times a lever that grows
+//! as the return signal weakens) is an assumption that makes leaving the range costly,
+//! not a calibration. A sample becomes available `latency` s after it was taken; a lost
+//! one never does.
 
 use feedtrack_control::Pose;
 use feedtrack_control::controller::CabinSample;
@@ -126,12 +130,13 @@ impl Tracker {
         };
         let across1 = along.cross(&helper).normalize();
         let across2 = along.cross(&across1);
-        let lateral = c.lateral_sigma_per_m * range;
+        let beyond = (range / c.rated_range_m).max(1.0).powi(2);
+        let lateral = c.lateral_sigma_per_m * range * beyond;
         let n: [f64; 6] = std::array::from_fn(|_| self.noise.normal());
         let dp = across1 * (lateral * n[0])
             + across2 * (lateral * n[1])
-            + along * (c.range_sigma_m * n[2]);
-        let dr = Vector3::new(n[3], n[4], n[5]) * c.angle_sigma_rad;
+            + along * (c.range_sigma_m * beyond * n[2]);
+        let dr = Vector3::new(n[3], n[4], n[5]) * (c.angle_sigma_rad * beyond);
         Pose::from_parts(
             Translation3::from(p + dp),
             truth.rotation * UnitQuaternion::from_scaled_axis(dr),

@@ -3,19 +3,52 @@
 use super::*;
 
 impl Profile {
-    /// The profile as the control core's configuration. Call after [`Profile::problems`]
-    /// came back empty; it refuses what the core would.
-    pub fn controller_config(&self) -> anyhow::Result<ControllerConfig> {
+    /// The `[stewart]` section as the control core's dimensions; `None` for an unknown
+    /// pairing name.
+    pub fn stewart_config(&self) -> Option<StewartConfig> {
         let st = &self.stewart;
-        let stewart = StewartConfig {
+        Some(StewartConfig {
             base_radius_m: st.base_radius_m,
             base_pair_spread_rad: st.base_pair_spread_deg.to_radians(),
             platform_radius_m: st.platform_radius_m,
             platform_pair_spread_rad: st.platform_pair_spread_deg.to_radians(),
+            pairing: Pairing::from_name(&st.pairing)?,
             home_z_m: st.home_z_m,
             stroke_m: st.stroke_m,
             workspace_radius_m: st.workspace_radius_m,
-        };
+            task_tilt_rad: st.task_tilt_deg.to_radians(),
+            leg_diameter_m: st.leg_diameter_mm * 1e-3,
+            min_clearance_m: st.min_clearance_mm * 1e-3,
+            universal_joint_limit_rad: st.universal_joint_limit_deg.to_radians(),
+            spherical_joint_limit_rad: st.spherical_joint_limit_deg.to_radians(),
+        })
+    }
+
+    /// The `[workspace]` and `[tracker]` sections, with the cable's diameter and the
+    /// cabin's shell, as the control core's workspace limits.
+    pub fn workspace_limits(&self) -> WorkspaceLimits {
+        let ws = &self.workspace;
+        WorkspaceLimits {
+            min_tension_n: ws.min_tension_n,
+            max_tension_n: ws.max_tension_n,
+            cable_diameter_m: self.cables.diameter_mm * 1e-3,
+            cable_clearance_m: ws.cable_clearance_mm * 1e-3,
+            shared_attachment_angle_rad: ws.shared_attachment_angle_deg.to_radians(),
+            shell_radius_m: self.cabin.shell_radius_m,
+            shell_angle_rad: ws.shell_angle_deg.to_radians(),
+            tracker_station_m: Point3::from(self.tracker.station_m),
+            tracker_range_m: self.tracker.rated_range_m,
+            max_zenith_rad: ws.max_zenith_deg.to_radians(),
+        }
+    }
+
+    /// The profile as the control core's configuration. Call after [`Profile::problems`]
+    /// came back empty; it refuses what the core would.
+    pub fn controller_config(&self) -> anyhow::Result<ControllerConfig> {
+        let st = &self.stewart;
+        let stewart = self
+            .stewart_config()
+            .ok_or_else(|| anyhow::anyhow!("unknown pairing {:?}", st.pairing))?;
         let home_length = Stewart::new(&stewart).home_length_m;
         let lim = &self.limits;
         let limits = LimitsConfig::new(
@@ -28,11 +61,11 @@ impl Profile {
         .map_err(|e| anyhow::anyhow!("limits: {e}"))?;
         let c = &self.cables;
         let cables = CableRobot {
-            geometry: CableRobotGeometry::crossed(
+            geometry: CableRobotGeometry::crossed_rings(
                 c.tower_radius_m,
                 c.anchor_height_m,
-                c.attachment_ring_radius_m,
-                c.attachment_ring_height_m,
+                c.attachment_rings_m
+                    .map(|[radius, height]| (radius, height)),
             ),
             cable: ElasticCable::steel_wire_rope(
                 c.linear_density_kg_m,
@@ -119,6 +152,7 @@ impl Profile {
             macro_correction_limit_m: ctl.macro_correction_limit_mm * 1e-3,
             tracker_timeout_s: ctl.tracker_timeout_ms * 1e-3,
             interlocks: self.interlock_config(),
+            workspace: self.workspace_limits(),
         })
     }
 }

@@ -19,10 +19,12 @@ use feedtrack_control::executive::{
 };
 use feedtrack_control::frames::Site;
 use feedtrack_control::hexapod::HexapodGeometry;
+use feedtrack_control::hexapod::Pairing;
 use feedtrack_control::limits::LimitsConfig;
 use feedtrack_control::predictor::{KalmanPredictorConfig, PaperPredictorConfig, PredictorKind};
 use feedtrack_control::stewart::{Stewart, StewartConfig};
 use feedtrack_control::td::TdParams;
+use feedtrack_control::workspace::WorkspaceLimits;
 use feedtrack_plant::PlantConfig;
 use feedtrack_plant::config::{
     ActuatorConfig, CabinBody, Calibration, DynamicsConfig, Gust, PlatformBody, TrackerConfig,
@@ -63,8 +65,12 @@ pub struct Profile {
     pub stewart: StewartSection,
     /// The cable robot as the controller models it.
     pub cables: CablesSection,
-    /// Masses the cables carry.
+    /// Masses the cables carry, and the cabin's shell.
     pub cabin: CabinSection,
+    /// The laser tracker as an instrument: where it stands and how far it measures.
+    pub tracker: TrackerSection,
+    /// What a planned pose must leave in hand (the track preflight, the workspace map).
+    pub workspace: WorkspaceSection,
     /// Control rates, predictor and macro feedback.
     pub control: ControlSection,
     /// The paper's predictor's differentiators.
@@ -110,9 +116,15 @@ pub struct StewartSection {
     pub base_pair_spread_deg: f64,
     pub platform_radius_m: f64,
     pub platform_pair_spread_deg: f64,
+    pub pairing: String,
     pub home_z_m: f64,
     pub stroke_m: f64,
     pub workspace_radius_m: f64,
+    pub task_tilt_deg: f64,
+    pub leg_diameter_mm: f64,
+    pub min_clearance_mm: f64,
+    pub universal_joint_limit_deg: f64,
+    pub spherical_joint_limit_deg: f64,
 }
 
 /// `[cables]`
@@ -121,8 +133,8 @@ pub struct StewartSection {
 pub struct CablesSection {
     pub tower_radius_m: f64,
     pub anchor_height_m: f64,
-    pub attachment_ring_radius_m: f64,
-    pub attachment_ring_height_m: f64,
+    pub attachment_rings_m: [[f64; 2]; 2],
+    pub diameter_mm: f64,
     pub linear_density_kg_m: f64,
     pub modulus_gpa: f64,
     pub sag_compensation: bool,
@@ -136,6 +148,27 @@ pub struct CabinSection {
     pub mass_kg: f64,
     pub centre_of_mass_height_m: f64,
     pub platform_mass_kg: f64,
+    pub shell_radius_m: f64,
+}
+
+/// `[tracker]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerSection {
+    pub station_m: [f64; 3],
+    pub rated_range_m: f64,
+}
+
+/// `[workspace]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceSection {
+    pub min_tension_n: f64,
+    pub max_tension_n: f64,
+    pub cable_clearance_mm: f64,
+    pub shared_attachment_angle_deg: f64,
+    pub shell_angle_deg: f64,
+    pub max_zenith_deg: f64,
 }
 
 /// `[control]`
@@ -313,6 +346,7 @@ impl Profile {
         p.positive("site.curvature_radius_m", s.curvature_radius_m);
         p.range("site.focal_ratio", s.focal_ratio, 0.01, 0.99);
         let st = &self.stewart;
+        let stewart_start = p.problems.len();
         p.positive("stewart.base_radius_m", st.base_radius_m);
         p.range(
             "stewart.base_pair_spread_deg",
@@ -327,20 +361,59 @@ impl Profile {
             0.1,
             119.9,
         );
+        let pairing = Pairing::from_name(&st.pairing);
+        if pairing.is_none() {
+            let names: Vec<&str> = Pairing::ALL.iter().map(|p| p.name()).collect();
+            p.push(
+                "stewart.pairing",
+                format!(
+                    "unknown pairing {:?}; expected one of {}",
+                    st.pairing,
+                    names.join(", ")
+                ),
+            );
+        }
         p.range("stewart.home_z_m", st.home_z_m, -10.0, -0.01);
         p.positive("stewart.stroke_m", st.stroke_m);
         p.positive("stewart.workspace_radius_m", st.workspace_radius_m);
+        p.range("stewart.task_tilt_deg", st.task_tilt_deg, 0.0, 45.0);
+        p.positive("stewart.leg_diameter_mm", st.leg_diameter_mm);
+        p.non_negative("stewart.min_clearance_mm", st.min_clearance_mm);
+        p.range(
+            "stewart.universal_joint_limit_deg",
+            st.universal_joint_limit_deg,
+            0.1,
+            90.0,
+        );
+        p.range(
+            "stewart.spherical_joint_limit_deg",
+            st.spherical_joint_limit_deg,
+            0.1,
+            90.0,
+        );
+        // A layout whose legs collide, or whose joints bind, somewhere in its own task
+        // space cannot be built: refused with the first pose that fails.
+        if p.problems.len() == stewart_start
+            && let Some(config) = self.stewart_config()
+            && let Err(e) = Stewart::new(&config).check_task_space()
+        {
+            p.push(
+                "stewart.pairing",
+                format!(
+                    "this layout cannot be built for its task space ({:.0} mm, {} deg of tilt): {e}",
+                    st.workspace_radius_m * 1e3,
+                    st.task_tilt_deg
+                ),
+            );
+        }
         let c = &self.cables;
         p.positive("cables.tower_radius_m", c.tower_radius_m);
         p.finite("cables.anchor_height_m", c.anchor_height_m);
-        p.positive(
-            "cables.attachment_ring_radius_m",
-            c.attachment_ring_radius_m,
-        );
-        p.finite(
-            "cables.attachment_ring_height_m",
-            c.attachment_ring_height_m,
-        );
+        for (i, [radius, height]) in c.attachment_rings_m.iter().enumerate() {
+            p.positive(&format!("cables.attachment_rings_m[{i}][0]"), *radius);
+            p.finite(&format!("cables.attachment_rings_m[{i}][1]"), *height);
+        }
+        p.positive("cables.diameter_mm", c.diameter_mm);
         p.positive("cables.linear_density_kg_m", c.linear_density_kg_m);
         p.positive("cables.modulus_gpa", c.modulus_gpa);
         p.positive("cables.command_rate_hz", c.command_rate_hz);
@@ -348,6 +421,34 @@ impl Profile {
         p.positive("cabin.mass_kg", cab.mass_kg);
         p.finite("cabin.centre_of_mass_height_m", cab.centre_of_mass_height_m);
         p.non_negative("cabin.platform_mass_kg", cab.platform_mass_kg);
+        p.positive("cabin.shell_radius_m", cab.shell_radius_m);
+        let tr = &self.tracker;
+        for (i, x) in tr.station_m.iter().enumerate() {
+            p.finite(&format!("tracker.station_m[{i}]"), *x);
+        }
+        p.positive("tracker.rated_range_m", tr.rated_range_m);
+        let ws = &self.workspace;
+        p.positive("workspace.min_tension_n", ws.min_tension_n);
+        if p.finite("workspace.max_tension_n", ws.max_tension_n)
+            && ws.max_tension_n <= ws.min_tension_n
+        {
+            p.push(
+                "workspace.max_tension_n",
+                format!(
+                    "must exceed workspace.min_tension_n ({}), is {}",
+                    ws.min_tension_n, ws.max_tension_n
+                ),
+            );
+        }
+        p.non_negative("workspace.cable_clearance_mm", ws.cable_clearance_mm);
+        p.range(
+            "workspace.shared_attachment_angle_deg",
+            ws.shared_attachment_angle_deg,
+            0.0,
+            180.0,
+        );
+        p.range("workspace.shell_angle_deg", ws.shell_angle_deg, 0.0, 89.0);
+        p.range("workspace.max_zenith_deg", ws.max_zenith_deg, 0.1, 89.0);
         let ctl = &self.control;
         p.range("control.rate_hz", ctl.rate_hz, 1.0, 20_000.0);
         if PredictorKind::from_name(&ctl.predictor).is_none() {

@@ -4,12 +4,12 @@ use super::*;
 
 /// `[sim]`: the simulated plant. The cable and Stewart models are the controller's
 /// (`[cables]`, `[stewart]`); `calibration` holds the only differences between them and
-/// the simulated machine. Masses come from `[cabin]`.
+/// the simulated machine. Masses and the shell come from `[cabin]`, the rope's diameter
+/// from `[cables]`, the tracker's station from `[tracker]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimSection {
     pub calibration: SimCalibrationSection,
-    pub cabin: SimCabinSection,
     pub platform: SimPlatformSection,
     pub actuators: SimActuatorsSection,
     pub winches: SimWinchesSection,
@@ -34,13 +34,6 @@ pub struct SimCalibrationSection {
     pub tower_lead_m: f64,
     pub stewart_base_offset_mm: [[f64; 3]; 6],
     pub stewart_platform_offset_mm: [[f64; 3]; 6],
-}
-
-/// `[sim.cabin]`: the cabin body's shape (its mass and centre of mass are `[cabin]`'s).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimCabinSection {
-    pub shell_radius_m: f64,
 }
 
 /// `[sim.platform]`: how the Stewart platform's mass (`cabin.platform_mass_kg`) is split:
@@ -97,7 +90,6 @@ pub struct SimWindSection {
     pub cabin_drag_horizontal: f64,
     pub cabin_drag_vertical: f64,
     pub cable_drag: f64,
-    pub cable_diameter_mm: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gust: Option<SimGustSection>,
 }
@@ -117,7 +109,6 @@ pub struct SimGustSection {
 pub struct SimTrackerSection {
     pub rate_hz: f64,
     pub latency_ms: f64,
-    pub station_m: [f64; 3],
     pub lateral_sigma_um_per_m: f64,
     pub range_sigma_um: f64,
     pub angle_sigma_urad: f64,
@@ -155,16 +146,15 @@ impl Profile {
         }
         p.non_negative("sim.calibration.tower_lead_m", c.tower_lead_m);
 
-        let cab = &sim.cabin;
-        p.positive("sim.cabin.shell_radius_m", cab.shell_radius_m);
+        let shell_radius_m = self.cabin.shell_radius_m;
         let h = self.cabin.centre_of_mass_height_m;
-        if cab.shell_radius_m.is_finite() && cab.shell_radius_m > 0.0 && h.is_finite() {
-            let hi = 0.5 * cab.shell_radius_m;
+        if shell_radius_m.is_finite() && shell_radius_m > 0.0 && h.is_finite() {
+            let hi = 0.5 * shell_radius_m;
             if !(0.0..hi).contains(&h) {
                 p.push(
                     "cabin.centre_of_mass_height_m",
                     format!(
-                        "the simulated cabin (a shell on a floor disc) needs it within [0, sim.cabin.shell_radius_m / 2) = [0, {hi}), is {h}"
+                        "the simulated cabin (a shell on a floor disc) needs it within [0, cabin.shell_radius_m / 2) = [0, {hi}), is {h}"
                     ),
                 );
             }
@@ -251,7 +241,6 @@ impl Profile {
         p.non_negative("sim.wind.cabin_drag_horizontal", wi.cabin_drag_horizontal);
         p.non_negative("sim.wind.cabin_drag_vertical", wi.cabin_drag_vertical);
         p.non_negative("sim.wind.cable_drag", wi.cable_drag);
-        p.non_negative("sim.wind.cable_diameter_mm", wi.cable_diameter_mm);
         if let Some(g) = &wi.gust {
             p.finite("sim.wind.gust.start_s", g.start_s);
             p.positive("sim.wind.gust.duration_s", g.duration_s);
@@ -261,9 +250,6 @@ impl Profile {
         let t = &sim.tracker;
         p.positive("sim.tracker.rate_hz", t.rate_hz);
         p.non_negative("sim.tracker.latency_ms", t.latency_ms);
-        for (i, x) in t.station_m.iter().enumerate() {
-            p.finite(&format!("sim.tracker.station_m[{i}]"), *x);
-        }
         p.non_negative(
             "sim.tracker.lateral_sigma_um_per_m",
             t.lateral_sigma_um_per_m,
@@ -311,7 +297,7 @@ impl Profile {
         };
         let cabin = CabinBody::shell_on_floor(
             self.cabin.mass_kg,
-            sim.cabin.shell_radius_m,
+            self.cabin.shell_radius_m,
             self.cabin.centre_of_mass_height_m,
         );
         let pl = &sim.platform;
@@ -367,7 +353,7 @@ impl Profile {
             max_acceleration_m_per_s2: w.max_acceleration_m_s2,
         };
         let wi = &sim.wind;
-        let r2 = sim.cabin.shell_radius_m.powi(2);
+        let r2 = self.cabin.shell_radius_m.powi(2);
         let wind = WindConfig {
             mean_speed_m_per_s: wi.mean_speed_m_s,
             direction_rad: wi.direction_towards_deg.to_radians(),
@@ -385,13 +371,14 @@ impl Profile {
             cabin_drag_vertical: wi.cabin_drag_vertical,
             cabin_area_vertical_m2: std::f64::consts::PI * r2,
             cable_drag: wi.cable_drag,
-            cable_diameter_m: wi.cable_diameter_mm / 1e3,
+            cable_diameter_m: self.cables.diameter_mm / 1e3,
         };
         let t = &sim.tracker;
         let tracker = TrackerConfig {
             rate_hz: t.rate_hz,
             latency_s: t.latency_ms / 1e3,
-            station_m: Point3::from(t.station_m),
+            station_m: Point3::from(self.tracker.station_m),
+            rated_range_m: self.tracker.rated_range_m,
             lateral_sigma_per_m: t.lateral_sigma_um_per_m / 1e6,
             range_sigma_m: t.range_sigma_um / 1e6,
             angle_sigma_rad: t.angle_sigma_urad / 1e6,

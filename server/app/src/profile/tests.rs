@@ -91,6 +91,35 @@ fn the_shipped_profile_is_the_control_cores_field_model() {
         f.kalman_predictor.jerk_density_m2_s5,
         b.kalman_predictor.jerk_density_m2_s5
     ));
+    assert_eq!(f.stewart.pairing, b.stewart.pairing);
+    for (x, y) in [
+        (f.stewart.task_tilt_rad, b.stewart.task_tilt_rad),
+        (f.stewart.leg_diameter_m, b.stewart.leg_diameter_m),
+        (f.stewart.min_clearance_m, b.stewart.min_clearance_m),
+        (
+            f.stewart.universal_joint_limit_rad,
+            b.stewart.universal_joint_limit_rad,
+        ),
+        (
+            f.stewart.spherical_joint_limit_rad,
+            b.stewart.spherical_joint_limit_rad,
+        ),
+        (f.workspace.min_tension_n, b.workspace.min_tension_n),
+        (f.workspace.max_tension_n, b.workspace.max_tension_n),
+        (f.workspace.cable_diameter_m, b.workspace.cable_diameter_m),
+        (f.workspace.cable_clearance_m, b.workspace.cable_clearance_m),
+        (
+            f.workspace.shared_attachment_angle_rad,
+            b.workspace.shared_attachment_angle_rad,
+        ),
+        (f.workspace.shell_radius_m, b.workspace.shell_radius_m),
+        (f.workspace.shell_angle_rad, b.workspace.shell_angle_rad),
+        (f.workspace.tracker_range_m, b.workspace.tracker_range_m),
+        (f.workspace.max_zenith_rad, b.workspace.max_zenith_rad),
+    ] {
+        assert!(close(x, y), "{x} vs {y}");
+    }
+    assert_eq!(f.workspace.tracker_station_m, b.workspace.tracker_station_m);
     assert_eq!(profile.site(), Site::fast_50m());
 }
 
@@ -431,6 +460,7 @@ fn the_shipped_profile_is_the_simulators_field_model() {
         rate_hz,
         latency_s,
         station_m,
+        rated_range_m,
         lateral_sigma_per_m,
         range_sigma_m,
         angle_sigma_rad,
@@ -438,6 +468,7 @@ fn the_shipped_profile_is_the_simulators_field_model() {
     } = tracker;
     let bt = &b.tracker;
     assert_eq!(station_m, bt.station_m);
+    assert_eq!(rated_range_m, bt.rated_range_m);
     assert_close(
         "tracker",
         &[
@@ -504,7 +535,7 @@ fn bad_sim_keys_are_named_by_their_path() {
 
     // A cabin centre of mass the shell-on-floor body cannot have.
     let mut p = Profile::default_sim();
-    p.sim.as_mut().unwrap().cabin.shell_radius_m = 0.09;
+    p.cabin.shell_radius_m = 0.09;
     let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
     assert_eq!(paths, ["cabin.centre_of_mass_height_m"]);
 }

@@ -69,7 +69,7 @@ const fn def(
 
 /// The controller's alarm bits (`feedtrack_control::controller::Alarms`), by bit. A
 /// bit not named here still gets an alarm: [`controller_alarm`].
-const CONTROLLER_ALARMS: [AlarmDef; 11] = [
+const CONTROLLER_ALARMS: [AlarmDef; 13] = [
     def(
         "leg_limited",
         "leg command limited",
@@ -147,6 +147,22 @@ const CONTROLLER_ALARMS: [AlarmDef; 11] = [
         "a cable's tension is above its warning level",
         Severity::Critical,
         0.05,
+        2.0,
+    ),
+    // The buildability limits of the commanded pose: a command past them faults at
+    // once (the last good one holds), so the warnings raise at once too.
+    def(
+        "leg_clearance_low",
+        "two legs are close to touching",
+        Severity::Warning,
+        0.0,
+        2.0,
+    ),
+    def(
+        "joint_near_limit",
+        "a platform joint is near its angle limit",
+        Severity::Warning,
+        0.0,
         2.0,
     ),
 ];
@@ -368,19 +384,19 @@ mod tests {
 
     #[test]
     fn bits_the_catalogue_does_not_know_get_a_generic_alarm() {
-        let d = controller_alarm(11);
-        assert_eq!(d.id, "controller_bit_11");
+        let d = controller_alarm(13);
+        assert_eq!(d.id, "controller_bit_13");
         assert_eq!(d.severity, Severity::Warning);
         let mut e = AlarmEdges::default();
-        let events = run(&mut e, |_| 1 << 11, 100);
+        let events = run(&mut e, |_| 1 << 13, 100);
         assert_eq!(
             events,
             vec![Event::AlarmsRaised {
                 tick: 50,
-                bits: 1 << 11
+                bits: 1 << 13
             }]
         );
-        assert!(find("controller_bit_11").is_some());
+        assert!(find("controller_bit_13").is_some());
         assert!(find("no_such_alarm").is_none());
     }
 

@@ -12,6 +12,7 @@ mod error;
 mod faults_api;
 mod gains_api;
 mod health;
+mod machine_api;
 mod metrics_api;
 mod origin;
 mod profile_api;
@@ -71,6 +72,8 @@ pub struct AppState {
     pub request_timeout: std::time::Duration,
     /// Tokens, the command lease and the audit log.
     pub auth: Arc<auth::Auth>,
+    /// The profile's workspace map, computed on its first request.
+    pub workspace: Arc<tokio::sync::OnceCell<Arc<crate::workspace_map::WorkspaceMap>>>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -100,6 +103,7 @@ pub fn app(state: AppState) -> Router {
     let (api, mut doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(health::router())
         .merge(profile_api::router())
+        .merge(machine_api::router())
         .merge(control_api::router())
         .merge(runs_api::router())
         .merge(series_api::router())
@@ -345,6 +349,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         sim_faults,
         request_timeout,
         auth,
+        workspace: Arc::default(),
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let state_for_shutdown = state.clone();

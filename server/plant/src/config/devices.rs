@@ -193,6 +193,8 @@ pub struct TrackerConfig {
     pub latency_s: f64,
     /// Where the tracker stands, global frame, m.
     pub station_m: Point3<f64>,
+    /// The range it is rated for, m: beyond it the noise grows ([`crate::tracker`]).
+    pub rated_range_m: f64,
     /// Standard deviation of the lateral position error per metre of range
     /// (angular accuracy), m/m.
     pub lateral_sigma_per_m: f64,
@@ -205,15 +207,16 @@ pub struct TrackerConfig {
 }
 
 impl TrackerConfig {
-    /// API Tracker 3: 330 Hz, 2 ms latency, standing at the bottom of the dish, the
-    /// 3.5 µm/m angular accuracy taken as one standard deviation (≈ 60 µm at the
-    /// cabin's 17–19 m range), 10 µm in range, 50 µrad per axis of orientation, no
-    /// drop-outs.
+    /// API Tracker 3: 330 Hz, 2 ms latency, on a 5 m pillar at the bottom of the dish
+    /// (the cabin 12–13 m away on the paper's track, inside the rated 15 m), the
+    /// 3.5 µm/m angular accuracy taken as one standard deviation (≈ 45 µm at that
+    /// range), 10 µm in range, 50 µrad per axis of orientation, no drop-outs.
     pub fn fifty_metre_model() -> Self {
         TrackerConfig {
             rate_hz: 330.0,
             latency_s: 0.002,
-            station_m: Point3::origin(),
+            station_m: Point3::new(0.0, 0.0, 5.0),
+            rated_range_m: 15.0,
             lateral_sigma_per_m: 3.5e-6,
             range_sigma_m: 10e-6,
             angle_sigma_rad: 50e-6,
