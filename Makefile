@@ -36,10 +36,5 @@ bench:
 	cargo bench -p feedtrack-control -p feedtrack-plant
 
 # A minute of the 1 kHz loop without and with load, beside cyclictest (docs/PERFORMANCE.md).
-load# schemathesis (PyPI) against the binary's own OpenAPI document, bounded (tools/api-fuzz.sh).
-api-fuzz:
-	cargo test -p feedtrack --locked --no-run --test serve
-	tools/api-fuzz.sh
-
-bench:
+loadbench:
 	tools/loadbench.sh
