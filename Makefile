@@ -1,6 +1,6 @@
 # The two commands of the README: `make run` builds and starts feedtrack, `make test`
 # runs every check CI runs.
-.PHONY: run test web web-test api-fuzz bench loadbench
+.PHONY: run test web web-test api-fuzz doctest bench loadbench
 
 run: web
 	cargo run --release -p feedtrack -- serve
@@ -9,6 +9,7 @@ test:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets --locked -- -D warnings
 	cargo test --workspace --locked
+	$(MAKE) doctest
 	$(MAKE) api-fuzz
 	$(MAKE) web-test
 
@@ -31,6 +32,15 @@ web-test: web
 api-fuzz:
 	cargo test -p feedtrack --locked --no-run --test serve
 	tools/api-fuzz.sh
+
+# The shell blocks of README.md and docs/*.md run in order against the real binary, and the
+# README's flags and subcommands against its --help (tools/doctest.py); first its
+# self-test: a good fixture must pass, broken ones must fail.
+doctest:
+	cargo test -p feedtrack --locked --no-run --test serve
+	tools/doctest.py --self-test
+	tools/doctest.py --check-help README.md
+	tools/doctest.py README.md docs/*.md
 
 bench:
 	cargo bench -p feedtrack-control -p feedtrack-plant
