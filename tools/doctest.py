@@ -103,8 +103,9 @@ rc=$?
 status=$(grep -aE '^HTTP/' "$headers" | tail -1 | cut -d' ' -f2)
 rm -f "$headers"
 command="curl$(printf ' %q' "$@")"
+# 23: the reader closed the pipe (`curl … | grep -q …`), the shell's to judge.
 if [ $rc -ne 0 ]; then
-    echo "$command → curl exit $rc${status:+, HTTP $status}" >> "$DOCTEST_FAILURES"
+    [ $rc -eq 23 ] || echo "$command → curl exit $rc${status:+, HTTP $status}" >> "$DOCTEST_FAILURES"
     exit $rc
 fi
 if [ -n "$status" ] && [ "$status" -ge 400 ] && [[ ",$DOCTEST_EXPECT," != *",$status,"* ]]; then
