@@ -3,7 +3,8 @@
 
     tools/doctest.py FILE...           run the marked blocks of FILEs, in order
     tools/doctest.py --check-help FILE the flags FILE names against the binary's --help
-    tools/doctest.py --self-test       the fixtures: good.md passes, broken*.md fail
+    tools/doctest.py --self-test       the fixtures (tools/doctest_fixtures/): good.md passes,
+                                       every broken*.md fails as it should
 
 Marking: a fenced block whose language is sh, bash, shell or console carries a second
 word in its info string, and a block without one is an error:
@@ -16,7 +17,7 @@ word in its info string, and a block without one is an error:
     ```sh illustrative REASON     not run; REASON says why (required)
 
 A doctest block runs in `bash -e -o pipefail -o allexport` in a scratch directory that
-mirrors the repository's top level by symlinks (so `server/profiles/…` resolves and a
+mirrors the repository's tracked top level by symlinks (so `server/profiles/…` resolves and a
 default `--db feedtrack.db` is a fresh database of the run); variables and the working
 directory carry over to the next block. The console listens on a free port: in every
 block `localhost:8080` and `127.0.0.1:8080` become its address, and `cargo run --release
@@ -51,6 +52,14 @@ def binary():
         return os.path.abspath(os.environ["FEEDTRACK_BIN"])
     target = os.environ.get("CARGO_TARGET_DIR") or os.path.join(REPO, "target")
     return os.path.abspath(os.path.join(target, "debug", "feedtrack"))
+
+
+def tracked_top_level():
+    """The repository's top-level entries under version control: not target/, out/ or
+    a feedtrack.db, which a block must not touch."""
+    files = subprocess.run(["git", "-C", REPO, "ls-files"], stdout=subprocess.PIPE,
+                           check=True).stdout.decode().split("\n")
+    return sorted({f.split("/")[0] for f in files if f})
 
 
 class Block:
@@ -134,9 +143,7 @@ class Runner:
         self.shims = os.path.join(self.work, "bin")
         os.makedirs(self.scratch)
         os.makedirs(self.shims)
-        for name in os.listdir(REPO):
-            if name in ("target", ".git") or name.endswith((".db", ".db-wal", ".db-shm")):
-                continue
+        for name in tracked_top_level():
             os.symlink(os.path.join(REPO, name), os.path.join(self.scratch, name))
         for name, text in (("curl", CURL_SHIM), ("feedtrack", FEEDTRACK_SHIM)):
             p = os.path.join(self.shims, name)
@@ -409,6 +416,7 @@ def self_test(bin_path):
     for name, mode, want_rc, want in (
         ("good.md", [], 0, r"^doctest: [1-9]\d* passed, 0 failed$"),
         ("broken.md", [], 1, r"^FAIL .*broken\.md:\d+: curl .* → HTTP 401"),
+        ("broken_unmarked.md", [], 1, r"^FAIL .*broken_unmarked\.md:\d+: a ```sh block marked neither"),
         ("broken_help.md", ["--check-help"], 1, r"has no `--no-such-flag`"),
     ):
         p = subprocess.run([sys.executable, me, *mode, os.path.join(fixtures, name)], env=env,
