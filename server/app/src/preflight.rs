@@ -201,11 +201,11 @@ mod tests {
         c.workspace.tracker_range_m = 12.0;
         let e = refused(c);
         assert_eq!(e.limit, "tracker range", "{e}");
-        // The cabin is 12.1 m from the pillar at the zenith, farther on either side:
-        // refused at the track's first point.
+        // The cabin is 12.31–12.65 m from the pillar on the paper's track, farthest at
+        // its ends: refused at the first point.
         assert!((e.hour_angle_deg + 8.0).abs() < 1e-9, "{e}");
         let mut c = base;
-        c.workspace.tracker_station_m = Point3::new(-6.0, 0.0, 5.0);
+        c.workspace.tracker_station_m = Point3::new(-12.0, 0.0, 5.0);
         let e = refused(c);
         assert_eq!(e.limit, "tracker range", "{e}");
         let mut c = base;
@@ -226,13 +226,14 @@ mod tests {
 
     #[test]
     fn a_track_that_leaves_the_tracker_range_midway_names_the_hour_angle() {
-        // The station moved north: the range grows with the hour angle's distance from
-        // the meridian on one side only, so the refusal is inside the track.
+        // The station 3 m west of the axis: the cabin is 12.48 m from it at H = −8°,
+        // 12.67 m at the meridian and 13.50 m at +8°, so a 12.6 m range ends inside
+        // the track.
         let mut config = ControllerConfig::fifty_metre_model();
         config.workspace.tracker_station_m = Point3::new(0.0, 3.0, 5.0);
-        config.workspace.tracker_range_m = 12.5;
+        config.workspace.tracker_range_m = 12.6;
         let e = check(&Track::paper(), &config, 0.7).unwrap_err();
         assert_eq!(e.limit, "tracker range", "{e}");
-        assert!(e.hour_angle_deg > -8.0 && e.hour_angle_deg < 8.0, "{e}");
+        assert!(e.hour_angle_deg > -8.0 && e.hour_angle_deg < 0.0, "{e}");
     }
 }

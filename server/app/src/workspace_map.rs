@@ -153,9 +153,8 @@ pub fn compute(
     grid: Grid,
     mut progress: impl FnMut(f64),
 ) -> anyhow::Result<WorkspaceMap> {
-    if !(grid.zenith_step_deg > 0.0 && grid.azimuth_step_deg > 0.0)
-        || !(grid.zenith_step_deg.is_finite() && grid.azimuth_step_deg.is_finite())
-    {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(positive(grid.zenith_step_deg) && positive(grid.azimuth_step_deg)) {
         anyhow::bail!("grid steps must be positive numbers of degrees");
     }
     let stewart = Stewart::new(&config.stewart);

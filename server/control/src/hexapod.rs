@@ -264,8 +264,8 @@ impl HexapodGeometry {
         for i in 0..6 {
             for j in i + 1..6 {
                 let d = segment_distance(axes[i], axes[j]);
-                // `!(d >= …)` also takes a NaN, so a broken pose is never "clear".
-                if !(d >= closest.distance_m) {
+                // A NaN wins, so a broken pose is never "clear".
+                if d.is_nan() || d < closest.distance_m {
                     closest = LegApproach {
                         legs: [i as u8 + 1, j as u8 + 1],
                         distance_m: d,

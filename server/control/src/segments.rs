@@ -38,7 +38,7 @@ pub fn polyline_distance(a: &[Point3<f64>], b: &[Point3<f64>]) -> (f64, usize, u
     for i in 0..a.len().saturating_sub(1) {
         for j in 0..b.len().saturating_sub(1) {
             let d = segment_distance((a[i], a[i + 1]), (b[j], b[j + 1]));
-            if !(d >= best.0) {
+            if d.is_nan() || d < best.0 {
                 best = (d, i, j);
             }
         }

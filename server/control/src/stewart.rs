@@ -258,11 +258,11 @@ impl Stewart {
                 &pose.inverse_transform_vector(&up),
                 &self.platform_neutral[i],
             );
-            // `!(a <= …)` takes a NaN as the worst.
-            if !(u <= universal.1) {
+            // A NaN counts as the worst.
+            if u.is_nan() || u > universal.1 {
                 universal = (leg, u);
             }
-            if !(s <= spherical.1) {
+            if s.is_nan() || s > spherical.1 {
                 spherical = (leg, s);
             }
         }
@@ -278,7 +278,7 @@ impl Stewart {
     /// both hold.
     pub fn check_buildable(&self, pose: &Pose) -> Result<PoseMargins, StewartError> {
         let m = self.margins(pose);
-        if !(m.gap_m >= self.min_clearance_m) {
+        if m.gap_m.is_nan() || m.gap_m < self.min_clearance_m {
             return Err(StewartError::Clearance {
                 legs: m.closest.legs,
                 gap_m: m.gap_m,
@@ -297,7 +297,7 @@ impl Stewart {
                 self.spherical_joint_limit_rad,
             ),
         ] {
-            if !(angle_rad <= limit_rad) {
+            if angle_rad.is_nan() || angle_rad > limit_rad {
                 return Err(StewartError::JointAngle {
                     leg,
                     joint,

@@ -230,7 +230,7 @@ impl PoseMargins {
     /// The first limit violated, in [`Limit::ALL`] order, with the numbers.
     pub fn first_failure(&self, limits: &WorkspaceLimits) -> Option<(Limit, Failure)> {
         let m = self.margins(limits);
-        let failed = m.iter().find(|m| !(m.fraction >= 0.0))?;
+        let failed = m.iter().find(|m| m.fraction.is_nan() || m.fraction < 0.0)?;
         let f = match failed.limit {
             Limit::Zenith => Failure::Zenith {
                 zenith_rad: self.zenith_rad,
@@ -409,13 +409,13 @@ pub fn check_cabin_pose(
                 let a = curves[i][1] - curves[i][0];
                 let b = curves[j][1] - curves[j][0];
                 let angle = a.cross(&b).norm().atan2(a.dot(&b));
-                if !(angle >= shared.0) {
+                if angle.is_nan() || angle < shared.0 {
                     shared = (angle, pair);
                 }
             } else {
                 let (d, _, _) = polyline_distance(&curves[i], &curves[j]);
                 let surface_gap = d - limits.cable_diameter_m;
-                if !(surface_gap >= gap.0) {
+                if surface_gap.is_nan() || surface_gap < gap.0 {
                     gap = (surface_gap, pair);
                 }
             }
@@ -438,7 +438,7 @@ pub fn check_cabin_pose(
         if inside {
             angle = -angle.abs().max(f64::MIN_POSITIVE);
         }
-        if !(angle >= shell.1) {
+        if angle.is_nan() || angle < shell.1 {
             shell = (k as u8 + 1, angle);
         }
     }

@@ -26,15 +26,28 @@ fn a_displaced_cabin_settles_where_the_control_crates_statics_balance_its_weight
         &Vector3::new(0.004, -0.003, 0.002),
         &Vector3::new(0.002, 0.0, -0.003),
     );
+    let displaced = plant.mechanical_energy_j();
     let mut energy = Vec::new();
     for second in 0..40 {
         for _ in 0..1000 {
             plant.step(0.001);
         }
-        if second % 5 == 4 {
+        // Sampled once the cabin is nearly still: while it moves at 10⁻⁴ m/s the
+        // energy of the sagging cables as computed differs from the work of their
+        // forces by ~10⁻⁴ J (seen on the two-ring attachments), which would hide the
+        // decay asked for here.
+        if second % 5 == 4 && plant.cabin_velocity_m_per_s().norm() < 1e-4 {
             energy.push(plant.mechanical_energy_j());
         }
     }
+    assert!(
+        energy.len() >= 4,
+        "the cabin settles within 25 s: {energy:?}"
+    );
+    assert!(
+        energy[0] < displaced - 0.01,
+        "the swing's energy is dissipated"
+    );
     assert!(
         // Once settled, the catenaries' 1 nm tolerance leaves ~10⁻⁶ J of noise.
         energy.windows(2).all(|w| w[1] < w[0] + 2e-5),
