@@ -93,3 +93,81 @@ export interface Health {
 
 /** `GET /profile`: the loaded hardware profile as its TOML tables. */
 export type Profile = Record<string, any>;
+
+type Xyz = [number, number, number];
+
+/** `GET /machine`: the machine as the control core resolved it from the profile (m,
+ * unless a name says mm or deg). Stewart joints and legs in the order legs 1–6. */
+export interface MachineDoc {
+  profile: string;
+  frames: { global: string; cabin: string; platform: string };
+  stewart: {
+    pairing: string;
+    /** Universal joints, cabin frame. */
+    base_joints_m: Xyz[];
+    /** Spherical joints, feed-platform frame. */
+    platform_joints_m: Xyz[];
+    /** The platform's centre at home, cabin frame. */
+    home_m: Xyz;
+    home_leg_length_m: number;
+    min_leg_length_m: number;
+    max_leg_length_m: number;
+    workspace_radius_m: number;
+    task_tilt_deg: number;
+    leg_diameter_mm: number;
+    min_clearance_mm: number;
+    universal_joint_limit_deg: number;
+    spherical_joint_limit_deg: number;
+    home_gap_mm: number;
+    /** 1-based leg numbers. */
+    home_closest_legs: [number, number];
+    home_condition_number: number;
+    task_space: {
+      buildable: boolean;
+      refusal: string | null;
+      min_gap_mm: number;
+      max_universal_deg: number;
+      max_spherical_deg: number;
+      max_stroke_used: number;
+    };
+  };
+  cables: {
+    /** Global frame. */
+    anchors_m: Xyz[];
+    /** Cabin frame. */
+    attachments_m: Xyz[];
+    diameter_mm: number;
+  };
+  cabin: { shell_radius_m: number };
+  tracker: { station_m: Xyz; rated_range_m: number };
+}
+
+/** One direction of `GET /workspace`'s map. */
+export interface WorkspacePoint {
+  zenith_deg: number;
+  /** From north towards east (the global frame's y points west). */
+  azimuth_deg: number;
+  /** The feed's position for that direction, global frame. */
+  feed_m: Xyz;
+  feasible: boolean;
+  /** The limit with the least margin (a name of `limits`). */
+  limiting: string;
+  margin: number;
+  margins: Record<string, number | null>;
+}
+
+/** `GET /workspace`: which source directions the machine can serve, and why not. */
+export interface WorkspaceMap {
+  profile: string;
+  max_zenith_deg: number;
+  zenith_step_deg: number;
+  azimuth_step_deg: number;
+  limits: string[];
+  points: WorkspacePoint[];
+  feasible_points: number;
+  paper_track: { hour_angle_deg: number; zenith_deg: number; azimuth_deg: number }[];
+}
+
+export const getMachine = () => api.get<MachineDoc>('/machine');
+/** About a second on the console's first request (it computes the map then). */
+export const getWorkspace = () => api.get<WorkspaceMap>('/workspace');
