@@ -1,9 +1,9 @@
 // Boot: take the token from a sign-in URL, check the session (or show the sign-in box),
-// load the profile, open the stream, mount the shell and the pages, route by hash
-// (#/live, #/scene, #/history, #/runs/ID, #/compare/ID,ID,…).
+// load the profile and the machine, open the stream, mount the shell and the pages,
+// route by hash (#/live, #/scene, #/history, #/runs/ID, #/compare/ID,ID,…).
 
 import './style.css';
-import { api, type ApiError, type Health, type Profile } from './api';
+import { api, getMachine, type ApiError, type Health, type Profile } from './api';
 import type { Context, Page } from './context';
 import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
@@ -44,8 +44,8 @@ async function boot(): Promise<void> {
     },
     true,
   );
-  const profile = await api.get<Profile>('/profile');
-  const ctx: Context = { stream: new Stream(), profile, health, notify: toast };
+  const [profile, machine] = await Promise.all([api.get<Profile>('/profile'), getMachine()]);
+  const ctx: Context = { stream: new Stream(), profile, machine, health, notify: toast };
   mountShell(ctx);
   const section = (id: string) => document.getElementById(`page-${id}`) as HTMLElement;
   const pages: Record<string, { el: HTMLElement; page: Page }> = {

@@ -41,7 +41,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
     h('div', { class: 'live-main' }, plots.el, h('div', { class: 'live-side' }, scenePanel, alarms.el, form.el)),
     tuning.el,
   );
-  const scene: SceneView = createScene(sceneBox, ctx.profile);
+  const scene: SceneView = createScene(sceneBox, ctx.profile, ctx.machine);
 
   let status: Status | null = null;
   let telemetry: Telemetry | null = null;

@@ -1,9 +1,9 @@
-// The machine's geometry for the 3D view, from the loaded profile, in the global frame
-// (X north, Y west, Z up; metres). The layouts follow the control core's: towers in
-// `cable_robot::tower_azimuth_rad`, crossed attachments in `CableRobotGeometry::crossed`,
-// Stewart joints in `HexapodGeometry::crossed_pairs` (pair centre 0 on the base).
+// The machine's geometry for the 3D view, in the global frame (X north, Y west, Z up;
+// metres). Joints, cable anchors and attachments are the control core's own, from
+// `GET /machine`; the site (dish, focal surface, latitude) and the weights the cables'
+// sag is drawn from come from the profile, which `/machine` does not repeat.
 
-import type { Profile, Telemetry } from '../api';
+import type { MachineDoc, Profile, Telemetry } from '../api';
 
 export type Vec3 = [number, number, number];
 /** Unit quaternion (w, x, y, z). */
@@ -26,67 +26,63 @@ export interface Machine {
   latitude: number;
   aperture: number;
   rimHeight: number;
+  /** Cable anchors on the towers, global frame. */
   anchors: Vec3[];
   /** Cable attachment points, cabin frame. */
   attachments: Vec3[];
-  attachmentRing: { radius: number; height: number };
+  /** The rings the attachments sit on (radius and height in the cabin frame). */
+  attachmentRings: { radius: number; height: number }[];
   /** Universal joints, cabin frame (z = 0: the base-joint plane, the cabin floor). */
   base: Vec3[];
   /** Spherical joints, feed-platform frame. */
   platform: Vec3[];
   platformRadius: number;
   cabinRadius: number;
+  legDiameterMm: number;
+  minClearanceMm: number;
   /** Rope weight, N/m. */
   cableWeight: number;
   /** Cabin with platform, N. */
   suspendedWeight: number;
 }
 
-const onCircle = (r: number, az: number, z: number): Vec3 => [r * Math.cos(az), r * Math.sin(az), z];
+const vec = (v: readonly number[]): Vec3 => [v[0], v[1], v[2]];
 
-export function machine(profile: Profile): Machine {
+/** The distinct (radius, height) of points about the z axis, to a millimetre. */
+function rings(points: Vec3[]): { radius: number; height: number }[] {
+  const out: { radius: number; height: number }[] = [];
+  for (const p of points) {
+    const radius = Math.hypot(p[0], p[1]);
+    if (!out.some((r) => Math.abs(r.radius - radius) < 1e-3 && Math.abs(r.height - p[2]) < 1e-3)) out.push({ radius, height: p[2] });
+  }
+  return out;
+}
+
+export function machine(profile: Profile, doc: MachineDoc): Machine {
   const site = profile.site ?? {};
   const cables = profile.cables ?? {};
-  const stewart = profile.stewart ?? {};
   const cabin = profile.cabin ?? {};
   const rc = num(site.curvature_radius_m, 35.35);
-  const towerR = num(cables.tower_radius_m, 25);
-  const anchorZ = num(cables.anchor_height_m, 31.36);
-  const ringR = num(cables.attachment_ring_radius_m, 0.45);
-  const ringZ = num(cables.attachment_ring_height_m, 0.218);
-  const anchors: Vec3[] = [];
-  const attachments: Vec3[] = [];
-  for (let k = 0; k < 6; k++) {
-    const az = (k * Math.PI) / 3;
-    anchors.push(onCircle(towerR, az, anchorZ));
-    attachments.push(onCircle(ringR, az + (k % 2 === 0 ? 1 : -1) * (Math.PI / 2), ringZ));
-  }
-  const baseR = num(stewart.base_radius_m, 0.36);
-  const baseSpread = num(stewart.base_pair_spread_deg, 87) * DEG;
-  const platR = num(stewart.platform_radius_m, 0.14);
-  const platSpread = num(stewart.platform_pair_spread_deg, 31) * DEG;
-  const base: Vec3[] = [];
-  const platform: Vec3[] = [];
-  const third = (2 * Math.PI) / 3;
-  const sixth = third / 2;
-  for (let pair = 0; pair < 3; pair++) {
-    const c = pair * third;
-    base.push(onCircle(baseR, c - baseSpread / 2, 0), onCircle(baseR, c + baseSpread / 2, 0));
-    platform.push(onCircle(platR, c + sixth - platSpread / 2, 0), onCircle(platR, c - sixth + platSpread / 2, 0));
-  }
+  const anchors = doc.cables.anchors_m.map(vec);
+  const attachments = doc.cables.attachments_m.map(vec);
+  const platform = doc.stewart.platform_joints_m.map(vec);
+  // The towers stand on the dish's rim, where the anchors are.
+  const aperture = Math.max(...anchors.map((a) => Math.hypot(a[0], a[1])));
   return {
     curvatureRadius: rc,
     focalRadius: num(site.focal_ratio, 0.533) * rc,
     latitude: num(site.latitude_deg, 25) * DEG,
-    aperture: towerR,
-    rimHeight: rc - Math.sqrt(Math.max(rc * rc - towerR * towerR, 0)),
+    aperture,
+    rimHeight: rc - Math.sqrt(Math.max(rc * rc - aperture * aperture, 0)),
     anchors,
     attachments,
-    attachmentRing: { radius: ringR, height: ringZ },
-    base,
+    attachmentRings: rings(attachments),
+    base: doc.stewart.base_joints_m.map(vec),
     platform,
-    platformRadius: platR,
-    cabinRadius: 0.5,
+    platformRadius: Math.max(...platform.map((p) => Math.hypot(p[0], p[1]))),
+    cabinRadius: doc.cabin.shell_radius_m,
+    legDiameterMm: doc.stewart.leg_diameter_mm,
+    minClearanceMm: doc.stewart.min_clearance_mm,
     cableWeight: num(cables.linear_density_kg_m, 0.14) * G,
     suspendedWeight: (num(cabin.mass_kg, 120) + num(cabin.platform_mass_kg, 37.3)) * G,
   };

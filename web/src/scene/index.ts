@@ -1,11 +1,14 @@
 // The 3D view of the machine (three.js): the dish, the six towers with their sagging
-// cables, the cabin on its attachment ring, the Stewart legs, the feed platform with its
-// pointing axis, and the feed's track on the focal surface. It draws a frame only when a
-// sample arrives or the camera moves — no render loop — so it costs nothing while idle.
+// cables, the cabin with its attachment rings, the Stewart legs (in a warning colour when
+// two come closer than twice the clearance the profile asks), the feed platform with its
+// pointing axis, and the feed's track on the focal surface. The geometry is
+// `GET /machine`'s. It draws a frame only when a sample arrives or the camera moves — no
+// render loop — so it costs nothing while idle.
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
-import type { Profile, Telemetry } from '../api';
+import type { MachineDoc, Profile, Telemetry } from '../api';
+import { legGaps, type LegAxis } from './clearance';
 import {
   apply,
   cableCurve,
@@ -38,6 +41,8 @@ const COLOURS = {
   cabin: 0x8fa3b8,
   ring: 0xd29922,
   leg: 0x58a6ff,
+  /** A leg of a pair closer than twice the minimum clearance. */
+  legWarn: 0xff5a4f,
   plate: 0xd7dee7,
   axis: 0x3fb950,
   track: 0x5b7a99,
@@ -120,7 +125,7 @@ function cabin(m: Machine): THREE.Group {
   dome.rotation.x = Math.PI / 2; // the sphere's pole is its +Y; the dome rises along +Z
   g.add(dome);
   g.add(line(circle(m.cabinRadius, 0), COLOURS.cabin));
-  g.add(line(circle(m.attachmentRing.radius, m.attachmentRing.height), COLOURS.ring));
+  for (const r of m.attachmentRings) g.add(line(circle(r.radius, r.height), COLOURS.ring));
   const joint = new THREE.SphereGeometry(0.025, 8, 6);
   const jm = new THREE.MeshBasicMaterial({ color: COLOURS.leg });
   for (const b of m.base) {
@@ -146,6 +151,13 @@ function feed(m: Machine): THREE.Group {
   g.add(horn);
   // The feed's z axis, which points at the source (DESIGN.md §2).
   g.add(line([[0, 0, -0.3], [0, 0, 2.5]], COLOURS.axis));
+  const joint = new THREE.SphereGeometry(0.02, 8, 6);
+  const jm = new THREE.MeshBasicMaterial({ color: COLOURS.leg });
+  for (const p of m.platform) {
+    const s = new THREE.Mesh(joint, jm);
+    s.position.set(...p);
+    g.add(s);
+  }
   return g;
 }
 
@@ -163,23 +175,36 @@ function setPose(o: THREE.Object3D, pose: Pose): void {
   o.quaternion.set(pose.q[1], pose.q[2], pose.q[3], pose.q[0]);
 }
 
-function toolbar(container: HTMLElement): { follow: HTMLButtonElement; reset: HTMLButtonElement; root: HTMLElement } {
+const css = (c: number) => `#${c.toString(16).padStart(6, '0')}`;
+
+interface Toolbar {
+  root: HTMLElement;
+  follow: HTMLButtonElement;
+  reset: HTMLButtonElement;
+  gap: HTMLElement;
+}
+
+function toolbar(container: HTMLElement, m: Machine): Toolbar {
   const root = document.createElement('div');
   root.className = 'scene-tools';
   root.innerHTML = `
     <button type="button" data-act="follow" aria-pressed="false" title="Zoom to the cabin and keep it centred">Follow cabin</button>
     <button type="button" data-act="reset" title="Back to the whole field">Whole field</button>
-    <span class="scene-legend"><i style="--c:#d29922"></i>cables <i style="--c:#58a6ff"></i>legs <i style="--c:#3fb950"></i>feed axis <i style="--c:#f0883e"></i>track</span>`;
+    <span class="scene-legend"><i style="--c:${css(COLOURS.cable)}"></i>cables <i style="--c:${css(COLOURS.leg)}"></i>legs
+      <i style="--c:${css(COLOURS.legWarn)}"></i>gap &lt; ${2 * m.minClearanceMm} mm
+      <i style="--c:${css(COLOURS.axis)}"></i>feed axis <i style="--c:${css(COLOURS.trail)}"></i>track
+      <span class="scene-gap" data-role="gap" title="The smallest gap between two legs' bodies, as drawn">closest legs —</span></span>`;
   container.appendChild(root);
   return {
     root,
     follow: root.querySelector('[data-act="follow"]')!,
     reset: root.querySelector('[data-act="reset"]')!,
+    gap: root.querySelector('[data-role="gap"]')!,
   };
 }
 
-export function createScene(container: HTMLElement, profile: Profile): SceneView {
-  const m = machine(profile);
+export function createScene(container: HTMLElement, profile: Profile, doc: MachineDoc): SceneView {
+  const m = machine(profile, doc);
   container.classList.add('scene3d');
   let renderer: THREE.WebGLRenderer;
   try {
@@ -196,7 +221,7 @@ export function createScene(container: HTMLElement, profile: Profile): SceneView
   renderer.setClearColor(0x0b0e13);
   const canvas = renderer.domElement;
   container.appendChild(canvas);
-  const tools = toolbar(container);
+  const tools = toolbar(container, m);
 
   const scene = new THREE.Scene();
   scene.add(new THREE.AmbientLight(0xffffff, 1.6));
@@ -206,7 +231,11 @@ export function createScene(container: HTMLElement, profile: Profile): SceneView
   scene.add(dish(m), towers(m));
 
   const cables = Array.from({ length: 6 }, () => dynamicLine(CABLE_POINTS, COLOURS.cable));
-  const legs = dynamicLine(12, COLOURS.leg, true);
+  const legs = dynamicLine(2 * m.base.length, COLOURS.leg, true);
+  const legColour = new THREE.BufferAttribute(new Float32Array(6 * m.base.length), 3);
+  legs.geometry.setAttribute('color', legColour);
+  (legs.material as THREE.LineBasicMaterial).color.set(0xffffff);
+  (legs.material as THREE.LineBasicMaterial).vertexColors = true;
   const cabinGroup = cabin(m);
   const feedGroup = feed(m);
   cabinGroup.visible = feedGroup.visible = legs.visible = false;
@@ -319,6 +348,45 @@ export function createScene(container: HTMLElement, profile: Profile): SceneView
     trail.geometry.setDrawRange(0, trailCount);
   };
 
+  // Leg clearance, from the legs as drawn: every pair's gap, the pairs under the limit
+  // in the warning colour, the smallest gap in the legend and the dataset.
+  const axes: LegAxis[] = m.base.map((): LegAxis => [[0, 0, 0], [0, 0, 0]]);
+  const gapLimitMm = 2 * m.minClearanceMm;
+  const gaps = new Float64Array(axes.length * axes.length);
+  const warned = new Array<boolean>(axes.length).fill(true); // differs from the first result
+  const normal = new THREE.Color(COLOURS.leg);
+  const warn = new THREE.Color(COLOURS.legWarn);
+  let gapText = '';
+  container.dataset.gapLimitMm = String(gapLimitMm);
+  const showClearance = () => {
+    const n = axes.length;
+    const g = legGaps(axes, m.legDiameterMm, gaps);
+    for (let i = 0; i < n; i++) {
+      let close = false;
+      for (let j = 0; j < n; j++) if (j !== i && gaps[Math.min(i, j) * n + Math.max(i, j)] < gapLimitMm) close = true;
+      if (close !== warned[i]) {
+        warned[i] = close;
+        const col = close ? warn : normal;
+        legColour.setXYZ(2 * i, col.r, col.g, col.b);
+        legColour.setXYZ(2 * i + 1, col.r, col.g, col.b);
+        legColour.needsUpdate = true;
+      }
+    }
+    const [a, b] = [g.pair[0] + 1, g.pair[1] + 1];
+    const text = `closest legs ${a}–${b}: ${g.minGapMm.toFixed(1)} mm`;
+    if (text !== gapText) {
+      gapText = text;
+      tools.gap.textContent = text;
+      tools.gap.classList.toggle('warn', g.minGapMm < gapLimitMm);
+    }
+    container.dataset.gapMm = g.minGapMm.toFixed(3);
+    container.dataset.gapPair = `${a},${b}`;
+    container.dataset.legEnds = JSON.stringify(axes.map(([u, s]) => [...u, ...s].map((v) => Number(v.toFixed(6)))));
+  };
+  const round = (v: Vec3[]) => v.map((p) => p.map((x) => Number(x.toFixed(6))));
+  container.dataset.legs = String(m.base.length);
+  container.dataset.joints = JSON.stringify({ base: round(m.base), platform: round(m.platform), attachments: round(m.attachments), anchors: round(m.anchors) });
+
   let samples = 0;
   const update = (t: Telemetry) => {
     if (disposed) return;
@@ -338,12 +406,14 @@ export function createScene(container: HTMLElement, profile: Profile): SceneView
       setPose(feedGroup, f);
       feedGroup.visible = true;
       const pos = legs.geometry.getAttribute('position') as THREE.BufferAttribute;
-      for (let i = 0; i < 6; i++) {
-        pos.setXYZ(2 * i, ...apply(c, m.base[i]));
-        pos.setXYZ(2 * i + 1, ...apply(f, m.platform[i]));
+      for (let i = 0; i < axes.length; i++) {
+        axes[i] = [apply(c, m.base[i]), apply(f, m.platform[i])];
+        pos.setXYZ(2 * i, ...axes[i][0]);
+        pos.setXYZ(2 * i + 1, ...axes[i][1]);
       }
       pos.needsUpdate = true;
       legs.visible = true;
+      showClearance();
     }
     const des = poseOf(t, 'feed_des');
     const ha = t.hour_angle_deg;

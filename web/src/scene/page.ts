@@ -9,7 +9,7 @@ export function createScenePage(el: HTMLElement, ctx: Context): Page {
     <div class="scene-page">
       <div class="scene-head">
         <h2>Machine</h2>
-        <span class="muted">towers, cables, cabin, Stewart legs and feed as the stream reports them — drag to turn, wheel to zoom</span>
+        <span class="muted">towers, cables, cabin, Stewart legs and feed as the stream reports them, on the console's geometry (GET /machine) — drag to turn, wheel to zoom</span>
         <span class="mono scene-readout" data-role="readout">no sample yet</span>
       </div>
       <div class="scene-host" data-role="host"></div>
@@ -28,7 +28,7 @@ export function createScenePage(el: HTMLElement, ctx: Context): Page {
   });
   return {
     show() {
-      view ??= createScene(host, ctx.profile);
+      view ??= createScene(host, ctx.profile, ctx.machine);
     },
     hide() {
       view?.dispose();
