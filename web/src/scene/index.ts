@@ -353,7 +353,7 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
   const axes: LegAxis[] = m.base.map((): LegAxis => [[0, 0, 0], [0, 0, 0]]);
   const gapLimitMm = 2 * m.minClearanceMm;
   const gaps = new Float64Array(axes.length * axes.length);
-  const warned = new Array<boolean>(axes.length).fill(true); // differs from the first result
+  const warned = new Array<boolean | null>(axes.length).fill(null); // none coloured yet
   const normal = new THREE.Color(COLOURS.leg);
   const warn = new THREE.Color(COLOURS.legWarn);
   let gapText = '';
@@ -370,6 +370,7 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
         legColour.setXYZ(2 * i, col.r, col.g, col.b);
         legColour.setXYZ(2 * i + 1, col.r, col.g, col.b);
         legColour.needsUpdate = true;
+        container.dataset.warnedLegs = warned.flatMap((w, k) => (w ? [k + 1] : [])).join(',');
       }
     }
     const [a, b] = [g.pair[0] + 1, g.pair[1] + 1];
