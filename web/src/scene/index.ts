@@ -1,9 +1,9 @@
 // The 3D view of the machine (three.js): the dish, the six towers with their sagging
 // cables, the cabin with its attachment rings, the Stewart legs (in a warning colour when
 // two come closer than twice the clearance the profile asks), the feed platform with its
-// pointing axis, and the feed's track on the focal surface. The geometry is
-// `GET /machine`'s. It draws a frame only when a sample arrives or the camera moves — no
-// render loop — so it costs nothing while idle.
+// pointing axis, the feed's track on the focal surface and, on demand, the workspace map
+// over it. The geometry is `GET /machine`'s. It draws a frame only when a sample arrives,
+// the camera moves or the overlay changes — no render loop — so it costs nothing idle.
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -21,6 +21,7 @@ import {
   type Pose,
   type Vec3,
 } from './geometry';
+import { loadWorkspace, workspaceOverlay } from './workspace';
 
 export interface SceneView {
   /** Moves the model to a telemetry sample. */
@@ -181,15 +182,17 @@ interface Toolbar {
   root: HTMLElement;
   follow: HTMLButtonElement;
   reset: HTMLButtonElement;
+  workspace: HTMLButtonElement | null;
   gap: HTMLElement;
 }
 
-function toolbar(container: HTMLElement, m: Machine): Toolbar {
+function toolbar(container: HTMLElement, m: Machine, withWorkspace: boolean): Toolbar {
   const root = document.createElement('div');
   root.className = 'scene-tools';
   root.innerHTML = `
     <button type="button" data-act="follow" aria-pressed="false" title="Zoom to the cabin and keep it centred">Follow cabin</button>
     <button type="button" data-act="reset" title="Back to the whole field">Whole field</button>
+    ${withWorkspace ? '<button type="button" data-act="workspace" aria-pressed="false" title="The directions the machine can serve (GET /workspace) on the focal surface">Workspace</button>' : ''}
     <span class="scene-legend"><i style="--c:${css(COLOURS.cable)}"></i>cables <i style="--c:${css(COLOURS.leg)}"></i>legs
       <i style="--c:${css(COLOURS.legWarn)}"></i>gap &lt; ${2 * m.minClearanceMm} mm
       <i style="--c:${css(COLOURS.axis)}"></i>feed axis <i style="--c:${css(COLOURS.trail)}"></i>track
@@ -199,11 +202,17 @@ function toolbar(container: HTMLElement, m: Machine): Toolbar {
     root,
     follow: root.querySelector('[data-act="follow"]')!,
     reset: root.querySelector('[data-act="reset"]')!,
+    workspace: root.querySelector('[data-act="workspace"]'),
     gap: root.querySelector('[data-role="gap"]')!,
   };
 }
 
-export function createScene(container: HTMLElement, profile: Profile, doc: MachineDoc): SceneView {
+export interface SceneOptions {
+  /** A "Workspace" toggle that overlays `GET /workspace`'s map (the Machine page's). */
+  workspace?: boolean;
+}
+
+export function createScene(container: HTMLElement, profile: Profile, doc: MachineDoc, options: SceneOptions = {}): SceneView {
   const m = machine(profile, doc);
   container.classList.add('scene3d');
   let renderer: THREE.WebGLRenderer;
@@ -221,7 +230,7 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
   renderer.setClearColor(0x0b0e13);
   const canvas = renderer.domElement;
   container.appendChild(canvas);
-  const tools = toolbar(container, m);
+  const tools = toolbar(container, m, options.workspace ?? false);
 
   const scene = new THREE.Scene();
   scene.add(new THREE.AmbientLight(0xffffff, 1.6));
@@ -388,6 +397,62 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
   container.dataset.legs = String(m.base.length);
   container.dataset.joints = JSON.stringify({ base: round(m.base), platform: round(m.platform), attachments: round(m.attachments), anchors: round(m.anchors) });
 
+  // The workspace overlay: fetched the first time it is switched on, then shown or hidden.
+  let overlay: THREE.Group | null = null;
+  const wsLegend = document.createElement('div');
+  wsLegend.className = 'scene-legend scene-ws-legend';
+  wsLegend.hidden = true;
+  container.appendChild(wsLegend);
+  container.dataset.workspace = 'off';
+  const setWorkspace = async (on: boolean) => {
+    const button = tools.workspace!;
+    button.setAttribute('aria-pressed', String(on));
+    if (!on) {
+      if (overlay) overlay.visible = false;
+      wsLegend.hidden = true;
+      container.dataset.workspace = 'off';
+      requestRender();
+      return;
+    }
+    if (!overlay) {
+      container.dataset.workspace = 'loading';
+      button.setAttribute('aria-busy', 'true');
+      wsLegend.hidden = false;
+      wsLegend.textContent = 'Workspace: asking the console (about a second the first time)…';
+      try {
+        const map = await loadWorkspace();
+        if (disposed) return;
+        if (!overlay) {
+          const built = workspaceOverlay(m, map, renderer.getPixelRatio());
+          overlay = built.group;
+          scene.add(overlay);
+          wsLegend.innerHTML = built.legend;
+          container.dataset.workspacePoints = String(built.points);
+        }
+      } catch (e) {
+        if (disposed) return;
+        wsLegend.textContent = `Workspace: ${(e as Error).message}`;
+        container.dataset.workspace = 'error';
+        button.setAttribute('aria-pressed', 'false');
+        return;
+      } finally {
+        button.removeAttribute('aria-busy');
+      }
+      // Switched off again while it loaded.
+      if (button.getAttribute('aria-pressed') !== 'true') {
+        overlay.visible = false;
+        wsLegend.hidden = true;
+        container.dataset.workspace = 'off';
+        return;
+      }
+    }
+    overlay.visible = true;
+    wsLegend.hidden = false;
+    container.dataset.workspace = 'on';
+    requestRender();
+  };
+  tools.workspace?.addEventListener('click', () => void setWorkspace(tools.workspace!.getAttribute('aria-pressed') !== 'true'));
+
   let samples = 0;
   const update = (t: Telemetry) => {
     if (disposed) return;
@@ -470,6 +535,7 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
       renderer.forceContextLoss();
       canvas.remove();
       tools.root.remove();
+      wsLegend.remove();
       container.classList.remove('scene3d');
     },
   };

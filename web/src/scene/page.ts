@@ -28,7 +28,7 @@ export function createScenePage(el: HTMLElement, ctx: Context): Page {
   });
   return {
     show() {
-      view ??= createScene(host, ctx.profile, ctx.machine);
+      view ??= createScene(host, ctx.profile, ctx.machine, { workspace: true });
     },
     hide() {
       view?.dispose();
