@@ -1,7 +1,8 @@
 // The 3D view in Chromium (WebGL through SwiftShader): it draws the machine (the canvas
 // holds lit pixels), draws only when a sample comes or the camera moves, follows the
-// cabin, and moves with the stream during an observation; its geometry is GET /machine's
-// and its legs' clearance is the drawn legs' own.
+// cabin, and moves with the stream during an observation; its geometry is GET /machine's,
+// its legs' clearance is the drawn legs' own, and the Workspace overlay draws every
+// point of GET /workspace.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -184,6 +185,58 @@ test('the 3D view draws the machine GET /machine describes, and shows how close 
   assert.ok(Math.abs(gap - machine.stewart.home_gap_mm) < 1, `gap ${gap} mm, ${machine.stewart.home_gap_mm} mm at home`);
   assert.equal(drawn.legend, `closest legs ${pair[0]}–${pair[1]}: ${gap.toFixed(1)} mm`);
   assert.equal(drawn.warned, false);
+  assert.deepEqual(errors, []);
+  await page.context().close();
+});
+
+test('the Workspace overlay is fetched when first switched on and draws every point of GET /workspace', async () => {
+  const map = (await rest(server.base, 'GET', '/workspace')).body;
+  assert.ok(map.points.length > 1000, `${map.points.length} points in /workspace`);
+  const { page, errors } = await scenePage();
+  const asked = [];
+  page.on('request', (r) => new URL(r.url()).pathname === '/api/v1/workspace' && asked.push(r.url()));
+  const host = page.locator('#page-scene .scene3d');
+  const button = page.getByRole('button', { name: 'Workspace' });
+  assert.equal(await dataset(page, 'workspace'), 'off');
+  assert.equal(await button.getAttribute('aria-pressed'), 'false');
+  assert.equal(await host.locator('.scene-ws-legend').isVisible(), false);
+  await page.waitForTimeout(500);
+  assert.deepEqual(asked, [], 'the map is not asked for before the overlay is switched on');
+
+  // Looking down on the focal surface from above, closer than the whole field.
+  const box = await host.locator('canvas').boundingBox();
+  const [cx, cy] = [box.x + box.width / 2, box.y + box.height / 2];
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx, cy + 300, { steps: 10 });
+  await page.mouse.up();
+  for (let i = 0; i < 5; i++) await page.mouse.wheel(0, -200);
+  await page.waitForTimeout(500);
+  const without = await pixels(page, 'without');
+
+  await button.click();
+  await page.waitForFunction(() => document.querySelector('#page-scene .scene3d')?.dataset.workspace === 'on', null, { timeout: 20_000 });
+  assert.equal(asked.length, 1);
+  assert.equal(Number(await dataset(page, 'workspacePoints')), map.points.length);
+  await page.waitForTimeout(300);
+  const withMap = await pixels(page, null, 'without');
+  // The points cover a good part of the view; the machine itself stands still.
+  assert.ok(withMap.changed > 10_000, `pixels the overlay changed: ${withMap.changed} (lit before: ${without.lit})`);
+  const legend = await host.locator('.scene-ws-legend').textContent();
+  assert.ok(legend.includes(`${map.points.length} directions`) && legend.includes(`feasible ${map.feasible_points}`), legend);
+  for (const limit of new Set(map.points.filter((p) => !p.feasible).map((p) => p.limiting))) assert.ok(legend.includes(limit), `${limit} in ${legend}`);
+  await screenshot(page, 'scene-workspace');
+
+  // Off and on again: hidden, then shown without asking the console a second time.
+  await button.click();
+  await page.waitForFunction(() => document.querySelector('#page-scene .scene3d')?.dataset.workspace === 'off');
+  await page.waitForTimeout(300);
+  const off = await pixels(page, null, 'without');
+  assert.ok(off.changed < withMap.changed / 10, `pixels changed with the overlay off again: ${off.changed}`);
+  assert.equal(await host.locator('.scene-ws-legend').isVisible(), false);
+  await button.click();
+  await page.waitForFunction(() => document.querySelector('#page-scene .scene3d')?.dataset.workspace === 'on');
+  assert.equal(asked.length, 1);
   assert.deepEqual(errors, []);
   await page.context().close();
 });
