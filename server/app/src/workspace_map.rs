@@ -334,3 +334,62 @@ pub fn run(
     dir.commit()?;
     Ok(map)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use feedtrack_control::cable_robot::Wrench;
+
+    #[test]
+    fn the_papers_track_lies_in_the_feasible_region_of_the_shipped_profile() {
+        let profile = crate::profile::Profile::default_sim();
+        let config = profile.controller_config().unwrap();
+        let site = profile.site();
+        let stewart = Stewart::new(&config.stewart);
+        let map = compute(&profile.name, &site, &config, Grid::default(), |_| {}).unwrap();
+        assert_eq!(map.points.len(), 1 + 40 * 72);
+        assert!(map.feasible_points > 0 && map.feasible_points < map.points.len());
+        // Every direction of the paper's track, checked as a map point, is feasible.
+        for t in &map.paper_track {
+            let p = check_point(&site, &config, &stewart, t.zenith_deg, t.azimuth_deg);
+            assert!(
+                p.feasible,
+                "H {}: {} {:+.3}",
+                t.hour_angle_deg, p.limiting, p.margin
+            );
+        }
+        // And the map's own directions agree with the track's: the direction at the
+        // track's zenith angle and azimuth is the track's source direction.
+        let track = Track::paper();
+        let u = site.source_direction(track.declination_rad(), (-8f64).to_radians());
+        let t = &map.paper_track[0];
+        assert!(
+            (direction(t.zenith_deg, t.azimuth_deg).into_inner() - u.into_inner()).norm() < 1e-12
+        );
+    }
+
+    #[test]
+    fn a_point_whose_cable_goes_slack_is_marked_with_the_tension_limit() {
+        let profile = crate::profile::Profile::default_sim();
+        let config = profile.controller_config().unwrap();
+        let site = profile.site();
+        let stewart = Stewart::new(&config.stewart);
+        // 24° from the zenith towards azimuth 120° (east-south-east).
+        let (zenith, azimuth) = (24.0, 120.0);
+        let p = check_point(&site, &config, &stewart, zenith, azimuth);
+        // Independently: the sag-aware statics of that cabin pose, from the control
+        // crate, with a cable under the profile's minimum tension.
+        let feed = feed_pose(&site, &direction(zenith, azimuth), &Vector3::y()).unwrap();
+        let cabin = cabin_from_feed(&feed, &stewart.home);
+        let statics = config
+            .cables
+            .sag_compensated(&cabin, &Wrench::zeros(), None)
+            .unwrap();
+        let slackest = statics.tensions_n.min();
+        assert!(slackest < config.workspace.min_tension_n, "{slackest} N");
+        assert!(!p.feasible);
+        assert_eq!(p.limiting, "cable tension low", "{:?}", p.margins);
+        let expected = (slackest - config.workspace.min_tension_n) / config.workspace.min_tension_n;
+        assert!((p.margins["cable tension low"].unwrap() - expected).abs() < 1e-9);
+    }
+}

@@ -32,17 +32,18 @@ fn a_displaced_cabin_settles_where_the_control_crates_statics_balance_its_weight
         for _ in 0..1000 {
             plant.step(0.001);
         }
-        // Sampled once the cabin is nearly still: while it moves at 10⁻⁴ m/s the
-        // energy of the sagging cables as computed differs from the work of their
-        // forces by ~10⁻⁴ J (seen on the two-ring attachments), which would hide the
-        // decay asked for here.
-        if second % 5 == 4 && plant.cabin_velocity_m_per_s().norm() < 1e-4 {
+        // Sampled once the cabin is still: while it moves at ~10⁻⁴ m/s the energy of
+        // the sagging cables as computed differs from the work of their forces by
+        // ~10⁻⁴ J (seen on the two-ring attachments: 32807.52356 J at 14 s, below the
+        // 32807.52363 J it settles at), which would hide the decay asked for here;
+        // under 2·10⁻⁵ m/s (from about 24 s) it is ~10⁻⁶ J.
+        if second % 5 == 4 && plant.cabin_velocity_m_per_s().norm() < 2e-5 {
             energy.push(plant.mechanical_energy_j());
         }
     }
     assert!(
-        energy.len() >= 4,
-        "the cabin settles within 25 s: {energy:?}"
+        energy.len() >= 3,
+        "the cabin settles within 30 s: {energy:?}"
     );
     assert!(
         energy[0] < displaced - 0.01,
