@@ -42,6 +42,11 @@ fn kinematics(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    // What every tick adds to check its command: the closest of the 15 leg pairs and the
+    // twelve joint angles.
+    c.bench_function("stewart_margins", |b| {
+        b.iter(|| s.margins(black_box(&target)))
+    });
 
     let track = Track::paper();
     let home = Pose::translation(0.0, 0.0, -0.63);

@@ -248,29 +248,44 @@ impl Stewart {
     /// 15 segment distances: cheap enough for every tick.
     pub fn margins(&self, pose: &Pose) -> PoseMargins {
         let closest = self.geometry.closest_legs(pose);
-        let mut universal = (1, 0.0);
-        let mut spherical = (1, 0.0);
-        for (i, (b, p)) in self.geometry.leg_axes(pose).iter().enumerate() {
-            let leg = i as u8 + 1;
-            let up = b - p;
-            let u = angle_between(&(p - b), &self.base_neutral[i]);
-            let s = angle_between(
-                &pose.inverse_transform_vector(&up),
-                &self.platform_neutral[i],
-            );
+        let axes = self.geometry.leg_axes(pose);
+        // The most turned joint of each kind is the one whose leg has the smallest
+        // cosine to its home direction; only its angle is computed (atan2, accurate near
+        // 0), which keeps eleven of the twelve trigonometric calls out of the tick.
+        let (mut universal, mut spherical) = ((0, f64::INFINITY), (0, f64::INFINITY));
+        for (i, (b, p)) in axes.iter().enumerate() {
+            let along = p - b;
+            let length = along.norm();
+            let u = along.dot(&self.base_neutral[i]) / length;
+            let s = pose
+                .inverse_transform_vector(&-along)
+                .dot(&self.platform_neutral[i])
+                / length;
             // A NaN counts as the worst.
-            if u.is_nan() || u > universal.1 {
-                universal = (leg, u);
+            if u.is_nan() || u < universal.1 {
+                universal = (i, u);
             }
-            if s.is_nan() || s > spherical.1 {
-                spherical = (leg, s);
+            if s.is_nan() || s < spherical.1 {
+                spherical = (i, s);
             }
         }
+        let (iu, is) = (universal.0, spherical.0);
+        let (bu, pu) = axes[iu];
+        let (bs, ps) = axes[is];
         PoseMargins {
             closest,
             gap_m: closest.distance_m - self.leg_diameter_m,
-            universal,
-            spherical,
+            universal: (
+                iu as u8 + 1,
+                angle_between(&(pu - bu), &self.base_neutral[iu]),
+            ),
+            spherical: (
+                is as u8 + 1,
+                angle_between(
+                    &pose.inverse_transform_vector(&(bs - ps)),
+                    &self.platform_neutral[is],
+                ),
+            ),
         }
     }
 
