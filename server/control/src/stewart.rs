@@ -21,7 +21,8 @@ use crate::hexapod::{
 };
 use crate::{Legs, Pose};
 
-/// Dimensions of the Stewart platform. Defaults are the field model (DESIGN.md §1).
+/// Dimensions of the Stewart platform. Defaults are the field model (paper §2;
+/// `docs/CONTROL.md` for the pairing and the buildability limits).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StewartConfig {
     /// Radius of the base (universal) joint circle, m.

@@ -155,7 +155,7 @@ impl std::fmt::Display for Limit {
 /// limit left in hand (negative: violated). The margin of an unmeasured limit (the
 /// statics failed before it) is NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PoseMargins {
+pub struct CabinPoseMargins {
     /// The sag-aware statics at the pose, when they solved.
     pub statics: Option<SagStatics>,
     /// Zenith angle of the feed's axis, rad.
@@ -189,7 +189,7 @@ pub struct Margin {
     pub fraction: f64,
 }
 
-impl PoseMargins {
+impl CabinPoseMargins {
     /// Each limit's margin, in [`Limit::ALL`] order.
     pub fn margins(&self, limits: &WorkspaceLimits) -> [Margin; 8] {
         let upper = |value: f64, bound: f64| (bound - value) / bound;
@@ -370,13 +370,13 @@ pub fn check_cabin_pose(
     cabin: &Pose,
     platform: &Pose,
     warm: Option<&SagStatics>,
-) -> PoseMargins {
+) -> CabinPoseMargins {
     let feed_axis = (cabin * platform).rotation * nalgebra::Vector3::z();
     let zenith_rad = feed_axis.z.clamp(-1.0, 1.0).acos();
     let tracker_range_m = (cabin.translation.vector - limits.tracker_station_m.coords).norm();
     let stewart_check = stewart.check_pose(platform).map(|_| ());
     let nan_pair = ([0, 0], f64::NAN);
-    let mut m = PoseMargins {
+    let mut m = CabinPoseMargins {
         statics: None,
         zenith_rad,
         min_tension: (0, f64::NAN),
@@ -461,7 +461,7 @@ mod tests {
         cabin_from_feed(&feed, &stewart.home)
     }
 
-    fn measure(cabin: &Pose) -> (PoseMargins, WorkspaceLimits) {
+    fn measure(cabin: &Pose) -> (CabinPoseMargins, WorkspaceLimits) {
         let stewart = Stewart::new(&StewartConfig::default());
         let limits = WorkspaceLimits::fifty_metre_model();
         let m = check_cabin_pose(
