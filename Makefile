@@ -8,6 +8,7 @@ run: web
 test:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets --locked -- -D warnings
+	tools/check-layers.py --self-test
 	cargo test --workspace --locked
 	$(MAKE) doctest
 	$(MAKE) api-fuzz
@@ -25,19 +26,19 @@ web/node_modules/.package-lock.json: web/package-lock.json web/package.json
 web-test: web
 	tools/ensure-web-deps.sh chromium
 	# The binary as the Rust tests build it (their feature set): no second build after them.
-	cargo test -p feedtrack --locked --no-run --test serve
+	cargo test -p feedtrack --locked --no-run --test cli
 	cd web && npm test
 
 # schemathesis (PyPI) against the binary's own OpenAPI document, bounded (tools/api-fuzz.sh).
 api-fuzz:
-	cargo test -p feedtrack --locked --no-run --test serve
+	cargo test -p feedtrack --locked --no-run --test cli
 	tools/api-fuzz.sh
 
 # The shell blocks of README.md and docs/*.md run in order against the real binary, and the
 # README's flags and subcommands against its --help (tools/doctest.py); first its
 # self-test: a good fixture must pass, broken ones must fail.
 doctest:
-	cargo test -p feedtrack --locked --no-run --test serve
+	cargo test -p feedtrack --locked --no-run --test cli
 	tools/doctest.py --self-test
 	tools/doctest.py --check-help README.md
 	tools/doctest.py README.md docs/*.md

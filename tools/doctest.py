@@ -435,7 +435,7 @@ def self_test(bin_path):
 def main(argv):
     bin_path = binary()
     if not os.access(bin_path, os.X_OK):
-        print(f"doctest: no binary at {bin_path} (cargo test -p feedtrack --no-run --test serve)")
+        print(f"doctest: no binary at {bin_path} (cargo test -p feedtrack --no-run --test cli)")
         return 2
     if argv[:1] == ["--self-test"]:
         return self_test(bin_path)

@@ -7,15 +7,15 @@ use std::fmt::Write as _;
 use anyhow::Context;
 use serde::Serialize;
 
-use crate::cli::ExperimentArgs;
-use crate::profile::Profile;
-use crate::sim::csv::CsvWriter;
-use crate::sim::metrics::Metrics;
-use crate::sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITION_MM};
-use crate::sim::svg::{PALETTE, Plot, Reference, Series};
-use crate::sim::{Outcome, PredictorKindName, RunSettings, RunSummary};
+use crate::args::ExperimentArgs;
 use crate::simulate::{configs, load_profile, observation, run_observation};
 use feedtrack_control::predictor::PredictorKind;
+use feedtrack_profile::Profile;
+use feedtrack_sim::csv::CsvWriter;
+use feedtrack_sim::metrics::Metrics;
+use feedtrack_sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITION_MM};
+use feedtrack_sim::svg::{PALETTE, Plot, Reference, Series};
+use feedtrack_sim::{Outcome, PredictorKindName, RunSettings, RunSummary};
 
 /// One variant of the experiment.
 #[derive(Debug, Clone, Copy)]

@@ -1,16 +1,9 @@
-//! The `feedtrack` binary's library: the command line, hardware profiles, track
-//! preflight and batch simulation. `main.rs` only calls [`cli::run`].
+//! The `feedtrack` binary's library: the command line ([`cli`]), and the two batch
+//! commands that write a folder of results, [`simulate`] and [`experiment`]. Everything
+//! else lives in the crate of its kind (ARCHITECTURE.md); `main.rs` only calls
+//! [`cli::run`].
 
+pub mod args;
 pub mod cli;
 pub mod experiment;
-pub mod machine;
-pub mod net;
-pub mod preflight;
-pub mod profile;
-pub mod recorder;
-pub mod rt;
-pub mod service;
-pub mod sim;
 pub mod simulate;
-pub mod utc;
-pub mod workspace_map;

@@ -8,11 +8,11 @@ use feedtrack_control::controller::ControllerConfig;
 use feedtrack_plant::PlantConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::cli::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
-use crate::profile::Profile;
-use crate::sim::csv::CsvWriter;
-use crate::sim::report::{ErrorSeries, OutputDir, Report, plots};
-use crate::sim::{self, Observation, Outcome, PredictorKindName, RunSettings, RunSummary};
+use crate::args::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
+use feedtrack_profile::Profile;
+use feedtrack_sim::csv::CsvWriter;
+use feedtrack_sim::report::{ErrorSeries, OutputDir, Report, plots};
+use feedtrack_sim::{Observation, Outcome, PredictorKindName, RunSettings, RunSummary};
 
 /// A run that ended in a fault: its results are written, and the exit code says so.
 #[derive(Debug, thiserror::Error)]
@@ -92,7 +92,7 @@ pub fn run_observation(
     let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
     let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
     let bar = progress_bar(label);
-    let summary = sim::run(
+    let summary = feedtrack_sim::run(
         profile.site(),
         controller,
         plant,

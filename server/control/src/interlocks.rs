@@ -7,7 +7,7 @@
 //! state, no allocation.
 
 use crate::Legs;
-use crate::controller::{Alarms, Fault};
+use crate::conditions::{Alarms, Fault};
 
 /// Warning and fault levels of the interlocks (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,9 +5,8 @@
 mod common;
 
 use common::run_closed_loop;
-use feedtrack_control::controller::{
-    Alarms, CabinSample, Controller, ControllerConfig, Fault, TickInput,
-};
+use feedtrack_control::conditions::{Alarms, Fault};
+use feedtrack_control::controller::{CabinSample, Controller, ControllerConfig, TickInput};
 use feedtrack_control::predictor::PredictorKind;
 use feedtrack_control::telemetry::unknown_pose;
 use feedtrack_control::trajectory::Track;

@@ -9,7 +9,8 @@ mod common;
 use std::collections::VecDeque;
 
 use feedtrack_control::Legs;
-use feedtrack_control::controller::{Controller, ControllerConfig, Fault, TickInput};
+use feedtrack_control::conditions::Fault;
+use feedtrack_control::controller::{Controller, ControllerConfig, TickInput};
 use feedtrack_control::telemetry::unknown_pose;
 use feedtrack_control::trajectory::Track;
 use feedtrack_plant::PlantConfig;

@@ -1,5 +1,5 @@
-// The stored runs as the console returns them (server/app/src/recorder/store.rs,
-// sim/metrics.rs, service/series_api.rs).
+// The stored runs as the console returns them (server/recorder/src/store.rs,
+// server/sim/src/metrics.rs, server/service/src/series_api.rs).
 
 /** RMS and maximum of one error channel (null: no value, e.g. no tick). */
 export interface Stat {

@@ -1,0 +1,390 @@
+//! The command line's arguments: every subcommand's flags, their defaults and how
+//! each value is parsed and refused. [`crate::cli`] dispatches them.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use feedtrack_sim::PredictorKindName;
+
+#[derive(Parser)]
+#[command(
+    name = "feedtrack",
+    version,
+    about = "Feed pointing for a cable-driven radio telescope: simulate, experiment, check profiles"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Start the console service (REST under /api/v1) on a hardware profile.
+    Serve(ServeArgs),
+    /// Run one observation on the simulated plant as fast as the CPU allows.
+    Simulate(SimulateArgs),
+    /// Run the paper's comparisons on the same seeded plant.
+    Experiment {
+        #[command(subcommand)]
+        which: ExperimentKind,
+    },
+    /// Hardware profiles.
+    Profile {
+        #[command(subcommand)]
+        action: ProfileAction,
+    },
+    /// Map where on the focal surface the feed can be held, and what limits it.
+    Workspace(WorkspaceArgs),
+    /// Access tokens for the console (stored hashed in the run database).
+    Token {
+        #[command(subcommand)]
+        action: TokenAction,
+    },
+    /// Run a device computer: one role (or the whole plant) on the device bus.
+    Node(NodeArgs),
+}
+
+/// Options of `feedtrack node`.
+#[derive(Args, Debug, Clone)]
+pub struct NodeArgs {
+    /// What this computer serves: one device or several (`actuators winches`), or all
+    /// three from one simulated plant (`plant`).
+    #[arg(value_enum, required = true, num_args = 1..)]
+    pub kind: Vec<feedtrack_bus::node::NodeKind>,
+    /// Where a tracker's cabin samples come from: the node's own copy of the simulated
+    /// plant, or the laser head of a plant node on the bus that does not serve the
+    /// tracker (so the tracker node can stop and come back while the plant goes on).
+    #[arg(long, value_enum, default_value_t = feedtrack_bus::node::Laser::Plant)]
+    pub laser: feedtrack_bus::node::Laser,
+    /// Hardware profile with a [network] section (and [sim] for the simulated devices).
+    #[arg(long)]
+    pub profile: PathBuf,
+    /// The console's bus endpoint (e.g. tcp/10.0.0.1:7447), in place of the profile's.
+    #[arg(long, value_parser = parse_endpoint)]
+    pub bus: Option<String>,
+    /// Seed of the simulated plant (the console's `--sim-seed` for the same machine).
+    #[arg(long, default_value_t = 1)]
+    pub sim_seed: u64,
+    /// Where the simulated cabin hangs at start-up.
+    #[arg(long, value_enum, default_value_t = SimParkArg::Zenith)]
+    pub sim_park: SimParkArg,
+    /// SCHED_FIFO and pinning for the plant thread where permitted (`off`: normal
+    /// scheduling, e.g. several nodes on one small machine).
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub realtime: Switch,
+    /// Adds this much to every clock reading the node sends, ms: a drill of an
+    /// unsynchronised clock, which the console's offset estimate must absorb.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub clock_skew_ms: f64,
+}
+
+fn parse_endpoint(s: &str) -> Result<String, String> {
+    feedtrack_profile::check_endpoint(s).map(|()| s.to_string())
+}
+
+/// A console role.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RoleArg {
+    /// Reads everything, may E-stop.
+    Viewer,
+    /// Also observations, gains, stop, fault reset (with the command lease).
+    Operator,
+    /// Also profile changes, fault injection, deleting runs, the audit log.
+    Admin,
+}
+
+impl From<RoleArg> for feedtrack_service::auth::Role {
+    fn from(r: RoleArg) -> Self {
+        use feedtrack_service::auth::Role;
+        match r {
+            RoleArg::Viewer => Role::Viewer,
+            RoleArg::Operator => Role::Operator,
+            RoleArg::Admin => Role::Admin,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+pub enum TokenAction {
+    /// Make a token and print it (once: only its hash is kept).
+    Add {
+        /// What it may do.
+        #[arg(long, value_enum)]
+        role: RoleArg,
+        /// A name for it, unique (1–64 letters, digits, `-_.@`): it appears in the audit log.
+        #[arg(long)]
+        name: String,
+        /// The run database (SQLite) the service uses.
+        #[arg(long, default_value = "feedtrack.db")]
+        db: PathBuf,
+    },
+    /// List the tokens (names, roles, dates; never the tokens themselves).
+    List {
+        /// The run database (SQLite) the service uses.
+        #[arg(long, default_value = "feedtrack.db")]
+        db: PathBuf,
+    },
+    /// Revoke a token: refused from its next request on.
+    Revoke {
+        /// The token's name.
+        name: String,
+        /// The run database (SQLite) the service uses.
+        #[arg(long, default_value = "feedtrack.db")]
+        db: PathBuf,
+    },
+}
+
+/// Options of `feedtrack serve`.
+#[derive(Args, Debug, Clone)]
+pub struct ServeArgs {
+    /// Hardware profile (TOML); default: the built-in simulated 50 m model.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Address to listen on; port 0 picks a free one (the address is printed).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub listen: std::net::SocketAddr,
+    /// The run database (SQLite); created if missing.
+    #[arg(long, default_value = "feedtrack.db")]
+    pub db: PathBuf,
+    /// The device bus endpoint the console listens on (e.g. tcp/0.0.0.0:7447), in
+    /// place of the profile's `[network] console_endpoint` (`zenoh` drivers).
+    #[arg(long, value_parser = parse_endpoint)]
+    pub bus: Option<String>,
+    /// Largest size of the run database, bytes (default: the disk's): when it is full
+    /// the recorder loses chunks, counts them and raises `recorder_write_failed`.
+    #[arg(long)]
+    pub db_max_bytes: Option<u64>,
+    /// Where the simulated cabin hangs at start-up: under the zenith, or at the start of
+    /// the paper's track (its observation then starts without an approach).
+    #[arg(long, value_enum, default_value_t = SimParkArg::Zenith)]
+    pub sim_park: SimParkArg,
+    /// Seed of the simulated plant's noise sources.
+    #[arg(long, default_value_t = 1)]
+    pub sim_seed: u64,
+    /// Status snapshots per second on the WebSocket stream (1–200).
+    #[arg(long, default_value_t = 30.0, value_parser = parse_stream_rate)]
+    pub stream_rate_hz: f64,
+    /// The built dashboard (`web/dist`); default: `$FEEDTRACK_WEB_DIR`, else `web/dist`
+    /// of the source tree this binary was built from.
+    #[arg(long)]
+    pub web_dir: Option<PathBuf>,
+    /// Seconds an API request may take to arrive and be answered (0.1–600); the live
+    /// stream and CSV downloads are not cut off.
+    #[arg(long, default_value_t = feedtrack_service::DEFAULT_REQUEST_TIMEOUT.as_secs_f64(), value_parser = parse_request_timeout)]
+    pub request_timeout_s: f64,
+    /// Bearer-token authentication; `off` is refused unless --listen is a loopback address.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub auth: Switch,
+    /// A TLS-terminating reverse proxy is in front (README: "Behind a TLS proxy"):
+    /// silences the warning for a non-loopback --listen.
+    #[arg(long)]
+    pub tls_proxy: bool,
+    /// Seconds the command lease lasts without a request from its holder.
+    #[arg(long, default_value_t = 120.0, value_parser = parse_lease_timeout)]
+    pub lease_timeout_s: f64,
+}
+
+fn parse_request_timeout(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if (0.1..=600.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside 0.1–600 s"))
+    }
+}
+
+fn parse_lease_timeout(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if (1.0..=86_400.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside 1–86400 s"))
+    }
+}
+
+fn parse_stream_rate(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if (1.0..=200.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside 1–200 snapshots per second"))
+    }
+}
+
+/// Where the simulated cabin starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SimParkArg {
+    /// Under a source at the zenith.
+    Zenith,
+    /// At the start of the paper's track.
+    PaperStart,
+}
+
+#[derive(Subcommand)]
+pub enum ExperimentKind {
+    /// Full system, supervisor off, prediction off, finite-difference predictor.
+    Paper(ExperimentArgs),
+}
+
+#[derive(Subcommand)]
+pub enum ProfileAction {
+    /// Validate a profile and print every problem with its key path.
+    Check {
+        /// The profile file (TOML).
+        file: PathBuf,
+    },
+    /// Print the resolved machine: every joint and attachment, the pairing, the home
+    /// leg, the limits and the layout's margins over its task space.
+    Show {
+        /// The profile file (TOML).
+        file: PathBuf,
+        /// As JSON (the same document as `GET /api/v1/machine`).
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Options of `feedtrack workspace`.
+#[derive(Args, Debug, Clone)]
+pub struct WorkspaceArgs {
+    /// Hardware profile (default: the built-in simulated 50 m model).
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Output folder for workspace.json and workspace.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Zenith angle between rings of the grid, deg.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_positive)]
+    pub zenith_step_deg: f64,
+    /// Azimuth between points of a ring, deg.
+    #[arg(long, default_value_t = 5.0, value_parser = parse_positive)]
+    pub azimuth_step_deg: f64,
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be positive, got {v}"))
+    }
+}
+
+/// On or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
+}
+
+/// The cabin predictor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PredictorArg {
+    Paper,
+    FiniteDifference,
+    None,
+    Kalman,
+}
+
+impl From<PredictorArg> for PredictorKindName {
+    fn from(p: PredictorArg) -> Self {
+        match p {
+            PredictorArg::Paper => PredictorKindName::Paper,
+            PredictorArg::FiniteDifference => PredictorKindName::FiniteDifference,
+            PredictorArg::None => PredictorKindName::None,
+            PredictorArg::Kalman => PredictorKindName::Kalman,
+        }
+    }
+}
+
+/// A feed speed in mm/s, or the sidereal rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FeedSpeed {
+    /// A speed along the focal surface, mm/s.
+    MmPerS(f64),
+    /// The sidereal rate.
+    Sidereal,
+}
+
+fn parse_feed_speed(s: &str) -> Result<FeedSpeed, String> {
+    if s.eq_ignore_ascii_case("sidereal") {
+        return Ok(FeedSpeed::Sidereal);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(FeedSpeed::MmPerS(v)),
+        _ => Err(format!(
+            "expected a positive speed in mm/s or `sidereal`, got {s:?}"
+        )),
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite number, got {s:?}")),
+    }
+}
+
+fn parse_non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a non-negative number, got {s:?}")),
+    }
+}
+
+/// The plant and track options shared by `simulate` and `experiment`.
+#[derive(Args, Debug, Clone)]
+pub struct TrackArgs {
+    /// Hardware profile (TOML); default: the built-in simulated 50 m model.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Source declination [deg].
+    #[arg(long, default_value_t = 30.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    pub declination_deg: f64,
+    /// Hour angle at the start [deg], positive west.
+    #[arg(long, default_value_t = -8.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    pub hour_angle_start_deg: f64,
+    /// Hour angle at the end [deg].
+    #[arg(long, default_value_t = 8.0, value_parser = parse_finite, allow_negative_numbers = true)]
+    pub hour_angle_end_deg: f64,
+    /// Feed speed along the focal surface [mm/s], or `sidereal`.
+    #[arg(long, default_value = "5", value_parser = parse_feed_speed, allow_negative_numbers = true)]
+    pub feed_speed_mm_s: FeedSpeed,
+    /// Mean wind speed [m/s]; default: the profile's `sim.wind.mean_speed_m_s`.
+    #[arg(long, value_parser = parse_non_negative, allow_negative_numbers = true)]
+    pub wind_m_s: Option<f64>,
+    /// Seed of the plant's noise sources.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Time the loop runs at the track's start before the clock starts [s].
+    #[arg(long, default_value_t = 5.0, value_parser = parse_non_negative, allow_negative_numbers = true)]
+    pub settle_s: f64,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub track: TrackArgs,
+    /// Cabin predictor; default: the profile's `control.predictor`.
+    #[arg(long, value_enum)]
+    pub predictor: Option<PredictorArg>,
+    /// AIPID supervisor; default: the profile's `supervisor.enabled`.
+    #[arg(long, value_enum)]
+    pub supervisor: Option<Switch>,
+    /// Output folder for report.json, telemetry.csv and the plots.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ExperimentArgs {
+    #[command(flatten)]
+    pub track: TrackArgs,
+    /// Output folder for results.md, results.json and the figures.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write each variant's telemetry.csv (about 1 GB per variant on the paper's track).
+    #[arg(long)]
+    pub telemetry: bool,
+}

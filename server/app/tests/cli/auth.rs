@@ -1,0 +1,695 @@
+//! Roles, tokens, the command lease and the audit log, against the real binary: every
+//! mutating endpoint refused below its role (401 without a token, 403 with too low a
+//! role) with nothing changed, the token CLI, the first start's sign-in URL, `--auth off`
+//! and bind rules, hand-over of the lease, and audit rows.
+
+use std::io::{BufRead, BufReader, Read};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use crate::common::{
+    Server, client_with, fresh_db, get_value, paper_observation, settings_of, token_add,
+    wait_for_mode,
+};
+use serde_json::{Value, json};
+
+/// `method path` with `token` and an optional JSON body: status, `WWW-Authenticate`, body.
+async fn call(
+    s: &Server,
+    token: Option<&str>,
+    method: &str,
+    path: &str,
+    body: Option<&Value>,
+) -> (u16, String, Value) {
+    let c = client_with(token);
+    let mut r = c.request(method.parse().unwrap(), s.url(path));
+    if let Some(b) = body {
+        r = r.json(b);
+    }
+    let response = r.send().await.unwrap();
+    let code = response.status().as_u16();
+    let challenge = response
+        .headers()
+        .get("www-authenticate")
+        .map(|v| v.to_str().unwrap().to_string())
+        .unwrap_or_default();
+    let text = response.text().await.unwrap();
+    (
+        code,
+        challenge,
+        serde_json::from_str(&text).unwrap_or(Value::Null),
+    )
+}
+
+/// What a refused request must leave as it was.
+async fn state_of(s: &Server) -> Value {
+    let c = s.client();
+    let status = get_value(&c, s, "status").await;
+    json!({
+        "mode": status["mode"], "run_id": status["run_id"],
+        "gains": settings_of(&get_value(&c, s, "gains").await),
+        "runs": get_value(&c, s, "runs").await["total"],
+        "lease": get_value(&c, s, "lease").await["holder"],
+    })
+}
+
+#[tokio::test]
+async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed() {
+    let server = Server::start(&["--sim-park", "paper-start"]);
+    let admin = server.token.clone().unwrap();
+    let viewer = token_add(&server.db, "viewer", "a-viewer");
+    let operator = token_add(&server.db, "operator", "an-operator");
+    // A finished run, for the delete.
+    let (code, _, started) = call(
+        &server,
+        Some(&admin),
+        "POST",
+        "observations",
+        Some(&paper_observation()),
+    )
+    .await;
+    assert_eq!(code, 201, "{started}");
+    let run = started["run_id"].as_i64().unwrap();
+    let (code, _, _) = call(&server, Some(&admin), "POST", "observations/stop", None).await;
+    assert_eq!(code, 200);
+    wait_for_mode(&server.client(), &server, "idle", Duration::from_secs(30)).await;
+
+    let mut gains = settings_of(&get_value(&server.client(), &server, "gains").await);
+    gains["executive"][0]["kp"] = json!(55.0);
+    let observation = paper_observation();
+    let run_path = format!("runs/{run}");
+    let cases: Vec<(&str, &str, Option<&Value>, &str, &str)> = vec![
+        (
+            "POST",
+            "observations",
+            Some(&observation),
+            "operator",
+            &viewer,
+        ),
+        ("POST", "observations/stop", None, "operator", &viewer),
+        ("POST", "faults/reset", None, "operator", &viewer),
+        ("PUT", "gains", Some(&gains), "operator", &viewer),
+        ("POST", "lease", None, "operator", &viewer),
+        ("DELETE", "lease", None, "operator", &viewer),
+        ("POST", "lease/grant", None, "operator", &viewer),
+        ("POST", "gains/save", None, "admin", &operator),
+        ("DELETE", &run_path, None, "admin", &operator),
+        // Fault injection, whatever its sub-path: admin only.
+        (
+            "POST",
+            "faults/tracker-dropout",
+            Some(&observation),
+            "admin",
+            &operator,
+        ),
+        // An endpoint nobody listed is an operator command by default.
+        ("POST", "some/new/endpoint", None, "operator", &viewer),
+    ];
+    let before = state_of(&server).await;
+    for (method, path, body, needed, below) in cases {
+        let (code, challenge, answer) = call(&server, None, method, path, body).await;
+        assert_eq!(code, 401, "{method} {path} without a token: {answer}");
+        assert!(
+            challenge.starts_with("Bearer"),
+            "{method} {path}: {challenge:?}"
+        );
+        let (code, _, answer) = call(&server, Some("ft_not-a-token"), method, path, body).await;
+        assert_eq!(code, 401, "{method} {path} with an unknown token: {answer}");
+        let (code, _, answer) = call(&server, Some(below), method, path, body).await;
+        assert_eq!(code, 403, "{method} {path} below {needed}: {answer}");
+        let reason = answer["error"].as_str().unwrap();
+        assert!(
+            reason.contains(&format!("needs the {needed} role")),
+            "{reason}"
+        );
+        assert_eq!(
+            state_of(&server).await,
+            before,
+            "{method} {path} changed something"
+        );
+    }
+    // Reads need a token too (the dashboard's health check does not).
+    for path in [
+        "status",
+        "runs",
+        "gains",
+        "profile",
+        "openapi.json",
+        "session",
+    ] {
+        assert_eq!(
+            call(&server, None, "GET", path, None).await.0,
+            401,
+            "{path}"
+        );
+        assert_eq!(
+            call(&server, Some(&viewer), "GET", path, None).await.0,
+            200,
+            "{path}"
+        );
+    }
+    assert_eq!(call(&server, None, "GET", "health", None).await.0, 200);
+    let metrics = reqwest::get(format!("{}metrics", server.root()))
+        .await
+        .unwrap();
+    assert_eq!(metrics.status().as_u16(), 401);
+    let metrics = client_with(Some(&viewer))
+        .get(format!("{}metrics", server.root()))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(metrics.status().as_u16(), 200);
+    // Where a header cannot go (the stream, a download link), a GET may carry the token
+    // in its query; a handler never sees it, and a mutation may not use it.
+    let anonymous = client_with(None);
+    let csv = anonymous
+        .get(server.url(&format!("runs/{run}/telemetry.csv?access_token={viewer}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(csv.status().as_u16(), 200);
+    assert!(csv.text().await.unwrap().starts_with("t_s,"));
+    let page = anonymous
+        .get(server.url(&format!("runs?limit=5&access_token={viewer}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        page.status().as_u16(),
+        200,
+        "the strict query parser never sees it"
+    );
+    let stop = anonymous
+        .post(server.url(&format!("estop?access_token={admin}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(stop.status().as_u16(), 401);
+    // The audit log is the admins'.
+    assert_eq!(
+        call(&server, Some(&operator), "GET", "audit", None).await.0,
+        403
+    );
+
+    // E-stop: any signed-in user, no lease.
+    let (code, _, answer) = call(&server, Some(&viewer), "POST", "estop", None).await;
+    assert_eq!(code, 200, "{answer}");
+    wait_for_mode(
+        &server.client(),
+        &server,
+        "estopped",
+        Duration::from_secs(5),
+    )
+    .await;
+    assert_eq!(call(&server, None, "POST", "estop", None).await.0, 401);
+}
+
+/// The files of a SQLite database in WAL mode, read whole.
+fn database_bytes(db: &std::path::Path) -> Vec<u8> {
+    let mut all = Vec::new();
+    for suffix in ["", "-wal", "-shm"] {
+        if let Ok(mut f) = std::fs::File::open(format!("{}{suffix}", db.display())) {
+            f.read_to_end(&mut all).unwrap();
+        }
+    }
+    all
+}
+
+fn feedtrack(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[tokio::test]
+async fn token_cli_round_trip_revoked_tokens_refused_and_only_hashes_stored() {
+    let db = fresh_db();
+    let dbs = db.to_str().unwrap();
+    let alice = token_add(&db, "operator", "alice");
+    assert!(alice.starts_with("ft_") && alice.len() == 67, "{alice}");
+    let dup = feedtrack(&[
+        "token", "add", "--role", "viewer", "--name", "alice", "--db", dbs,
+    ]);
+    assert!(!dup.status.success());
+    assert!(
+        String::from_utf8_lossy(&dup.stderr).contains("already exists"),
+        "{dup:?}"
+    );
+    let bad = feedtrack(&[
+        "token",
+        "add",
+        "--role",
+        "superuser",
+        "--name",
+        "bob",
+        "--db",
+        dbs,
+    ]);
+    assert!(!bad.status.success());
+    let bad = String::from_utf8_lossy(&bad.stderr).to_string();
+    assert!(bad.contains("superuser") && bad.contains("viewer"), "{bad}");
+
+    let server = Server::start_with(&["--db", dbs], false);
+    assert!(
+        !server.notice.contains("#token="),
+        "tokens exist: no first admin: {}",
+        server.notice
+    );
+    let (code, _, s) = call(&server, Some(&alice), "GET", "session", None).await;
+    assert_eq!(code, 200);
+    assert_eq!(s["name"], "alice");
+    assert_eq!(s["role"], "operator");
+    assert_eq!(s["may"]["command"], true);
+    assert_eq!(s["may"]["administer"], false);
+
+    let list = feedtrack(&["token", "list", "--db", dbs]);
+    let list = String::from_utf8(list.stdout).unwrap();
+    let row = list
+        .lines()
+        .find(|l| l.starts_with("alice "))
+        .unwrap_or_else(|| panic!("{list}"));
+    assert!(
+        row.contains("operator") && row.trim_end().ends_with('-'),
+        "{row}"
+    );
+    assert!(!list.contains(&alice), "the list never shows a token");
+
+    let revoked = feedtrack(&["token", "revoke", "alice", "--db", dbs]);
+    assert!(revoked.status.success(), "{revoked:?}");
+    let (code, challenge, answer) = call(&server, Some(&alice), "GET", "status", None).await;
+    assert_eq!(code, 401, "{answer}");
+    assert!(challenge.contains("invalid_token"), "{challenge}");
+    let again = feedtrack(&["token", "revoke", "alice", "--db", dbs]);
+    assert!(!again.status.success());
+    let list = String::from_utf8(feedtrack(&["token", "list", "--db", dbs]).stdout).unwrap();
+    let row = list.lines().find(|l| l.starts_with("alice ")).unwrap();
+    assert!(!row.trim_end().ends_with(" -"), "revoked has a date: {row}");
+
+    server.terminate();
+    let bytes = database_bytes(&db);
+    assert!(bytes.len() > 4096);
+    let admin_text = {
+        let t = token_add(&db, "admin", "carol");
+        assert!(
+            !database_bytes(&db)
+                .windows(t.len())
+                .any(|w| w == t.as_bytes())
+        );
+        t
+    };
+    for t in [&alice, &admin_text] {
+        assert!(
+            !bytes.windows(t.len()).any(|w| w == t.as_bytes()),
+            "{t} is in the database"
+        );
+    }
+}
+
+#[tokio::test]
+async fn first_start_prints_a_working_sign_in_url_and_a_second_start_mints_no_admin() {
+    let db = fresh_db();
+    let dbs = db.to_str().unwrap();
+    let first = Server::start_with(&["--db", dbs], false);
+    let notice = first.notice.clone();
+    let at = notice.find("http://").unwrap_or_else(|| panic!("{notice}"));
+    let url = notice[at..].trim();
+    assert!(
+        url.starts_with(&format!("{}#token=ft_", first.root())),
+        "{url}"
+    );
+    let token = url.split("#token=").nth(1).unwrap();
+    let (code, _, s) = call(&first, Some(token), "GET", "session", None).await;
+    assert_eq!(code, 200);
+    assert_eq!(
+        (s["name"].as_str(), s["role"].as_str(), s["auth"].as_bool()),
+        (Some("first-admin"), Some("admin"), Some(true))
+    );
+    first.terminate();
+
+    let second = Server::start_with(&["--db", dbs], false);
+    assert!(!second.notice.contains("#token="), "{}", second.notice);
+    assert!(
+        second.notice.contains("feedtrack token add"),
+        "{}",
+        second.notice
+    );
+    let (code, _, s) = call(&second, Some(token), "GET", "session", None).await;
+    assert_eq!((code, s["name"].as_str()), (200, Some("first-admin")));
+    let list = String::from_utf8(feedtrack(&["token", "list", "--db", dbs]).stdout).unwrap();
+    assert_eq!(
+        list.lines()
+            .filter(|l| l.starts_with("first-admin "))
+            .count(),
+        1,
+        "{list}"
+    );
+}
+
+#[tokio::test]
+async fn auth_off_is_refused_beyond_loopback_and_announced_on_loopback() {
+    let db = fresh_db();
+    let refused = feedtrack(&[
+        "serve",
+        "--listen",
+        "0.0.0.0:0",
+        "--auth",
+        "off",
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("--auth off is allowed only on a loopback address"),
+        "{err}"
+    );
+    assert!(!db.exists(), "refused before anything was opened");
+
+    let server = Server::start(&["--auth", "off"]);
+    assert!(server.token.is_none());
+    assert!(server.notice.contains("AUTH OFF"), "{}", server.notice);
+    let (code, _, s) = call(&server, None, "GET", "session", None).await;
+    assert_eq!(code, 200);
+    assert_eq!(s["auth"], false);
+    assert_eq!(s["role"], "admin");
+    assert_eq!(s["holds_lease"], true);
+    let gains = settings_of(&get_value(&server.client(), &server, "gains").await);
+    assert_eq!(
+        call(&server, None, "PUT", "gains", Some(&gains)).await.0,
+        200
+    );
+}
+
+/// Starts `serve` on every interface with `extra`, and returns what it wrote on stderr
+/// before it was stopped.
+fn stderr_of_wide_bind(extra: &[&str]) -> String {
+    let db = fresh_db();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+        .args([
+            "serve",
+            "--listen",
+            "0.0.0.0:0",
+            "--db",
+            db.to_str().unwrap(),
+        ])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line).unwrap();
+    assert!(line.contains("serving http://0.0.0.0:"), "{line}");
+    out.read_line(&mut line).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    err
+}
+
+#[test]
+fn a_wide_bind_without_tls_warns_loudly_unless_a_tls_proxy_is_declared() {
+    let err = stderr_of_wide_bind(&[]);
+    assert!(
+        err.contains("WARNING") && err.contains("WITHOUT TLS"),
+        "{err}"
+    );
+    let err = stderr_of_wide_bind(&["--tls-proxy"]);
+    assert!(!err.contains("WITHOUT TLS"), "{err}");
+}
+
+#[tokio::test]
+async fn the_lease_admits_one_console_hands_over_and_never_blocks_estop() {
+    let server = Server::start_with(&[], false);
+    let admin = server.token.clone().unwrap();
+    let op1 = token_add(&server.db, "operator", "op1");
+    let op2 = token_add(&server.db, "operator", "op2");
+    let viewer = token_add(&server.db, "viewer", "watcher");
+    let gains = settings_of(&get_value(&server.client(), &server, "gains").await);
+
+    // Free: nobody may command until someone takes control.
+    let (code, _, a) = call(&server, Some(&op1), "PUT", "gains", Some(&gains)).await;
+    assert_eq!(code, 409, "{a}");
+    assert!(
+        a["error"]
+            .as_str()
+            .unwrap()
+            .contains("nobody holds the command lease"),
+        "{a}"
+    );
+
+    let (code, _, l) = call(&server, Some(&op1), "POST", "lease", None).await;
+    assert_eq!((code, l["holder"].as_str()), (200, Some("op1")), "{l}");
+    let (code, _, a) = call(&server, Some(&op2), "POST", "lease", None).await;
+    assert_eq!(code, 409);
+    assert!(a["error"].as_str().unwrap().contains("\"op1\""), "{a}");
+    let (code, _, a) = call(&server, Some(&op2), "PUT", "gains", Some(&gains)).await;
+    assert_eq!(code, 409);
+    assert!(
+        a["error"].as_str().unwrap().contains("held by \"op1\""),
+        "{a}"
+    );
+    assert_eq!(
+        call(&server, Some(&op1), "PUT", "gains", Some(&gains))
+            .await
+            .0,
+        200
+    );
+    let l = call(&server, Some(&viewer), "GET", "lease", None).await.2;
+    assert_eq!(
+        (l["holder"].as_str(), l["requested_by"].as_str()),
+        (Some("op1"), Some("op2"))
+    );
+
+    // Only the holder hands over.
+    assert_eq!(
+        call(&server, Some(&op2), "POST", "lease/grant", None)
+            .await
+            .0,
+        409
+    );
+    let (code, _, l) = call(&server, Some(&op1), "POST", "lease/grant", None).await;
+    assert_eq!((code, l["holder"].as_str()), (200, Some("op2")), "{l}");
+    assert_eq!(
+        call(&server, Some(&op1), "PUT", "gains", Some(&gains))
+            .await
+            .0,
+        409
+    );
+    assert_eq!(
+        call(&server, Some(&op2), "PUT", "gains", Some(&gains))
+            .await
+            .0,
+        200
+    );
+    let s = call(&server, Some(&op2), "GET", "session", None).await.2;
+    assert_eq!(s["holds_lease"], true);
+
+    // E-stop needs no lease, from anyone signed in.
+    assert_eq!(
+        call(&server, Some(&viewer), "POST", "estop", None).await.0,
+        200
+    );
+    wait_for_mode(
+        &server.client(),
+        &server,
+        "estopped",
+        Duration::from_secs(5),
+    )
+    .await;
+
+    // Force is the admins'; release is the holder's.
+    let (code, _, a) = call(
+        &server,
+        Some(&op1),
+        "POST",
+        "lease",
+        Some(&json!({"force": true})),
+    )
+    .await;
+    assert_eq!(code, 403, "{a}");
+    let (code, _, l) = call(
+        &server,
+        Some(&admin),
+        "POST",
+        "lease",
+        Some(&json!({"force": true})),
+    )
+    .await;
+    assert_eq!(code, 200);
+    assert!(
+        l["holder"].as_str().unwrap().starts_with("first-admin"),
+        "{l}"
+    );
+    assert_eq!(
+        call(&server, Some(&op2), "DELETE", "lease", None).await.0,
+        409
+    );
+    let (code, _, l) = call(&server, Some(&admin), "DELETE", "lease", None).await;
+    assert_eq!((code, l["holder"].clone()), (200, Value::Null));
+}
+
+#[tokio::test]
+async fn the_lease_lapses_without_activity_from_its_holder() {
+    let server = Server::start_with(&["--lease-timeout-s", "1"], false);
+    let op1 = token_add(&server.db, "operator", "op1");
+    let op2 = token_add(&server.db, "operator", "op2");
+    assert_eq!(
+        call(&server, Some(&op1), "POST", "lease", None).await.0,
+        200
+    );
+    assert_eq!(
+        call(&server, Some(&op2), "POST", "lease", None).await.0,
+        409
+    );
+    tokio::time::sleep(Duration::from_millis(1300)).await;
+    let (code, _, l) = call(&server, Some(&op2), "POST", "lease", None).await;
+    assert_eq!((code, l["holder"].as_str()), (200, Some("op2")), "{l}");
+}
+
+#[tokio::test]
+async fn accepted_and_refused_commands_land_in_the_audit_log() {
+    let t0 = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_millis() as i64;
+    let server = Server::start(&[]);
+    let admin = server.token.clone().unwrap();
+    let viewer = token_add(&server.db, "viewer", "v1");
+    let gains = settings_of(&get_value(&server.client(), &server, "gains").await);
+    assert_eq!(
+        call(&server, Some(&admin), "PUT", "gains", Some(&gains))
+            .await
+            .0,
+        200
+    );
+    let obs = json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0, "hour_angle_end_deg": 8.0, "label": "audit me"});
+    assert_eq!(
+        call(&server, Some(&viewer), "POST", "observations", Some(&obs))
+            .await
+            .0,
+        403
+    );
+    assert_eq!(call(&server, None, "POST", "estop", None).await.0, 401);
+    // Reads are not audited.
+    get_value(&server.client(), &server, "status").await;
+    let t1 = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_millis() as i64;
+
+    let (code, _, page) = call(&server, Some(&admin), "GET", "audit?limit=10", None).await;
+    assert_eq!(code, 200, "{page}");
+    // The helpers' own POST /lease, then ours, newest first.
+    assert_eq!(page["total"], 4, "{page}");
+    let e = page["entries"].as_array().unwrap();
+    let admin_name = e[3]["who"].as_str().unwrap();
+    assert_eq!(
+        (
+            e[3]["method"].as_str(),
+            e[3]["path"].as_str(),
+            e[3]["status"].as_i64()
+        ),
+        (Some("POST"), Some("/api/v1/lease"), Some(200))
+    );
+
+    assert_eq!(e[2]["who"], admin_name);
+    assert_eq!(e[2]["role"], "admin");
+    assert_eq!(
+        (e[2]["method"].as_str(), e[2]["path"].as_str()),
+        (Some("PUT"), Some("/api/v1/gains"))
+    );
+    assert_eq!(e[2]["status"], 200);
+    assert_eq!(e[2]["reason"], "");
+    assert!(
+        e[2]["summary"].as_str().unwrap().starts_with('{'),
+        "{}",
+        e[2]
+    );
+
+    assert_eq!(e[1]["who"], "v1");
+    assert_eq!(e[1]["role"], "viewer");
+    assert_eq!(
+        (e[1]["method"].as_str(), e[1]["path"].as_str()),
+        (Some("POST"), Some("/api/v1/observations"))
+    );
+    assert_eq!(e[1]["status"], 403);
+    assert!(
+        e[1]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("needs the operator role"),
+        "{}",
+        e[1]
+    );
+    assert!(
+        e[1]["summary"]
+            .as_str()
+            .unwrap()
+            .contains("\"label\":\"audit me\""),
+        "{}",
+        e[1]
+    );
+
+    assert_eq!(e[0]["who"], "anonymous");
+    assert_eq!(e[0]["role"], Value::Null);
+    assert_eq!(
+        (e[0]["path"].as_str(), e[0]["status"].as_i64()),
+        (Some("/api/v1/estop"), Some(401))
+    );
+    assert!(
+        e[0]["reason"].as_str().unwrap().contains("bearer token"),
+        "{}",
+        e[0]
+    );
+    for row in e {
+        let at = row["at_ms"].as_i64().unwrap();
+        assert!((t0..=t1).contains(&at), "{row}: when");
+    }
+    assert_eq!(
+        call(&server, Some(&admin), "GET", "audit?limit=0", None)
+            .await
+            .0,
+        400
+    );
+
+    // The OpenAPI document declares the bearer scheme, and /health needs none.
+    let doc = get_value(&server.client(), &server, "openapi.json").await;
+    assert_eq!(
+        doc["components"]["securitySchemes"]["bearer"]["scheme"],
+        "bearer"
+    );
+    assert!(
+        doc["security"][0]["bearer"].is_array(),
+        "{}",
+        doc["security"]
+    );
+    assert_eq!(doc["paths"]["/health"]["get"]["security"], json!([{}]));
+}
+
+#[tokio::test]
+async fn a_method_no_endpoint_takes_is_a_405_for_anyone_and_changes_nothing() {
+    let server = Server::start(&["--sim-park", "paper-start"]);
+    let anonymous = reqwest::Client::new();
+    for (client, who) in [(&anonymous, "anonymous"), (&server.client(), "admin")] {
+        for path in ["estop", "observations", "faults", "alarms/estop/ack"] {
+            let r = client
+                .request(reqwest::Method::TRACE, server.url(path))
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status(), 405, "{who} TRACE {path}");
+        }
+    }
+    let status = get_value(&server.client(), &server, "status").await;
+    assert_eq!(status["mode"], "idle");
+}

@@ -1,0 +1,22 @@
+//! The `feedtrack` binary driven as its users drive it: `serve` over real HTTP and
+//! WebSocket connections on a real SQLite file, and the batch commands `simulate` and
+//! `experiment`, in one test binary. Each module says what it shows.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod alarms;
+mod alarms_gains;
+mod alarms_stream;
+mod api;
+mod auth;
+mod control;
+mod events;
+mod experiment;
+mod faults;
+mod fuzz_commands;
+mod gains;
+mod runs;
+mod series;
+mod simulate;
+mod stream;

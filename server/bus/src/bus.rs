@@ -1,0 +1,339 @@
+//! The device bus on Zenoh: how a session is opened (multicast scouting off, explicit
+//! endpoints: the console listens, each node connects to it), the key of every
+//! stream, and the outbox, the one thread per process that publishes.
+//!
+//! A real-time thread never touches the session: it pushes bodies into the outbox's
+//! bounded lock-free queue and the outbox thread stamps, encodes and publishes them.
+//! What arrives is decoded on Zenoh's own threads and handed over the same way.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use zenoh::Wait;
+
+use super::wire::{Body, Envelope, encode};
+use feedtrack_profile::BusConfig;
+use feedtrack_rt::drivers::Role;
+use feedtrack_rt::realtime_thread::{CpuChoice, RealtimePolicy, configure_current_thread};
+use feedtrack_rt::wall_clock::unix_ns;
+
+/// Which end of the bus a process is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// Listens on the endpoint.
+    Console,
+    /// Connects to it (and keeps retrying while the console is away).
+    Node,
+}
+
+/// Opens a Zenoh session: the console a router, each node a client of it (every
+/// stream goes through the console, also one node's stream to another, such as a
+/// bridged laser head); no multicast scouting and only the one configured endpoint, so
+/// the layout is exactly the profile's.
+///
+/// The engine's threads (its transport, its receive callbacks) are started from a
+/// thread at SCHED_FIFO `io_priority` where the OS permits, and inherit it: the bus is
+/// part of the control loop, and under normal scheduling a busy computer delayed its
+/// messages by up to 100 ms (docs/PERFORMANCE.md, "Device bus"). `None`: normal
+/// scheduling.
+pub fn open(
+    config: &BusConfig,
+    side: Side,
+    io_priority: Option<u8>,
+) -> anyhow::Result<zenoh::Session> {
+    let config = config.clone();
+    std::thread::Builder::new()
+        .name("feedtrack-bus-open".into())
+        .spawn(move || {
+            let obtained = configure_current_thread(&io_policy(io_priority));
+            tracing::info!("device bus threads: {obtained}");
+            open_here(&config, side)
+        })?
+        .join()
+        .map_err(|_| anyhow::anyhow!("opening the device bus panicked"))?
+}
+
+/// The bus's threads: SCHED_FIFO at `priority`, not pinned, no spin.
+fn io_policy(priority: Option<u8>) -> RealtimePolicy {
+    RealtimePolicy {
+        fifo_priority: priority,
+        cpu: CpuChoice::Any,
+        spin_s: 0.0,
+    }
+}
+
+fn open_here(config: &BusConfig, side: Side) -> anyhow::Result<zenoh::Session> {
+    let mut c = zenoh::Config::default();
+    let endpoint = serde_json::to_string(&[&config.console_endpoint])?;
+    let mut settings: Vec<(&str, String)> = vec![("scouting/multicast/enabled", "false".into())];
+    match side {
+        Side::Console => settings.extend([
+            ("mode", "\"router\"".into()),
+            ("listen/endpoints", endpoint),
+        ]),
+        Side::Node => settings.extend([
+            ("mode", "\"client\"".into()),
+            ("connect/endpoints", endpoint),
+            // A node started before its console, or whose console went away, keeps
+            // trying, at least every second.
+            ("connect/timeout_ms", "-1".into()),
+            ("connect/exit_on_failure", "false".into()),
+            (
+                "connect/retry",
+                "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2.0}".into(),
+            ),
+        ]),
+    }
+    for (key, value) in settings {
+        c.insert_json5(key, &value)
+            .map_err(|e| anyhow::anyhow!("zenoh configuration {key} = {value}: {e}"))?;
+    }
+    zenoh::open(c)
+        .wait()
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .with_context(|| {
+            format!(
+                "opening the device bus at {} ({})",
+                config.console_endpoint,
+                match side {
+                    Side::Console => "listening",
+                    Side::Node => "connecting",
+                }
+            )
+        })
+}
+
+/// A stream on the bus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Topic {
+    /// Tracker → console: cabin poses.
+    Cabin,
+    /// Actuators → console: leg lengths read.
+    Legs,
+    /// Actuators → console: the drives' gains in force (every second and on change).
+    GainsInForce,
+    /// Winches → console: lengths held and tensions.
+    Winches,
+    /// Console → actuators: leg commands.
+    LegCommands,
+    /// Console → actuators: new drive gains.
+    SetGains,
+    /// Console → winches: cable commands.
+    CableCommands,
+    /// Console → nodes: pings.
+    Ping,
+    /// A node → console: the answer to a ping for one role.
+    Pong(Role),
+    /// A plant node → a tracker node: the simulated laser head's samples, when the
+    /// plant node does not serve the tracker itself (`feedtrack node tracker --laser
+    /// bus` bridges them).
+    Laser,
+}
+
+impl Topic {
+    /// The key below the prefix.
+    pub fn key(self, prefix: &str) -> String {
+        let tail = match self {
+            Topic::Cabin => "tracker/cabin".to_string(),
+            Topic::Legs => "actuators/legs".into(),
+            Topic::GainsInForce => "actuators/gains".into(),
+            Topic::Winches => "winches/state".into(),
+            Topic::LegCommands => "actuators/command".into(),
+            Topic::SetGains => "actuators/set-gains".into(),
+            Topic::CableCommands => "winches/command".into(),
+            Topic::Ping => "console/ping".into(),
+            Topic::Pong(role) => format!("{role}/pong"),
+            Topic::Laser => "sim/laser".into(),
+        };
+        format!("{prefix}/{tail}")
+    }
+}
+
+/// What the outbox publishes on top of what it is given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutboxOptions {
+    /// The console pings every this often, s (`None`: a node, which does not ping).
+    pub ping_interval_s: Option<f64>,
+    /// The outbox thread's SCHED_FIFO priority where permitted (as [`open`]'s).
+    pub io_priority: Option<u8>,
+}
+
+/// SCHED_FIFO priority of the bus's threads: below the console's loop (80) and a
+/// node's plant thread (70), above everything at normal scheduling.
+pub const IO_PRIORITY: u8 = 60;
+
+/// The sending end a real-time thread holds: bounded, lock-free, counted.
+pub struct Outbox {
+    queue: rtrb::Producer<(Topic, Body)>,
+    /// Messages dropped because the queue was full.
+    pub dropped: Arc<AtomicU64>,
+}
+
+impl Outbox {
+    /// Queues `body` on `topic`; never blocks (a full queue drops and counts).
+    pub fn send(&mut self, topic: Topic, body: Body) {
+        if self.queue.push((topic, body)).is_err() {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// A second way into the outbox for Zenoh's callbacks (answers to pings).
+pub type SideDoor = Arc<std::sync::Mutex<rtrb::Producer<(Topic, Body)>>>;
+
+/// The outbox thread; stops when dropped.
+pub struct OutboxThread {
+    stop: Arc<AtomicBool>,
+    join: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Drop for OutboxThread {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(j) = self.join.take() {
+            let _ = j.join();
+        }
+    }
+}
+
+/// How often the outbox looks at its queues: the most a message waits there. It costs
+/// a wake-up per period on a core, so it is not shorter.
+const OUTBOX_POLL: Duration = Duration::from_micros(100);
+
+/// Starts the outbox for `topics` on `session`, sending as the process started at
+/// `incarnation`. Returns the real-time end, the callbacks' end and the thread.
+pub fn outbox(
+    session: &zenoh::Session,
+    prefix: &str,
+    topics: &[Topic],
+    incarnation: u64,
+    options: OutboxOptions,
+) -> anyhow::Result<(Outbox, SideDoor, OutboxThread)> {
+    let mut publishers = Vec::with_capacity(topics.len());
+    for &t in topics
+        .iter()
+        .chain(options.ping_interval_s.map(|_| &Topic::Ping))
+    {
+        let p = session
+            .declare_publisher(t.key(prefix))
+            .express(true)
+            .priority(zenoh::qos::Priority::RealTime)
+            .congestion_control(zenoh::qos::CongestionControl::Drop)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("declaring {}: {e}", t.key(prefix)))?;
+        publishers.push((t, p, 0u64));
+    }
+    let (tx, mut rx) = rtrb::RingBuffer::new(256);
+    let (door_tx, mut door_rx) = rtrb::RingBuffer::new(64);
+    let stop = Arc::new(AtomicBool::new(false));
+    let dropped = Arc::new(AtomicU64::new(0));
+    let stop_in = stop.clone();
+    let join = std::thread::Builder::new()
+        .name("feedtrack-bus-out".into())
+        .spawn(move || {
+            configure_current_thread(&io_policy(options.io_priority));
+            let mut next_ping = Instant::now();
+            let mut publish = |topic: Topic, body: Body| {
+                if let Some((_, p, seq)) = publishers.iter_mut().find(|(t, ..)| *t == topic) {
+                    let bytes = encode(&Envelope::new(incarnation, *seq, unix_ns(), body));
+                    *seq += 1;
+                    // A put fails only when the session is closing.
+                    let _ = p.put(bytes).wait();
+                }
+            };
+            while !stop_in.load(Ordering::Relaxed) {
+                while let Ok((topic, body)) = rx.pop() {
+                    publish(topic, body);
+                }
+                while let Ok((topic, body)) = door_rx.pop() {
+                    publish(topic, body);
+                }
+                if let Some(every) = options.ping_interval_s
+                    && Instant::now() >= next_ping
+                {
+                    publish(Topic::Ping, Body::Ping { answers: None });
+                    next_ping += Duration::from_secs_f64(every);
+                }
+                std::thread::sleep(OUTBOX_POLL);
+            }
+        })?;
+    Ok((
+        Outbox { queue: tx, dropped },
+        Arc::new(std::sync::Mutex::new(door_tx)),
+        OutboxThread {
+            stop,
+            join: Some(join),
+        },
+    ))
+}
+
+/// A subscription; undeclared when dropped.
+pub type Subscription = zenoh::pubsub::Subscriber<()>;
+
+/// Subscribes `on_message` to `topic`: every message that decodes, with the Unix time
+/// it was heard, ns. Runs on Zenoh's threads. What does not decode is counted in
+/// `malformed`, and the first such message of a stream is logged.
+pub fn subscribe<F>(
+    session: &zenoh::Session,
+    prefix: &str,
+    topic: Topic,
+    malformed: Arc<AtomicU64>,
+    on_message: F,
+) -> anyhow::Result<Subscription>
+where
+    F: Fn(Envelope, u64) + Send + Sync + 'static,
+{
+    let key = topic.key(prefix);
+    let name = key.clone();
+    session
+        .declare_subscriber(key.clone())
+        .callback(move |sample: zenoh::sample::Sample| {
+            let heard_ns = unix_ns();
+            match super::wire::decode(&sample.payload().to_bytes()) {
+                Ok(envelope) => on_message(envelope, heard_ns),
+                Err(e) => {
+                    if malformed.fetch_add(1, Ordering::Relaxed) == 0 {
+                        tracing::warn!("device bus {name}: {e} (counted from now on)");
+                    }
+                }
+            }
+        })
+        .wait()
+        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))
+}
+
+/// When this process started, ns: its incarnation on the wire.
+pub fn incarnation() -> u64 {
+    static START: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *START.get_or_init(unix_ns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_stream_has_its_own_key_under_the_prefix() {
+        let topics = [
+            Topic::Cabin,
+            Topic::Legs,
+            Topic::GainsInForce,
+            Topic::Winches,
+            Topic::LegCommands,
+            Topic::SetGains,
+            Topic::CableCommands,
+            Topic::Ping,
+            Topic::Pong(Role::Tracker),
+            Topic::Pong(Role::Actuators),
+            Topic::Pong(Role::Winches),
+            Topic::Laser,
+        ];
+        let keys: std::collections::HashSet<String> =
+            topics.iter().map(|t| t.key("ft/a")).collect();
+        assert_eq!(keys.len(), topics.len());
+        assert!(keys.iter().all(|k| k.starts_with("ft/a/")));
+        assert_eq!(Topic::Pong(Role::Winches).key("p"), "p/winches/pong");
+    }
+}

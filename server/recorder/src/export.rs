@@ -1,0 +1,140 @@
+//! The telemetry CSV of a run (`GET /runs/{id}/telemetry.csv`): the header of
+//! `telemetry::COLUMNS`, one row per stored tick, the decoded values in their shortest
+//! round-trip form, unknown values empty — the format of `sim::csv`, which does the
+//! formatting. The export streams chunk by chunk, so a run of an hour never sits in
+//! memory whole.
+
+use std::collections::VecDeque;
+use std::io::Write;
+
+use tokio::task::JoinHandle;
+
+use super::codec::{self, CodecError, Row};
+use super::store::{RunId, Store, StoreError};
+use feedtrack_sim::csv::{format_row, write_header};
+
+/// Chunks read from the database per query.
+const CHUNKS_PER_QUERY: i64 = 8;
+
+/// Decodes one stored chunk and appends its CSV rows to `out`; returns the rows.
+/// `rows` is scratch space, reused between calls.
+pub fn format_chunk(
+    blob: &[u8],
+    rows: &mut Vec<Row>,
+    out: &mut Vec<u8>,
+    buffer: &mut ryu::Buffer,
+) -> Result<usize, CodecError> {
+    rows.clear();
+    codec::decode_into(blob, rows)?;
+    for row in rows.iter() {
+        format_row(row, out, buffer);
+    }
+    Ok(rows.len())
+}
+
+/// A chunk being decoded and formatted on the blocking pool: its sequence number and
+/// the CSV text with its row count.
+type InFlight = (i64, JoinHandle<Result<(Vec<u8>, usize), CodecError>>);
+
+/// A run's CSV, block by block: the header first, then one block per stored chunk.
+///
+/// Decoding and formatting cost about 4 µs a row, close to the budget of one core, so
+/// the next chunks are formatted on the blocking pool while the current one is sent:
+/// the export uses every core and stays in order.
+pub struct CsvExport {
+    store: Store,
+    run: RunId,
+    header_sent: bool,
+    next_seq: i64,
+    queue: VecDeque<(i64, Vec<u8>)>,
+    in_flight: VecDeque<InFlight>,
+    parallel: usize,
+    done: bool,
+    /// Data rows produced so far.
+    pub rows_written: u64,
+}
+
+impl CsvExport {
+    /// Starts the export of a run; [`StoreError::NoRun`] if there is none.
+    pub async fn new(store: &Store, run: RunId) -> Result<CsvExport, StoreError> {
+        if !store.run_exists(run).await? {
+            return Err(StoreError::NoRun(run));
+        }
+        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+        Ok(CsvExport {
+            store: store.clone(),
+            run,
+            header_sent: false,
+            next_seq: 0,
+            queue: VecDeque::new(),
+            in_flight: VecDeque::new(),
+            parallel: cores.clamp(2, 4),
+            done: false,
+            rows_written: 0,
+        })
+    }
+
+    /// The next block of CSV text, `None` at the end. A run still being recorded is
+    /// exported up to its last committed chunk.
+    pub async fn next_block(&mut self) -> Result<Option<Vec<u8>>, StoreError> {
+        if !self.header_sent {
+            self.header_sent = true;
+            let mut out = Vec::with_capacity(2048);
+            write_header(&mut out).expect("writing to a Vec cannot fail");
+            return Ok(Some(out));
+        }
+        while self.in_flight.len() < self.parallel {
+            if self.queue.is_empty() && !self.done {
+                let page = self
+                    .store
+                    .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
+                    .await?;
+                match page.last() {
+                    Some(&(last, _)) => self.next_seq = last + 1,
+                    None => self.done = true,
+                }
+                self.queue.extend(page);
+            }
+            let Some((seq, blob)) = self.queue.pop_front() else {
+                break;
+            };
+            self.in_flight.push_back((
+                seq,
+                tokio::task::spawn_blocking(move || {
+                    // About 1 kB per row: sized once, no regrowth while formatting.
+                    let mut out = Vec::with_capacity(1_200_000);
+                    let n =
+                        format_chunk(&blob, &mut Vec::new(), &mut out, &mut ryu::Buffer::new())?;
+                    Ok((out, n))
+                }),
+            ));
+        }
+        let Some((seq, job)) = self.in_flight.pop_front() else {
+            return Ok(None);
+        };
+        let (out, n) = job
+            .await
+            .expect("formatting a chunk does not panic")
+            .map_err(|source| StoreError::Chunk {
+                run: self.run,
+                seq,
+                source,
+            })?;
+        self.rows_written += n as u64;
+        Ok(Some(out))
+    }
+}
+
+/// Writes a run's whole CSV to `out`; returns the data rows written.
+pub async fn export_csv(
+    store: &Store,
+    run: RunId,
+    out: &mut impl Write,
+) -> Result<u64, StoreError> {
+    let mut export = CsvExport::new(store, run).await?;
+    while let Some(block) = export.next_block().await? {
+        out.write_all(&block).map_err(StoreError::Export)?;
+    }
+    out.flush().map_err(StoreError::Export)?;
+    Ok(export.rows_written)
+}

@@ -1,0 +1,196 @@
+//! `GET /session`, `GET|POST|DELETE /lease`, `POST /lease/grant`, `GET /audit`.
+
+use axum::extract::rejection::{JsonRejection, QueryRejection};
+use axum::extract::{Query, State};
+use axum::{Extension, Json};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use super::audit::AuditPage;
+use super::lease::{LeaseError, LeaseView};
+use super::{Principal, Role};
+use crate::{ApiError, AppState};
+
+/// What the caller may do, by area.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct May {
+    /// Status, stream, runs, profile, gains, metrics.
+    pub read: bool,
+    /// `POST /estop` (never needs the lease).
+    pub estop: bool,
+    /// Observations, stop, gains, fault reset, alarms — with the lease.
+    pub command: bool,
+    /// Saving gains to the profile, fault injection, deleting runs, the audit log.
+    pub administer: bool,
+}
+
+/// `GET /session`: who is signed in.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Session {
+    /// Whether tokens are checked (`false`: `--auth off`, everyone is `local`, admin).
+    pub auth: bool,
+    /// The token's name.
+    pub name: String,
+    /// viewer, operator or admin.
+    pub role: &'static str,
+    /// What the role allows.
+    pub may: May,
+    /// Whether this caller holds the command lease (always true with auth off).
+    pub holds_lease: bool,
+    /// The lease.
+    pub lease: LeaseView,
+}
+
+/// Who is signed in, what the role allows, and who holds the lease.
+#[utoipa::path(get, path = "/session", tag = "auth", responses((status = OK, body = Session), (status = 401)))]
+async fn session(
+    State(state): State<AppState>,
+    Extension(p): Extension<Principal>,
+) -> Json<Session> {
+    let lease = state.auth.lease.view();
+    Json(Session {
+        auth: state.auth.enabled,
+        holds_lease: !state.auth.enabled || lease.holder.as_deref() == Some(p.name.as_str()),
+        name: p.name,
+        role: p.role.name(),
+        may: May {
+            read: true,
+            estop: true,
+            command: p.role >= Role::Operator,
+            administer: p.role >= Role::Admin,
+        },
+        lease,
+    })
+}
+
+/// Who holds the command lease.
+#[utoipa::path(get, path = "/lease", tag = "auth", responses((status = OK, body = LeaseView)))]
+async fn get_lease(State(state): State<AppState>) -> Json<LeaseView> {
+    Json(state.auth.lease.view())
+}
+
+/// `POST /lease`.
+#[derive(Debug, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Acquire {
+    /// Take it even from another holder (admins only).
+    #[serde(default)]
+    pub force: bool,
+}
+
+fn lease_error(e: LeaseError) -> ApiError {
+    ApiError::Conflict(e.to_string())
+}
+
+/// Takes the lease when it is free (or renews it); when another console holds it,
+/// asks that console for a hand-over and answers 409 with its name. An admin may
+/// `force` it.
+#[utoipa::path(post, path = "/lease", tag = "auth", request_body(content = Option<Acquire>, description = "optional"),
+    responses((status = OK, body = LeaseView), (status = 403, description = "force without the admin role"),
+        (status = 409, description = "held by another console: a hand-over is requested")))]
+async fn acquire(
+    State(state): State<AppState>,
+    Extension(p): Extension<Principal>,
+    body: Result<Json<Acquire>, JsonRejection>,
+) -> Result<Json<LeaseView>, ApiError> {
+    let req = match body {
+        Ok(Json(req)) => req,
+        Err(JsonRejection::MissingJsonContentType(_)) => Acquire::default(),
+        Err(e) => return Err(e.into()),
+    };
+    let who = super::tokens::Holder {
+        name: p.name,
+        role: p.role,
+    };
+    if req.force {
+        if who.role < Role::Admin {
+            return Err(ApiError::Forbidden(
+                "taking the lease by force needs the admin role".into(),
+            ));
+        }
+        return Ok(Json(state.auth.lease.take(&who)));
+    }
+    state
+        .auth
+        .lease
+        .acquire(&who)
+        .map(Json)
+        .map_err(lease_error)
+}
+
+/// Releases the lease the caller holds.
+#[utoipa::path(delete, path = "/lease", tag = "auth",
+    responses((status = OK, body = LeaseView), (status = 409, description = "the caller does not hold it")))]
+async fn release(
+    State(state): State<AppState>,
+    Extension(p): Extension<Principal>,
+) -> Result<Json<LeaseView>, ApiError> {
+    state
+        .auth
+        .lease
+        .release(&p.name)
+        .map(Json)
+        .map_err(lease_error)
+}
+
+/// The holder hands the lease to the console that asked for it.
+#[utoipa::path(post, path = "/lease/grant", tag = "auth",
+    responses((status = OK, body = LeaseView), (status = 409, description = "not the holder, or nobody asked")))]
+async fn grant(
+    State(state): State<AppState>,
+    Extension(p): Extension<Principal>,
+) -> Result<Json<LeaseView>, ApiError> {
+    state
+        .auth
+        .lease
+        .grant(&p.name)
+        .map(Json)
+        .map_err(lease_error)
+}
+
+/// Paging of the audit log.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+#[serde(deny_unknown_fields)]
+pub struct AuditPaging {
+    /// Rows to skip, newest first (default 0).
+    pub offset: Option<i64>,
+    /// Page size, 1–1000 (default 100).
+    pub limit: Option<i64>,
+}
+
+/// The audit log, newest first (admins only).
+#[utoipa::path(get, path = "/audit", tag = "auth", params(AuditPaging),
+    responses((status = OK, body = AuditPage), (status = 400), (status = 403)))]
+async fn audit(
+    State(state): State<AppState>,
+    paging: Result<Query<AuditPaging>, QueryRejection>,
+) -> Result<Json<AuditPage>, ApiError> {
+    let Query(p) = paging.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    let offset = p.offset.unwrap_or(0);
+    let limit = p.limit.unwrap_or(100);
+    if offset < 0 || !(1..=1000).contains(&limit) {
+        return Err(ApiError::BadRequest(
+            "offset must be ≥ 0 and limit within 1–1000".into(),
+        ));
+    }
+    Ok(Json(
+        state
+            .auth
+            .audit
+            .page(offset, limit)
+            .await
+            .map_err(|e| ApiError::Internal(e.into()))?,
+    ))
+}
+
+/// The auth area's routes.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(session))
+        .routes(routes!(get_lease, acquire, release))
+        .routes(routes!(grant))
+        .routes(routes!(audit))
+}

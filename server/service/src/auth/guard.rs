@@ -1,0 +1,285 @@
+//! The one middleware over `/api/v1` and `/metrics`: authenticate, authorise, check the
+//! lease, and audit every mutating request with its answer.
+
+use std::sync::Arc;
+
+use axum::Json;
+use axum::body::{Body, to_bytes};
+use axum::extract::{OriginalUri, Request, State};
+use axum::http::{HeaderValue, Method, StatusCode, header};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+
+use super::rules::{self, Need};
+use super::{AUTH_OFF_NAME, Auth, Principal, Role, audit};
+use crate::{ApiError, MAX_BODY_BYTES, error::ErrorBody};
+
+/// The token a request carries: the `Authorization: Bearer` header, or for a safe
+/// request the `access_token` query parameter (WebSockets and download links).
+fn token_of(request: &Request, safe: bool) -> Option<String> {
+    if let Some(value) = request.headers().get(header::AUTHORIZATION) {
+        let value = value.to_str().ok()?;
+        let (scheme, token) = value.split_once(' ')?;
+        return scheme
+            .eq_ignore_ascii_case("bearer")
+            .then(|| token.trim().to_string());
+    }
+    if !safe {
+        return None;
+    }
+    request
+        .uri()
+        .query()?
+        .split('&')
+        .find_map(|kv| kv.strip_prefix("access_token="))
+        .map(str::to_string)
+}
+
+/// Removes `access_token` from the query, so no handler sees (or could log) it and
+/// strict query parsers do not refuse it as an unknown field.
+fn strip_query_token(request: &mut Request) {
+    let uri = request.uri();
+    let Some(query) = uri.query() else { return };
+    if !query.split('&').any(|kv| kv.starts_with("access_token=")) {
+        return;
+    }
+    let rest: Vec<&str> = query
+        .split('&')
+        .filter(|kv| !kv.starts_with("access_token="))
+        .collect();
+    let path_and_query = if rest.is_empty() {
+        uri.path().to_string()
+    } else {
+        format!("{}?{}", uri.path(), rest.join("&"))
+    };
+    let mut parts = uri.clone().into_parts();
+    if let Ok(pq) = path_and_query.parse() {
+        parts.path_and_query = Some(pq);
+        if let Ok(new) = axum::http::Uri::from_parts(parts) {
+            *request.uri_mut() = new;
+        }
+    }
+}
+
+fn unauthorized(message: &str, token_given: bool) -> Response {
+    let challenge = if token_given {
+        r#"Bearer realm="feedtrack", error="invalid_token""#
+    } else {
+        r#"Bearer realm="feedtrack""#
+    };
+    let mut r = (
+        StatusCode::UNAUTHORIZED,
+        Json(ErrorBody {
+            error: message.to_string(),
+        }),
+    )
+        .into_response();
+    r.headers_mut().insert(
+        header::WWW_AUTHENTICATE,
+        HeaderValue::from_static(challenge),
+    );
+    r
+}
+
+fn role_with_article(role: Role) -> &'static str {
+    match role {
+        Role::Viewer => "a viewer",
+        Role::Operator => "an operator",
+        Role::Admin => "an admin",
+    }
+}
+
+/// What the guard decided: who is calling (if known, also when refused) and the
+/// refusal to answer with, if any.
+struct Decision {
+    principal: Option<Principal>,
+    refusal: Option<Response>,
+}
+
+fn refuse(principal: Option<Principal>, refusal: Response) -> Decision {
+    Decision {
+        principal,
+        refusal: Some(refusal),
+    }
+}
+
+/// Decides a request.
+async fn decide(
+    auth: &Auth,
+    token: Option<String>,
+    method: &Method,
+    path: &str,
+    need: Need,
+) -> Decision {
+    let principal = if auth.enabled {
+        let holder = match &token {
+            None => None,
+            Some(t) => match auth.tokens.check(t).await {
+                Ok(h) => h,
+                Err(e) => return refuse(None, ApiError::Internal(e.into()).into_response()),
+            },
+        };
+        match (holder, need.role, token.is_some()) {
+            (Some(h), _, _) => Principal {
+                name: h.name,
+                role: h.role,
+            },
+            (None, None, _) => {
+                return Decision {
+                    principal: None,
+                    refusal: None,
+                };
+            }
+            (None, Some(_), true) => {
+                return refuse(None, unauthorized("the token is unknown or revoked", true));
+            }
+            (None, Some(_), false) => {
+                return refuse(
+                    None,
+                    unauthorized(
+                        "sign in: this needs a bearer token (Authorization: Bearer …)",
+                        false,
+                    ),
+                );
+            }
+        }
+    } else {
+        Principal {
+            name: AUTH_OFF_NAME.to_string(),
+            role: Role::Admin,
+        }
+    };
+    let holds = auth.lease.touch(&principal.name);
+    if let Some(needed) = need.role
+        && principal.role < needed
+    {
+        let refusal = ApiError::Forbidden(format!(
+            "{method} {path} needs the {} role; {:?} is {}",
+            needed.name(),
+            principal.name,
+            role_with_article(principal.role)
+        ));
+        return refuse(Some(principal), refusal.into_response());
+    }
+    if need.lease && auth.enabled && !holds {
+        let reason = match auth.lease.holder() {
+            Some(holder) => format!(
+                "the command lease is held by {holder:?}: ask for a hand-over (POST /api/v1/lease)"
+            ),
+            None => "nobody holds the command lease: take control first (POST /api/v1/lease)"
+                .to_string(),
+        };
+        return refuse(Some(principal), ApiError::Conflict(reason).into_response());
+    }
+    Decision {
+        principal: Some(principal),
+        refusal: None,
+    }
+}
+
+/// The error message of a refusal, read back from its JSON body.
+async fn reason_of(response: Response) -> (Response, String) {
+    let (parts, body) = response.into_parts();
+    let bytes = to_bytes(body, MAX_BODY_BYTES).await.unwrap_or_default();
+    let reason = serde_json::from_slice::<serde_json::Value>(&bytes)
+        .ok()
+        .and_then(|v| v.get("error").and_then(|e| e.as_str()).map(str::to_string))
+        .unwrap_or_else(|| String::from_utf8_lossy(&bytes).chars().take(200).collect());
+    (Response::from_parts(parts, Body::from(bytes)), reason)
+}
+
+/// Authenticates, authorises, checks the lease, and audits mutations.
+pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) -> Response {
+    let method = request.method().clone();
+    let path = request
+        .extensions()
+        .get::<OriginalUri>()
+        .map_or_else(|| request.uri().path(), |u| u.0.path())
+        .to_string();
+    // A method no endpoint takes (TRACE, CONNECT, …) goes on to the router, which
+    // answers 405 before anything runs: not a command to sign in or hold the lease for.
+    if !rules::is_safe(&method)
+        && !matches!(
+            method,
+            Method::POST | Method::PUT | Method::DELETE | Method::PATCH
+        )
+    {
+        return next.run(request).await;
+    }
+    let need = rules::need(&method, &path);
+    // Read before any await: a request is not `Sync`, so no reference to it may be held
+    // across one.
+    let token = token_of(&request, rules::is_safe(&method));
+    let Decision { principal, refusal } = decide(&auth, token, &method, &path, need).await;
+    if rules::is_safe(&method) {
+        if let Some(refusal) = refusal {
+            return refusal;
+        }
+        let mut request = request;
+        strip_query_token(&mut request);
+        if let Some(p) = principal {
+            request.extensions_mut().insert(p);
+        }
+        return next.run(request).await;
+    }
+    // A mutation: its body is read here (for the audit's summary) and handed on.
+    let (parts, body) = request.into_parts();
+    let (response, summary) = match to_bytes(body, MAX_BODY_BYTES).await {
+        Err(_) => (
+            refusal.unwrap_or_else(|| {
+                ApiError::TooLarge(format!(
+                    "the request body is larger than {MAX_BODY_BYTES} bytes"
+                ))
+                .into_response()
+            }),
+            String::from("(too large)"),
+        ),
+        Ok(bytes) => {
+            let summary = audit::summarise(&bytes);
+            match refusal {
+                Some(refusal) => (refusal, summary),
+                // Every body the API takes is a JSON object; serde would also read a
+                // struct from an array by position, which no client means.
+                None if !is_object_or_empty(&bytes) => (
+                    ApiError::BadRequest("the request body must be a JSON object".into())
+                        .into_response(),
+                    summary,
+                ),
+                None => {
+                    let mut request = Request::from_parts(parts, Body::from(bytes));
+                    if let Some(p) = &principal {
+                        request.extensions_mut().insert(p.clone());
+                    }
+                    (next.run(request).await, summary)
+                }
+            }
+        }
+    };
+    let status = response.status();
+    let (response, reason) = if status.is_success() {
+        (response, String::new())
+    } else {
+        reason_of(response).await
+    };
+    let entry = audit::Entry {
+        who: principal.as_ref().map_or("anonymous", |p| p.name.as_str()),
+        role: principal.as_ref().map(|p| p.role.name()),
+        method: method.as_str(),
+        path: &path,
+        summary: &summary,
+        status: status.as_u16(),
+        reason: &reason,
+    };
+    // Awaited before the answer: an audited request is never answered unrecorded.
+    if let Err(e) = auth.audit.record(entry).await {
+        tracing::error!("the audit log cannot be written: {e}");
+    }
+    response
+}
+
+/// Whether a body is empty or starts, after white space, as a JSON object.
+fn is_object_or_empty(body: &[u8]) -> bool {
+    body.iter()
+        .find(|b| !b.is_ascii_whitespace())
+        .is_none_or(|&b| b == b'{')
+}

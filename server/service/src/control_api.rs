@@ -1,0 +1,304 @@
+//! Observations and the loop's modes: `GET /status`, `POST /observations`,
+//! `POST /observations/stop`, `POST /estop`, `POST /faults/reset`.
+
+use axum::Json;
+use axum::extract::State;
+use axum::extract::rejection::JsonRejection;
+use axum::http::StatusCode;
+use feedtrack_control::predictor::PredictorKind;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use super::{ApiError, AppState};
+use feedtrack_recorder::{NewRun, Outcome};
+use feedtrack_rt::{Refusal, RequestError};
+use feedtrack_sim::Observation;
+
+/// Seconds the loop runs at a track's start before the track's clock starts.
+const SETTLE_S: f64 = 5.0;
+
+/// `POST /observations`: what to observe.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StartObservation {
+    /// Source declination, deg (−90…90).
+    pub declination_deg: f64,
+    /// Hour angle at the start, deg (−180…180, positive west).
+    pub hour_angle_start_deg: f64,
+    /// Hour angle at the end, deg.
+    pub hour_angle_end_deg: f64,
+    /// Feed speed along the focal surface, mm/s; absent: the sidereal rate.
+    pub feed_speed_mm_s: Option<f64>,
+    /// "kalman", "paper", "finite-difference" or "none"; absent: the profile's.
+    pub predictor: Option<String>,
+    /// The AIPID supervisor on or off; absent: the profile's.
+    pub supervisor: Option<bool>,
+    /// A label for the run list.
+    pub label: Option<String>,
+}
+
+/// `201` answer of `POST /observations`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Started {
+    /// The new run's id.
+    pub run_id: u64,
+}
+
+/// `GET /status`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct StatusBody {
+    /// idle, tracking, stopping, fault or estopped.
+    pub mode: &'static str,
+    /// The run in progress, if any.
+    pub run_id: Option<u64>,
+    /// The latched fault, if any.
+    pub fault: Option<String>,
+    /// Hour angle of the source now, deg (absent when idle).
+    pub hour_angle_deg: Option<f64>,
+    /// Feed position error (measured), mm.
+    pub feed_pos_err_mm: Option<f64>,
+    /// Feed pointing error (measured), deg.
+    pub feed_point_err_deg: Option<f64>,
+    /// Cabin position error (measured), mm.
+    pub cabin_pos_err_mm: Option<f64>,
+    /// Cabin pointing error (measured), deg.
+    pub cabin_point_err_deg: Option<f64>,
+    /// The overall alarm state rolled up from every active, unshelved alarm: ok,
+    /// warning, alarm or fault (`GET /alarms` lists them).
+    pub alarm_state: &'static str,
+    /// Whether any device is simulated.
+    pub simulated: bool,
+    /// The loop's health.
+    pub loop_health: LoopHealth,
+}
+
+/// The real-time loop's counters.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct LoopHealth {
+    /// Ticks done.
+    pub ticks: u64,
+    /// Ticks more than one period late.
+    pub missed_deadlines: u64,
+    /// Telemetry samples the loop dropped because its queue was full.
+    pub telemetry_dropped: u64,
+    /// Lateness percentiles, µs.
+    pub late_p50_us: f64,
+    /// 99th percentile of lateness, µs.
+    pub late_p99_us: f64,
+    /// Largest lateness, µs.
+    pub late_max_us: f64,
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// The loop's mode, run, errors and health.
+#[utoipa::path(get, path = "/status", tag = "control", responses((status = OK, body = StatusBody)))]
+async fn status(State(state): State<AppState>) -> Json<StatusBody> {
+    Json(status_body(&state))
+}
+
+/// The device bus: each node's link (silence, messages refused as stale or
+/// reordered, restarts, clock offset and round trip) and the tracker's latencies.
+#[utoipa::path(get, path = "/bus", tag = "control", responses(
+    (status = OK, body = feedtrack_rt::bus_report::BusReport),
+    (status = NOT_FOUND, description = "The devices are not on a bus (the drivers are `sim`)", body = super::error::ErrorBody),
+))]
+async fn bus(
+    State(state): State<AppState>,
+) -> Result<Json<feedtrack_rt::bus_report::BusReport>, ApiError> {
+    let rt = &state.rt;
+    let stats = rt.bus().ok_or_else(|| {
+        ApiError::NotFound("the devices are not on a bus: the profile's drivers are sim".into())
+    })?;
+    let now_s = rt.counters().ticks as f64 * rt.controller_config().period_s;
+    Ok(Json(stats.report(now_s)))
+}
+
+/// The status as `GET /status` and the stream show it.
+pub(super) fn status_body(state: &AppState) -> StatusBody {
+    status_body_of(state, &state.rt.status())
+}
+
+/// The status body for a status the caller already read from the loop.
+pub(super) fn status_body_of(state: &AppState, status: &feedtrack_rt::Status) -> StatusBody {
+    let rt = &state.rt;
+    let counters = rt.counters();
+    let lateness = rt.lateness();
+    let s = status.sample;
+    let tracking = status.run_id.is_some();
+    let pick = |f: fn(&feedtrack_control::telemetry::TelemetrySample) -> f64| {
+        s.as_ref().filter(|_| tracking).and_then(|s| finite(f(s)))
+    };
+    StatusBody {
+        mode: status.mode.name(),
+        run_id: status.run_id,
+        fault: status.fault.map(|f| f.to_string()),
+        hour_angle_deg: pick(|s| s.hour_angle_rad.to_degrees()),
+        feed_pos_err_mm: pick(|s| s.feed_pos_err_m * 1e3),
+        feed_point_err_deg: pick(|s| s.feed_point_err_rad.to_degrees()),
+        cabin_pos_err_mm: pick(|s| s.cabin_pos_err_m * 1e3),
+        cabin_point_err_deg: pick(|s| s.cabin_point_err_rad.to_degrees()),
+        alarm_state: state.pumped.alarms().overall().name(),
+        simulated: state.profile.drivers.any_sim(),
+        loop_health: LoopHealth {
+            ticks: counters.ticks,
+            missed_deadlines: counters.missed_deadlines,
+            telemetry_dropped: counters.telemetry_dropped,
+            late_p50_us: lateness.p50_us,
+            late_p99_us: lateness.p99_us,
+            late_max_us: lateness.max_us,
+        },
+    }
+}
+
+fn refused(e: RequestError) -> ApiError {
+    match e {
+        RequestError::Refused(
+            r @ (Refusal::NotIdle { .. }
+            | Refusal::NotTracking { .. }
+            | Refusal::NothingToReset { .. }
+            | Refusal::StopInProgress
+            | Refusal::CausePersists(_)
+            | Refusal::TrackerStale
+            | Refusal::LinkLost(_)
+            | Refusal::LegsMoved { .. }),
+        ) => ApiError::Conflict(r.to_string()),
+        RequestError::Refused(r) => ApiError::Unprocessable(r.to_string()),
+        other => ApiError::Internal(anyhow::anyhow!("{other}")),
+    }
+}
+
+/// Runs a loop command off the async runtime (it waits a few ticks for the reply).
+async fn command(
+    state: &AppState,
+    f: impl FnOnce(&feedtrack_rt::RtHandle) -> Result<(), RequestError> + Send + 'static,
+) -> Result<(), ApiError> {
+    let rt = state.rt.clone();
+    tokio::task::spawn_blocking(move || f(&rt))
+        .await
+        .map_err(|e| ApiError::Internal(e.into()))?
+        .map_err(refused)
+}
+
+/// Starts an observation: the track is checked against the cable workspace and the
+/// winches before anything moves.
+#[utoipa::path(post, path = "/observations", tag = "control", request_body = StartObservation,
+    responses((status = CREATED, body = Started), (status = 400, description = "malformed JSON or unknown field"),
+        (status = 409, description = "an observation is running or the loop cannot start"),
+        (status = 422, description = "an unreachable or malformed track")))]
+async fn start_observation(
+    State(state): State<AppState>,
+    body: Result<Json<StartObservation>, JsonRejection>,
+) -> Result<(StatusCode, Json<Started>), ApiError> {
+    let Json(req) = body.map_err(ApiError::from)?;
+    let observation = Observation {
+        declination_deg: req.declination_deg,
+        hour_angle_start_deg: req.hour_angle_start_deg,
+        hour_angle_end_deg: req.hour_angle_end_deg,
+        feed_speed_mm_s: req.feed_speed_mm_s,
+    };
+    let track = observation
+        .track(state.rt.site())
+        .map_err(|e| ApiError::Unprocessable(e.to_string()))?;
+    let mut config = *state.rt.controller_config();
+    if let Some(name) = &req.predictor {
+        config.predictor = PredictorKind::from_name(name).ok_or_else(|| {
+            ApiError::Unprocessable(format!(
+                "unknown predictor {name:?}; expected kalman, paper, finite-difference or none"
+            ))
+        })?;
+    }
+    let gains = *state.gains.lock().expect("no panic holds the lock");
+    gains.apply_to(&mut config);
+    if let Some(on) = req.supervisor {
+        config.supervisor.enabled = on;
+    }
+    let new_run = NewRun {
+        label: req.label.clone().unwrap_or_default(),
+        parameters: serde_json::json!({
+            "declination_deg": req.declination_deg,
+            "hour_angle_start_deg": req.hour_angle_start_deg,
+            "hour_angle_end_deg": req.hour_angle_end_deg,
+            "feed_speed_mm_s": req.feed_speed_mm_s,
+            "predictor": config.predictor.name(),
+            "supervisor": config.supervisor.enabled,
+        }),
+        profile: state.profile.name.clone(),
+        gains: super::gains_api::gains_json(&feedtrack_rt::GainSet {
+            supervisor: config.supervisor,
+            ..gains
+        }),
+    };
+    let rt = state.rt.clone();
+    let mut prepared =
+        tokio::task::spawn_blocking(move || rt.prepare_start(0, config, track, SETTLE_S))
+            .await
+            .map_err(|e| ApiError::Internal(e.into()))?
+            .map_err(|e| ApiError::Unprocessable(format!("{e:#}")))?;
+    // The run exists in the database before its first sample can arrive.
+    let run_id = state
+        .recorder
+        .create_run(new_run)
+        .await
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    prepared.run_id = run_id as u64;
+    if let Err(e) = command(&state, move |rt| rt.start(prepared)).await {
+        // Refused by the loop: the run never happened.
+        let closed = state
+            .recorder
+            .finish_run(run_id, Outcome::Stopped, serde_json::json!({}))
+            .await;
+        if let Err(why) = state.store.delete_run(run_id).await {
+            tracing::error!(
+                run_id,
+                ?closed,
+                "a refused start left its run behind: {why}"
+            );
+        }
+        return Err(e);
+    }
+    let run_id = run_id as u64;
+    tracing::info!(
+        run_id,
+        label = req.label.as_deref().unwrap_or(""),
+        "observation started"
+    );
+    Ok((StatusCode::CREATED, Json(Started { run_id })))
+}
+
+/// A controlled stop of the running observation.
+#[utoipa::path(post, path = "/observations/stop", tag = "control",
+    responses((status = OK), (status = 409, description = "no observation is running")))]
+async fn stop_observation(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
+    command(&state, |rt| rt.stop()).await?;
+    Ok(StatusCode::OK)
+}
+
+/// E-stop: the commands freeze at once; only a fault reset leaves it.
+#[utoipa::path(post, path = "/estop", tag = "control", responses((status = OK)))]
+async fn estop(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
+    command(&state, |rt| rt.estop()).await?;
+    Ok(StatusCode::OK)
+}
+
+/// Clears a latched fault or an E-stop once its cause is gone.
+#[utoipa::path(post, path = "/faults/reset", tag = "control",
+    responses((status = OK), (status = 409, description = "nothing to reset, or the cause persists")))]
+async fn reset(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
+    command(&state, |rt| rt.reset()).await?;
+    Ok(StatusCode::OK)
+}
+
+pub(super) fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(status))
+        .routes(routes!(bus))
+        .routes(routes!(start_observation))
+        .routes(routes!(stop_observation))
+        .routes(routes!(estop))
+        .routes(routes!(reset))
+}

@@ -1,0 +1,461 @@
+//! The console service: REST under `/api/v1` with its OpenAPI document, served by axum.
+//!
+//! [`app`] builds the router from a [`AppState`] so tests can drive it without a socket;
+//! [`serve`] binds, prints the address, and shuts down cleanly on SIGINT or SIGTERM.
+//!
+//! The invariant of this crate: no handler checks a role itself (the rule table of
+//! [`auth`] does, in one middleware), and no handler blocks an async thread on the loop
+//! (requests to [`feedtrack_rt::RtHandle`] go through `spawn_blocking`). It does not
+//! link the device bus: [`serve`] is handed a [`LoopSpawner`], and `GET /bus` reads a
+//! [`feedtrack_rt::bus_report::BusMonitor`].
+
+mod alarm_list;
+mod alarms_api;
+pub mod auth;
+mod control_api;
+mod deadline;
+mod error;
+mod faults_api;
+mod gains_api;
+mod health;
+mod machine_api;
+mod metrics_api;
+mod origin;
+mod profile_api;
+mod pump;
+mod run_id;
+mod runs_api;
+mod series_api;
+mod stream;
+pub mod utc;
+mod web;
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context;
+use axum::Router;
+use axum::extract::DefaultBodyLimit;
+use axum::routing::get;
+use utoipa::OpenApi;
+use utoipa_axum::router::OpenApiRouter;
+
+pub use deadline::DEFAULT_REQUEST_TIMEOUT;
+pub use error::ApiError;
+
+use feedtrack_profile::Profile;
+use feedtrack_recorder::{Recorder, RecorderConfig, Store};
+use feedtrack_rt::{LoopConfig, RtHandle, SimOptions};
+
+/// What every handler shares.
+#[derive(Clone)]
+pub struct AppState {
+    /// The loaded hardware profile.
+    pub profile: Arc<Profile>,
+    /// When the service started.
+    pub started: Instant,
+    /// The real-time loop.
+    pub rt: Arc<RtHandle>,
+    /// What the telemetry pump keeps.
+    pub pumped: Arc<pump::Pumped>,
+    /// What `/api/v1/stream` clients receive.
+    pub stream: stream::StreamSender,
+    /// The run database.
+    pub store: Store,
+    /// The recorder task writing runs into it.
+    pub recorder: Recorder,
+    /// The gains the next observation starts with (and the running one uses, once
+    /// changed): `gains_api`.
+    pub gains: Arc<std::sync::Mutex<feedtrack_rt::GainSet>>,
+    /// Held while a gain change is on its way to the loop: one at a time.
+    pub gains_change: Arc<tokio::sync::Mutex<()>>,
+    /// Status snapshots per second on the stream.
+    pub stream_rate_hz: f64,
+    /// The simulated devices' injected faults, as the loop publishes them.
+    pub sim_faults: Arc<feedtrack_rt::SimFaults>,
+    /// How long an API request may take to arrive and be answered.
+    pub request_timeout: std::time::Duration,
+    /// Tokens, the command lease and the audit log.
+    pub auth: Arc<auth::Auth>,
+    /// The profile's workspace map, computed on its first request.
+    pub workspace: Arc<tokio::sync::OnceCell<Arc<feedtrack_profile::workspace_map::WorkspaceMap>>>,
+}
+
+/// How the simulated hardware starts, for `feedtrack serve`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SimPark {
+    /// Under a source at the zenith, the middle of the workspace.
+    #[default]
+    Zenith,
+    /// At the start of the paper's track (σ = 30°, H = −8°), so its observation
+    /// starts without an approach: for demonstrations and tests.
+    PaperStart,
+}
+
+#[derive(OpenApi)]
+#[openapi(info(
+    title = "feedtrack console API",
+    description = "Operator console and real-time controller of a radio telescope's feed. Degrees and millimetres at this edge, with the unit in every field name."
+))]
+struct ApiDoc;
+
+/// The largest request body the API reads: its biggest, a `PUT /gains`, is about 2 kB.
+pub const MAX_BODY_BYTES: usize = 64 * 1024;
+
+/// The whole HTTP application.
+pub fn app(state: AppState) -> Router {
+    let request_timeout = state.request_timeout;
+    let (api, mut doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .merge(health::router())
+        .merge(profile_api::router())
+        .merge(machine_api::router())
+        .merge(control_api::router())
+        .merge(runs_api::router())
+        .merge(series_api::router())
+        .merge(gains_api::router())
+        .merge(auth::router())
+        .merge(faults_api::router())
+        .merge(alarms_api::router())
+        .split_for_parts();
+    doc.info.version = env!("CARGO_PKG_VERSION").to_string();
+    add_bearer_scheme(&mut doc);
+    document_the_layers(&mut doc);
+    // Paths are written relative to the prefix they are served under.
+    doc.servers = Some(vec![utoipa::openapi::Server::new("/api/v1")]);
+    let doc = Arc::new(doc);
+    let api = api.route("/stream", get(stream::stream)).route(
+        "/openapi.json",
+        get(move || {
+            let doc = doc.clone();
+            async move { axum::Json(doc.as_ref().clone()) }
+        }),
+    );
+    let guard = axum::middleware::from_fn_with_state(state.auth.clone(), auth::guard::guard);
+    Router::new()
+        .route(
+            "/metrics",
+            get(metrics_api::metrics).route_layer(guard.clone()),
+        )
+        .nest(
+            "/api/v1",
+            api.fallback(error::not_found)
+                .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+                .layer(axum::middleware::from_fn(origin::same_origin_only))
+                // A request refused further in (cross-origin, too large) is audited too.
+                .layer(guard)
+                // Outermost: the guard reads a mutating request's body, which must
+                // arrive within the deadline too.
+                .layer(axum::middleware::from_fn(move |request, next| {
+                    deadline::within(request_timeout, request, next)
+                })),
+        )
+        .with_state(state)
+}
+
+/// Declares the bearer token every endpoint but `/health` needs.
+fn add_bearer_scheme(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::security::{
+        HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme,
+    };
+    let components = doc.components.get_or_insert_with(Default::default);
+    components.add_security_scheme(
+        "bearer",
+        SecurityScheme::Http(
+            HttpBuilder::new()
+                .scheme(HttpAuthScheme::Bearer)
+                .description(Some(
+                    "A token from the first start's sign-in URL or `feedtrack token add`. \
+                     GET requests (the stream, CSV downloads) may send it as `?access_token=` instead.",
+                ))
+                .build(),
+        ),
+    );
+    doc.security = Some(vec![SecurityRequirement::new(
+        "bearer",
+        Vec::<String>::new(),
+    )]);
+    if let Some(health) = doc.paths.paths.get_mut("/health")
+        && let Some(get) = health.get.as_mut()
+    {
+        // An empty requirement: no credentials needed.
+        get.security = Some(vec![SecurityRequirement::default()]);
+    }
+}
+
+/// Adds to every operation the answers the layers around the handlers give: the guard's
+/// 401 and 403 (and, for a command, its 409 for the lease), the deadline's 408 and the
+/// body limit's 413. A handler's own description of a status is kept.
+fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::{RefOr, Response};
+    for (path, item) in doc.paths.paths.iter_mut() {
+        let operations = [
+            (false, item.get.as_mut()),
+            (true, item.put.as_mut()),
+            (true, item.post.as_mut()),
+            (true, item.delete.as_mut()),
+            (true, item.patch.as_mut()),
+        ];
+        for (mutating, operation) in operations {
+            let Some(op) = operation else { continue };
+            let open = path == "/health";
+            let mut add = |status: &str, why: &str| {
+                op.responses
+                    .responses
+                    .entry(status.to_string())
+                    .or_insert_with(|| RefOr::T(Response::new(why)));
+            };
+            add(
+                "408",
+                "the request did not arrive within its deadline (`--request-timeout-s`)",
+            );
+            if open {
+                continue;
+            }
+            add("401", "no bearer token, or an unknown or revoked one");
+            add(
+                "403",
+                "the token's role is too low (the message names the role needed), or a cross-origin request",
+            );
+            if mutating {
+                add(
+                    "409",
+                    "another console holds the command lease (the message names it), or the machine's state refuses the command",
+                );
+                add("413", "the body is larger than 64 KiB");
+                add("400", "the body is malformed");
+            }
+        }
+    }
+}
+
+/// How `feedtrack serve` runs, beyond its profile.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    /// Address to listen on (port 0: a free one, printed).
+    pub listen: SocketAddr,
+    /// The run database.
+    pub db: PathBuf,
+    /// Largest size of the run database, bytes.
+    pub db_max_bytes: Option<u64>,
+    /// Where the simulated cabin starts.
+    pub park: SimPark,
+    /// Seed of the simulated plant.
+    pub seed: u64,
+    /// Status snapshots per second on the stream.
+    pub stream_rate_hz: f64,
+    /// The built dashboard served at `/`.
+    pub web_dir: PathBuf,
+    /// How long an API request may take to arrive and be answered.
+    pub request_timeout: std::time::Duration,
+    /// Whether bearer tokens are checked; `false` only on a loopback address.
+    pub auth: bool,
+    /// A TLS-terminating reverse proxy is in front: no warning for a non-loopback bind.
+    pub tls_proxy: bool,
+    /// How long the command lease lasts without a request from its holder.
+    pub lease_timeout: std::time::Duration,
+    /// The device bus endpoint, in place of the profile's (`zenoh` drivers).
+    pub bus: Option<String>,
+    /// Starts the loop on the profile's drivers (the binary passes
+    /// `feedtrack_bus::spawn_loop`, so this crate does not link the bus).
+    pub spawn_loop: LoopSpawner,
+}
+
+/// Starts the real-time loop on `profile`'s drivers, with the simulator's options and
+/// the device bus endpoint in place of the profile's.
+pub type LoopSpawner =
+    fn(&Profile, LoopConfig, SimOptions, Option<&str>) -> anyhow::Result<RtHandle>;
+
+/// The nominal cabin pose at the start of the paper's track: a park from which its
+/// observation starts without an approach.
+pub fn paper_start_park(profile: &Profile) -> anyhow::Result<feedtrack_control::Pose> {
+    let config = profile.controller_config()?;
+    let home = feedtrack_control::stewart::Stewart::new(&config.stewart).home;
+    let track = feedtrack_sim::Observation {
+        declination_deg: 30.0,
+        hour_angle_start_deg: -8.0,
+        hour_angle_end_deg: 8.0,
+        feed_speed_mm_s: Some(5.0),
+    }
+    .track(profile.site())?;
+    Ok(track.nominal_cabin_pose_at(0.0, &home))
+}
+
+/// Binds `listen`, prints the address it serves, and runs until SIGINT or SIGTERM.
+pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()> {
+    let ServeOptions {
+        listen,
+        ref db,
+        db_max_bytes,
+        park,
+        seed,
+        stream_rate_hz,
+        ref web_dir,
+        request_timeout,
+        auth: auth_enabled,
+        tls_proxy,
+        lease_timeout,
+        ref bus,
+        spawn_loop,
+    } = options;
+    if !auth_enabled && !listen.ip().is_loopback() {
+        anyhow::bail!(
+            "--auth off is allowed only on a loopback address (127.0.0.1, ::1); {listen} is not: \
+             anyone on the network could command the machine"
+        );
+    }
+    // Opening closes a run a crash left open as aborted.
+    let store = Store::open_with(
+        db,
+        feedtrack_recorder::StoreOptions {
+            max_size_bytes: db_max_bytes,
+        },
+    )
+    .await
+    .with_context(|| format!("run database {}", db.display()))?;
+    let auth = Arc::new(auth::Auth::new(
+        store.pool().clone(),
+        auth_enabled,
+        lease_timeout,
+    ));
+    let first_admin = if auth_enabled && auth.tokens.count().await? == 0 {
+        Some(auth.tokens.add("first-admin", auth::Role::Admin).await?)
+    } else {
+        None
+    };
+    let (recorder, recorder_task) = Recorder::start(store.clone(), RecorderConfig::default());
+    let simulated = profile.drivers.any_sim();
+    let name = profile.name.clone();
+    let park_cabin = match park {
+        SimPark::Zenith => None,
+        SimPark::PaperStart => Some(paper_start_park(&profile)?),
+    };
+    let sim_faults = Arc::new(feedtrack_rt::SimFaults::default());
+    let rt = Arc::new(spawn_loop(
+        &profile,
+        LoopConfig::default(),
+        SimOptions {
+            seed,
+            park_cabin,
+            faults: sim_faults.clone(),
+        },
+        bus.as_deref(),
+    )?);
+    let stream = stream::channel();
+    let gains = Arc::new(std::sync::Mutex::new(rt.initial_gains()));
+    let pump = pump::Pump::start(
+        &rt,
+        stream.clone(),
+        recorder.clone(),
+        gains.clone(),
+        tokio::runtime::Handle::current(),
+    )?;
+    let state = AppState {
+        profile: Arc::new(profile),
+        started: Instant::now(),
+        rt: rt.clone(),
+        pumped: pump.shared.clone(),
+        stream,
+        store: store.clone(),
+        recorder,
+        gains,
+        gains_change: Arc::default(),
+        stream_rate_hz,
+        sim_faults,
+        request_timeout,
+        auth,
+        workspace: Arc::default(),
+    };
+    let publisher = tokio::spawn(stream::publish_status(state.clone()));
+    let state_for_shutdown = state.clone();
+    let listener = tokio::net::TcpListener::bind(listen)
+        .await
+        .with_context(|| format!("cannot listen on {listen}"))?;
+    let local = listener.local_addr()?;
+    let shutdown = shutdown_signal()?;
+    println!(
+        "feedtrack: serving http://{local}/ (dashboard; API under /api/v1, profile {name}{})",
+        if simulated {
+            ", SIMULATED hardware"
+        } else {
+            ""
+        }
+    );
+    sign_in_notice(local, auth_enabled, tls_proxy, first_admin.as_deref(), db);
+    let dashboard = web::Dashboard::new(web_dir);
+    if !dashboard.is_built() {
+        tracing::warn!(
+            dir = %web_dir.display(),
+            "the dashboard is not built (`make web`); / says so, the API works"
+        );
+    }
+    axum::serve(listener, app(state).merge(dashboard.router()))
+        .with_graceful_shutdown(shutdown)
+        .await
+        .context("the HTTP server stopped")?;
+    publisher.abort();
+    // A controlled stop of the machine, then the loop's thread ends.
+    let report = tokio::task::spawn_blocking(move || rt.shutdown()).await?;
+    drop(pump);
+    // The last partial chunks reach the database before the process ends.
+    let AppState { recorder, .. } = state_for_shutdown;
+    let _ = recorder.flush().await;
+    drop(recorder);
+    let _ = recorder_task.await;
+    store.close().await;
+    if let Some(r) = report {
+        tracing::info!(
+            ticks = r.ticks,
+            missed_deadlines = r.missed_deadlines,
+            "real-time loop ended"
+        );
+    }
+    println!("feedtrack: stopped");
+    Ok(())
+}
+
+/// After the address: how to sign in, and what is unsafe about this bind.
+fn sign_in_notice(
+    local: SocketAddr,
+    auth_enabled: bool,
+    tls_proxy: bool,
+    first_admin: Option<&str>,
+    db: &std::path::Path,
+) {
+    if !auth_enabled {
+        println!(
+            "feedtrack: AUTH OFF: anyone who can reach {local} may command the machine (loopback only)"
+        );
+    } else if let Some(token) = first_admin {
+        // The fragment never reaches a server, so the token stays out of access logs.
+        println!("feedtrack: first start: sign in as first-admin at http://{local}/#token={token}");
+    } else {
+        println!(
+            "feedtrack: sign in with a token; `feedtrack token add --role operator --name NAME --db {}` makes one",
+            db.display()
+        );
+    }
+    if !local.ip().is_loopback() && !tls_proxy {
+        eprintln!(
+            "\n!!! WARNING: feedtrack listens on {local}, beyond this computer, WITHOUT TLS.\n\
+             !!! Tokens and commands cross the network in clear text. Put a TLS-terminating\n\
+             !!! reverse proxy in front (README: \"Behind a TLS proxy\") and pass --tls-proxy.\n"
+        );
+    }
+}
+
+/// Resolves on SIGINT or SIGTERM. The handlers are installed here, before the address is
+/// printed, so a signal sent as soon as the address appears is not lost to the default
+/// action (which would kill the process without a clean stop).
+fn shutdown_signal() -> anyhow::Result<impl std::future::Future<Output = ()>> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let mut interrupt = signal(SignalKind::interrupt()).context("cannot handle SIGINT")?;
+    let mut terminate = signal(SignalKind::terminate()).context("cannot handle SIGTERM")?;
+    Ok(async move {
+        tokio::select! {
+            _ = interrupt.recv() => {},
+            _ = terminate.recv() => {},
+        }
+    })
+}

@@ -1,0 +1,117 @@
+//! Stored runs: `GET /runs`, `GET /runs/{id}`, `DELETE /runs/{id}`,
+//! `GET /runs/{id}/telemetry.csv`.
+
+use axum::Json;
+use axum::body::Body;
+use axum::extract::{Query, State};
+use axum::http::{StatusCode, header};
+use axum::response::Response;
+use serde::Deserialize;
+use utoipa::IntoParams;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use super::run_id::RunId;
+use super::{ApiError, AppState};
+use feedtrack_recorder::store::StoreError;
+use feedtrack_recorder::{CsvExport, RunDetail, RunsPage};
+
+/// Paging of the runs list.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+#[serde(deny_unknown_fields)]
+pub struct Paging {
+    /// Runs to skip, newest first (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Page size, 1–500 (default 50).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+fn store_error(e: StoreError) -> ApiError {
+    match e {
+        StoreError::NoRun(id) => ApiError::NotFound(format!("no run {id}")),
+        StoreError::Running(id) => ApiError::Conflict(format!("run {id} is still being recorded")),
+        other => ApiError::Internal(other.into()),
+    }
+}
+
+/// The stored runs, newest first.
+#[utoipa::path(get, path = "/runs", tag = "runs", params(Paging),
+    responses((status = OK, description = "A page of runs: `runs`, `total`, `offset`, `limit`"), (status = 400)))]
+async fn list_runs(
+    State(state): State<AppState>,
+    paging: Result<Query<Paging>, axum::extract::rejection::QueryRejection>,
+) -> Result<Json<RunsPage>, ApiError> {
+    let Query(p) = paging.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    let offset = p.offset.unwrap_or(0);
+    let limit = p.limit.unwrap_or(50);
+    if offset < 0 || !(1..=500).contains(&limit) {
+        return Err(ApiError::BadRequest(
+            "offset must be ≥ 0 and limit within 1–500".into(),
+        ));
+    }
+    Ok(Json(
+        state
+            .store
+            .list_runs(offset, limit)
+            .await
+            .map_err(store_error)?,
+    ))
+}
+
+/// One run with its metrics and events.
+#[utoipa::path(get, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
+    responses((status = OK, description = "The run, its metrics and events"), (status = 400, description = "the id or a parameter is malformed"), (status = 404)))]
+async fn get_run(
+    State(state): State<AppState>,
+    RunId(id): RunId,
+) -> Result<Json<RunDetail>, ApiError> {
+    Ok(Json(state.store.get_run(id).await.map_err(store_error)?))
+}
+
+/// Deletes a finished run with its telemetry and events.
+#[utoipa::path(delete, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
+    responses((status = NO_CONTENT), (status = 400, description = "the id or a parameter is malformed"), (status = 404), (status = 409, description = "the run is still being recorded")))]
+async fn delete_run(
+    State(state): State<AppState>,
+    RunId(id): RunId,
+) -> Result<StatusCode, ApiError> {
+    state.store.delete_run(id).await.map_err(store_error)?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
+/// A run's telemetry, one row per control tick, the columns of DESIGN.md §6.
+#[utoipa::path(get, path = "/runs/{id}/telemetry.csv", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
+    responses((status = OK, content_type = "text/csv"), (status = 400, description = "the id or a parameter is malformed"), (status = 404)))]
+async fn telemetry_csv(
+    State(state): State<AppState>,
+    RunId(id): RunId,
+) -> Result<Response, ApiError> {
+    let export = CsvExport::new(&state.store, id)
+        .await
+        .map_err(store_error)?;
+    let body = futures_util::stream::unfold(export, |mut e| async move {
+        match e.next_block().await {
+            Ok(Some(block)) => Some((Ok::<_, std::io::Error>(block), e)),
+            Ok(None) => None,
+            Err(err) => Some((Err(std::io::Error::other(err.to_string())), e)),
+        }
+    });
+    Response::builder()
+        .header(header::CONTENT_TYPE, "text/csv")
+        .header(
+            header::CONTENT_DISPOSITION,
+            format!("attachment; filename=\"run-{id}-telemetry.csv\""),
+        )
+        .body(Body::from_stream(body))
+        .map_err(|e| ApiError::Internal(e.into()))
+}
+
+pub(super) fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(list_runs))
+        .routes(routes!(get_run, delete_run))
+        .routes(routes!(telemetry_csv))
+}

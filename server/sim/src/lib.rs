@@ -1,0 +1,280 @@
+//! Batch simulation: the controller against the simulated plant, as fast as the CPU
+//! allows, with the same tick the real-time loop runs.
+//!
+//! The invariant of this crate: a run is a pure function of its profile, settings and
+//! seed (the same `report.json` but for its wall-clock fields), and its files appear
+//! only when it ends ([`report::OutputDir`]). It links no async runtime, database, HTTP
+//! or bus; the recorder writes its CSV rows with [`csv`], the service its live metrics
+//! with [`metrics`].
+
+pub mod csv;
+pub mod metrics;
+pub mod report;
+pub mod svg;
+
+use anyhow::{Context, bail};
+use feedtrack_control::cable_robot::Wrench;
+use feedtrack_control::conditions::Fault;
+use feedtrack_control::controller::{CabinSample, Controller, ControllerConfig, TickInput};
+use feedtrack_control::predictor::PredictorKind;
+use feedtrack_control::stewart::Stewart;
+use feedtrack_control::telemetry::TelemetrySample;
+use feedtrack_control::trajectory::{Track, TrackRate};
+use feedtrack_control::{Legs, Pose};
+use feedtrack_plant::{Plant, PlantConfig};
+use serde::{Deserialize, Serialize};
+
+use feedtrack_control::preflight;
+use metrics::{Metrics, MetricsAccumulator, TickPoses};
+
+/// What to observe, in the units of the command line and the API.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    /// Source declination, deg.
+    pub declination_deg: f64,
+    /// Hour angle at the start, deg (positive west).
+    pub hour_angle_start_deg: f64,
+    /// Hour angle at the end, deg.
+    pub hour_angle_end_deg: f64,
+    /// Feed speed along the focal surface, mm/s; `None` follows the source at the
+    /// sidereal rate.
+    pub feed_speed_mm_s: Option<f64>,
+}
+
+impl Observation {
+    /// The track on `site`, or why there is none.
+    pub fn track(&self, site: feedtrack_control::frames::Site) -> anyhow::Result<Track> {
+        let rate = match self.feed_speed_mm_s {
+            Some(v) => TrackRate::FeedSpeed(v * 1e-3),
+            None => TrackRate::Sidereal,
+        };
+        Track::new(
+            site,
+            self.declination_deg.to_radians(),
+            self.hour_angle_start_deg.to_radians(),
+            self.hour_angle_end_deg.to_radians(),
+            rate,
+        )
+        .map_err(|e| anyhow::anyhow!("unusable track: {e}"))
+    }
+}
+
+/// How a batch run is set up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RunSettings {
+    /// The track.
+    pub observation: Observation,
+    /// Mean wind speed, m/s.
+    pub wind_m_s: f64,
+    /// Seed of every noise source of the plant.
+    pub seed: u64,
+    /// Which cabin predictor.
+    pub predictor: PredictorKindName,
+    /// Whether the AIPID supervisor revises the plan.
+    pub supervisor: bool,
+    /// Time the loop runs at the track's start before the clock starts, s: the cabin
+    /// settles on its cables and the platform takes up the cabin's offset.
+    pub settle_s: f64,
+}
+
+/// A predictor by its profile/API name, serialisable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PredictorKindName {
+    /// The paper's.
+    Paper,
+    /// The paper's baseline.
+    FiniteDifference,
+    /// None.
+    None,
+    /// The Kalman-filter rival.
+    Kalman,
+}
+
+impl PredictorKindName {
+    /// The variant of a profile or API name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match PredictorKind::from_name(name)? {
+            PredictorKind::Paper => PredictorKindName::Paper,
+            PredictorKind::FiniteDifference => PredictorKindName::FiniteDifference,
+            PredictorKind::None => PredictorKindName::None,
+            PredictorKind::Kalman => PredictorKindName::Kalman,
+        })
+    }
+}
+
+impl From<PredictorKindName> for PredictorKind {
+    fn from(k: PredictorKindName) -> Self {
+        match k {
+            PredictorKindName::Paper => PredictorKind::Paper,
+            PredictorKindName::FiniteDifference => PredictorKind::FiniteDifference,
+            PredictorKindName::None => PredictorKind::None,
+            PredictorKindName::Kalman => PredictorKind::Kalman,
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The whole track was followed.
+    Completed,
+    /// The controller faulted; the reason and when.
+    Faulted {
+        /// The fault.
+        reason: String,
+        /// Track time of the fault, s.
+        t_s: f64,
+    },
+}
+
+/// What a run produced besides its telemetry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Control ticks on the track (settling excluded).
+    pub ticks: u64,
+    /// Ticks that missed their deadline (none in batch mode, which keeps no deadlines).
+    pub late_ticks: u64,
+    /// Ticks with any alarm raised.
+    pub ticks_with_alarms: u64,
+    /// Track duration, s.
+    pub duration_s: f64,
+    /// Wall-clock time of the run, s.
+    pub wall_s: f64,
+    /// Error metrics.
+    pub metrics: Metrics,
+}
+
+/// The run's configuration after the settings were applied to the profile's.
+pub fn configure(
+    base: &ControllerConfig,
+    plant: &PlantConfig,
+    settings: &RunSettings,
+) -> (ControllerConfig, PlantConfig) {
+    let mut controller = *base;
+    controller.predictor = settings.predictor.into();
+    controller.supervisor.enabled = settings.supervisor;
+    let mut plant = *plant;
+    plant.wind.mean_speed_m_per_s = settings.wind_m_s;
+    (controller, plant)
+}
+
+/// Runs one observation. `sink` sees every tick on the track (settling excluded) with
+/// the true poses filled in; `progress` is told the fraction done now and then.
+pub fn run(
+    site: feedtrack_control::frames::Site,
+    controller_config: &ControllerConfig,
+    plant_config: &PlantConfig,
+    settings: &RunSettings,
+    mut sink: impl FnMut(&TelemetrySample) -> anyhow::Result<()>,
+    mut progress: impl FnMut(f64),
+) -> anyhow::Result<RunSummary> {
+    if !(settings.wind_m_s.is_finite() && settings.wind_m_s >= 0.0) {
+        bail!(
+            "wind speed must be a non-negative number of m/s, got {}",
+            settings.wind_m_s
+        );
+    }
+    let track = settings.observation.track(site)?;
+    let (config, mut plant_config) = configure(controller_config, plant_config, settings);
+    // The profile's faults are timed on the track's clock, which starts after settling.
+    plant_config.faults = plant_config.faults.shifted(settings.settle_s.max(0.0));
+    plant_config
+        .validate()
+        .map_err(|e| anyhow::anyhow!("plant configuration: {e}"))?;
+    preflight::check(&track, &config, plant_config.winches.max_speed_m_per_s())
+        .context("the track was refused")?;
+
+    let stewart = Stewart::new(&config.stewart);
+    let home_legs = stewart.geometry.inverse(&stewart.home);
+    let start: Pose = track.nominal_cabin_pose_at(0.0, &stewart.home);
+    let cables = config
+        .cables
+        .sag_compensated(&start, &Wrench::zeros(), None)
+        .map_err(|e| anyhow::anyhow!("cable statics at the start: {e}"))?
+        .unstretched_m;
+    let mut plant = Plant::new(&plant_config, settings.seed, &cables, &home_legs, &start)
+        .map_err(|e| anyhow::anyhow!("plant: {e}"))?;
+    let mut controller = Controller::new(config, track, &home_legs)
+        .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
+
+    let dt = config.period_s;
+    let settle_ticks = (settings.settle_s / dt).round() as u64;
+    let track_ticks = (track.duration_s() / dt).floor() as u64 + 1;
+    let offset = settle_ticks as f64 * dt;
+    let mut metrics = MetricsAccumulator::default();
+    let mut previous_prediction: Option<Pose> = None;
+    let mut summary = RunSummary {
+        outcome: Outcome::Completed,
+        ticks: 0,
+        late_ticks: 0,
+        ticks_with_alarms: 0,
+        duration_s: track.duration_s(),
+        wall_s: 0.0,
+        metrics: Metrics::default(),
+    };
+    let started = std::time::Instant::now();
+    let report_every = (track_ticks / 200).max(1);
+    for k in 0..settle_ticks + track_ticks {
+        // Time from tick counts, not a running sum, so a long run does not drift.
+        let t = k as f64 * dt - offset;
+        plant.step(dt);
+        let cabin = plant.take_tracker_sample().map(|s| CabinSample {
+            t_s: s.t_s - offset,
+            pose: s.pose,
+        });
+        let legs: Legs = plant.leg_feedback();
+        let out = controller.tick(&TickInput {
+            t_s: t,
+            cabin,
+            legs,
+            feed_true: plant.feed_true(),
+            cabin_true: plant.cabin_true(),
+            cable_tensions_n: Some(plant.cable_tensions_n()),
+            legs_lag_ticks: 0,
+        });
+        if let Some(fault) = out.fault {
+            // The tracker's first sample arrives after its latency: until then the
+            // plant holds its start.
+            if k < settle_ticks && fault == Fault::NoCabinMeasurement {
+                continue;
+            }
+            summary.outcome = Outcome::Faulted {
+                reason: fault.to_string(),
+                t_s: t,
+            };
+            break;
+        }
+        plant.command_legs(&out.leg_cmd);
+        plant.command_winches(&out.cable_cmd);
+        if k < settle_ticks {
+            previous_prediction = Some(out.telemetry.cabin_pred);
+            continue;
+        }
+        let s = &out.telemetry;
+        metrics.add(&TickPoses {
+            feed_des: &s.feed_des,
+            feed_true: &s.feed_true,
+            feed_meas: &s.feed_meas,
+            cabin_des: &s.cabin_des,
+            cabin_true: &s.cabin_true,
+            previous_prediction: previous_prediction.as_ref(),
+        });
+        previous_prediction = Some(s.cabin_pred);
+        summary.ticks += 1;
+        if !out.alarms.is_empty() {
+            summary.ticks_with_alarms += 1;
+        }
+        sink(s)?;
+        if summary.ticks.is_multiple_of(report_every) {
+            progress(summary.ticks as f64 / track_ticks as f64);
+        }
+    }
+    summary.wall_s = started.elapsed().as_secs_f64();
+    summary.metrics = metrics.metrics();
+    progress(1.0);
+    Ok(summary)
+}
