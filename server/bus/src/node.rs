@@ -20,8 +20,9 @@ use super::wire::{Body, Envelope, PingAnswer, WirePose};
 use crate::zenoh_drivers::{gains_from_wire, gains_to_wire};
 use feedtrack_profile::Profile;
 use feedtrack_rt::drivers::Role;
-use feedtrack_rt::realtime_thread::{RealtimePolicy, configure_current_thread, wait_until};
+use feedtrack_rt::realtime_thread::{RealtimePolicy, configure_current_thread};
 use feedtrack_rt::sim_drivers::{SimMachine, SimOptions};
+use feedtrack_rt::ticker::{Tick, Ticker};
 
 /// A late leg command is extrapolated for at most this long, s; then the drives hold.
 const EXTRAPOLATE_S: f64 = 0.02;
@@ -276,22 +277,23 @@ pub fn run(
             let mut d = SimMachine::new(&plant_config, &controller, site, sim)?.into_drivers();
             let serves = |r: Role| served.contains(&r);
             let period_ns = (period_s * 1e9).round() as u64;
-            let start = Instant::now() + Duration::from_nanos(period_ns);
+            let mut ticker =
+                Ticker::new(period_ns, Duration::from_secs_f64(policy.spin_s.max(0.0)));
             let epoch_ns = feedtrack_rt::wall_clock::unix_ns() + period_ns;
-            let spin = Duration::from_secs_f64(policy.spin_s.max(0.0));
             let mut gains_changed = true;
             let mut answers_tick = None;
-            let mut k = 0u64;
             while !stop.load(Ordering::Relaxed) {
-                let deadline = start + Duration::from_nanos(period_ns.saturating_mul(k));
-                wait_until(deadline, spin);
-                let late_ns = Instant::now()
-                    .saturating_duration_since(deadline)
-                    .as_nanos() as u64;
-                if late_ns > period_ns {
-                    counters.missed_deadlines.fetch_add(1, Ordering::Relaxed);
+                let Tick {
+                    index: k, missed, ..
+                } = ticker.wait();
+                if missed {
+                    counters
+                        .missed_deadlines
+                        .store(ticker.missed_deadlines(), Ordering::Relaxed);
                 }
-                counters.max_late_ns.fetch_max(late_ns, Ordering::Relaxed);
+                counters
+                    .max_late_ns
+                    .store(ticker.max_late_ns(), Ordering::Relaxed);
                 if let Some(p) = leg_commands.step(k, epoch_ns, &counters) {
                     d.actuators.command(&Legs::from(p.command.lengths_m));
                     answers_tick = Some(p.command.tick);
@@ -355,8 +357,7 @@ pub fn run(
                         },
                     );
                 }
-                k += 1;
-                counters.ticks.store(k, Ordering::Relaxed);
+                counters.ticks.store(ticker.ticks(), Ordering::Relaxed);
             }
             Ok(())
         })?;

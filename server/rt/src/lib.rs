@@ -14,7 +14,9 @@
 //! - [`alarms`]: the alarm catalogue and the loop's debounced alarm edges.
 //! - [`guard`]: guarded gain changes, rolled back when the legs track badly.
 //! - [`commands`]: commands in, replies and events out.
-//! - [`runner`]: the loop — absolute deadlines, lateness, telemetry out.
+//! - [`runner`]: the loop — commands in, a tick of the mode machine, telemetry out.
+//! - [`ticker`]: [`ticker::Ticker`], the absolute deadlines and lateness of every
+//!   real-time loop (this one and a device node's plant thread).
 //! - [`realtime_thread`]: SCHED_FIFO, pinning, sleep-then-spin.
 //! - [`lateness`]: the lateness histogram and its snapshots.
 //! - [`handle`]: [`RtHandle`], what the service holds.
@@ -54,6 +56,7 @@ pub mod mode;
 pub mod realtime_thread;
 pub mod runner;
 pub mod sim_drivers;
+pub mod ticker;
 pub mod wall_clock;
 
 pub use commands::{Command, Event, ModeKind, Refusal, RunOutcome, StartRequest};

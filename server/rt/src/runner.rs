@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use feedtrack_control::Legs;
 use feedtrack_control::telemetry::TelemetrySample;
@@ -20,7 +20,8 @@ use super::commands::{
 use super::drivers::Drivers;
 use super::lateness::LatenessRecorder;
 use super::mode::{Machine, Readings};
-use super::realtime_thread::{Obtained, RealtimePolicy, wait_until};
+use super::realtime_thread::{Obtained, RealtimePolicy};
+use super::ticker::{Tick, Ticker};
 
 /// How the loop runs (the period is the profile's `control.rate_hz`).
 #[derive(Debug, Clone, Copy)]
@@ -246,31 +247,27 @@ pub(super) fn run(
     let spin = Duration::from_secs_f64(config.policy.spin_s.max(0.0));
     let counters = ends.counters.clone();
     counters.running.store(true, Ordering::Relaxed);
-    let start = Instant::now() + Duration::from_nanos(period_ns);
+    let mut ticker = Ticker::new(period_ns, spin);
     if let Some(links) = drivers.links.as_mut() {
         links.start_clock(crate::wall_clock::unix_ns() + period_ns);
     }
-    let mut missed = 0u64;
-    let mut max_late_ns = 0u64;
     let mut max_compute_ns = 0u64;
-    let mut k: u64 = 0;
     loop {
-        // Absolute deadlines from the tick count: an overrun does not shift the ones
-        // after it. A late loop runs its ticks back to back until it has caught up,
-        // because the controller's filters and the simulator assume one period a tick.
-        let deadline = start + Duration::from_nanos(period_ns.saturating_mul(k));
-        wait_until(deadline, spin);
-        let woke = Instant::now();
-        let late_ns = woke.saturating_duration_since(deadline).as_nanos() as u64;
+        let Tick {
+            index: k,
+            woke,
+            late_ns,
+            missed,
+        } = ticker.wait();
         ends.lateness.record(late_ns as i64);
-        if late_ns > period_ns {
-            missed += 1;
-            counters.missed_deadlines.store(missed, Ordering::Relaxed);
+        if missed {
+            counters
+                .missed_deadlines
+                .store(ticker.missed_deadlines(), Ordering::Relaxed);
         }
-        if late_ns > max_late_ns {
-            max_late_ns = late_ns;
-            counters.max_late_ns.store(late_ns, Ordering::Relaxed);
-        }
+        counters
+            .max_late_ns
+            .store(ticker.max_late_ns(), Ordering::Relaxed);
         let now_s = k as f64 * period_s;
         let mut sink = QueueSink {
             events: &mut ends.events,
@@ -396,7 +393,6 @@ pub(super) fn run(
             max_compute_ns = compute_ns;
             counters.max_compute_ns.store(compute_ns, Ordering::Relaxed);
         }
-        k += 1;
         if machine.shutting_down() && machine.at_rest() {
             break;
         }
@@ -405,8 +401,8 @@ pub(super) fn run(
     counters.running.store(false, Ordering::Relaxed);
     LoopReport {
         obtained,
-        ticks: k,
-        missed_deadlines: missed,
+        ticks: ticker.ticks(),
+        missed_deadlines: ticker.missed_deadlines(),
         lateness: ends.lateness.histogram().clone(),
         compute: ends.compute,
     }
