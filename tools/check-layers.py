@@ -4,7 +4,8 @@
 1. What each crate links: `cargo tree -p CRATE -e normal` lists the crates a build of
    that crate alone compiles. Zenoh is linked only by feedtrack-bus and the binary; no
    async runtime, database or HTTP under feedtrack-rt; no HTTP server under the recorder;
-   neither a database nor the bus under the profile or the batch simulation.
+   neither a database nor the bus under the profile or the batch simulation; the test
+   helpers (feedtrack-testkit) under no crate's build.
 2. No import cycle between the top-level modules of any crate: `crate::m` (and, in a
    top-level module, `super::m`) is an edge from the module that writes it to `m`.
 
@@ -33,6 +34,9 @@ RULES = {
     "feedtrack-service": ({"zenoh", "feedtrack-bus"}, {"axum", "feedtrack-recorder"}),
     "feedtrack": (set(), {"zenoh", "axum", "sqlx"}),
 }
+# The shared test helpers are a dev-dependency only: no crate's build links them.
+for banned, _ in RULES.values():
+    banned.add("feedtrack-testkit")
 
 
 def linked(crate):

@@ -8,51 +8,18 @@ use feedtrack_control::Legs;
 use feedtrack_control::controller::{Controller, ControllerConfig};
 use feedtrack_control::predictor::PredictorKind;
 use feedtrack_control::trajectory::Track;
+use feedtrack_testkit::alloc::{
+    CountingAllocator, abort_on_allocation, allocations, count_on_this_thread,
+    stop_counting_on_this_thread,
+};
 use nalgebra::Vector3;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-struct Counting;
-
-thread_local! {
-    // Per thread: the test harness's own thread allocates while the test runs.
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn counting() -> bool {
-    COUNTING.with(Cell::get)
-}
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-static TRAP: AtomicBool = AtomicBool::new(false);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            if TRAP.load(Ordering::Relaxed) {
-                std::process::abort();
-            }
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn ticks_allocate_nothing_with_any_predictor_and_through_alarms_and_faults() {
-    TRAP.store(std::env::var_os("ALLOC_TRAP").is_some(), Ordering::SeqCst);
+    abort_on_allocation(std::env::var_os("ALLOC_TRAP").is_some());
     for kind in [
         PredictorKind::Paper,
         PredictorKind::FiniteDifference,
@@ -72,18 +39,19 @@ fn ticks_allocate_nothing_with_any_predictor_and_through_alarms_and_faults() {
             let mut c = Controller::new(config, Track::paper(), &legs).unwrap();
             let mut ticks = 0;
             let mut faults = 0;
+            let mut before = 0;
             run_closed_loop(&mut c, 3000, bias, 11, |k, out, _| {
                 // Count only inside ticks: switch on after the first, whose output the
                 // harness already holds.
                 if k == 0 {
-                    ALLOCATIONS.store(0, Ordering::SeqCst);
-                    COUNTING.with(|c| c.set(true));
+                    before = allocations();
+                    count_on_this_thread();
                 }
                 ticks += 1;
                 faults += out.fault.is_some() as usize;
             });
-            COUNTING.with(|c| c.set(false));
-            let n = ALLOCATIONS.load(Ordering::SeqCst);
+            stop_counting_on_this_thread();
+            let n = allocations() - before;
             assert_eq!(
                 n,
                 0,

@@ -2,52 +2,16 @@
 //! counts only on that thread (a thread-local switch the loop's `thread_init` hook
 //! turns on), through idling, a run, a gain change, a stop, an E-stop and a reset.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
 use crate::common::*;
 use feedtrack_plant::faults::FaultKind;
 use feedtrack_rt::commands::{FaultRequest, FaultStart};
 use feedtrack_rt::{Command, LoopConfig, ModeKind, SimOptions};
-
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-fn counting() -> bool {
-    // `try_with`: the allocator runs during thread teardown too.
-    COUNTING.try_with(Cell::get).unwrap_or(false)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use feedtrack_testkit::alloc::{CountingAllocator, allocations, count_on_this_thread};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count_on_this_thread() {
-    COUNTING.with(|c| c.set(true));
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn the_loop_thread_allocates_nothing_after_start_up() {
@@ -119,13 +83,13 @@ fn the_loop_thread_allocates_nothing_after_start_up() {
         Duration::from_millis(200),
     );
     // Read before the shutdown: the loop's exit copies its histogram for the report.
-    let allocations = ALLOCATIONS.load(Ordering::SeqCst);
+    let counted = allocations();
     assert!(
         samples
             .iter()
             .any(|s| s.mode == ModeKind::Tracking && s.sample.t_s > 0.3)
     );
     assert!(rt.counters().ticks > 1000);
-    assert_eq!(allocations, 0, "allocations on the loop's thread");
+    assert_eq!(counted, 0, "allocations on the loop's thread");
     rt.shutdown().unwrap();
 }

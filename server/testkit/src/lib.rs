@@ -1,0 +1,7 @@
+//! What the tests of several feedtrack crates share, so each is written once. A
+//! dev-dependency only: no crate's build links it.
+//!
+//! - [`alloc`]: the counting global allocator behind every "allocates nothing" test
+//!   (the control tick, the plant step, the real-time loop's thread).
+
+pub mod alloc;
