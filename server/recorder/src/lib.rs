@@ -7,7 +7,8 @@
 //!   closing runs a crash left open as `aborted`;
 //! - [`writer`]: the batching task ([`Recorder`]) the service feeds from the
 //!   real-time loop's telemetry queue;
-//! - [`export`]: a run's telemetry as CSV, streamed chunk by chunk.
+//! - [`export`]: a run's telemetry as CSV, streamed chunk by chunk;
+//! - [`writer_lock`]: one console per database ([`WriterLock`]).
 //!
 //! The invariant of this crate: the loop never waits for it (samples arrive through
 //! [`Recorder::try_append`], which drops and counts rather than blocks), and what it has
@@ -49,6 +50,7 @@ pub mod schema;
 pub mod series;
 pub mod store;
 pub mod writer;
+pub mod writer_lock;
 
 pub use export::{CsvExport, export_csv};
 pub use store::{
@@ -56,3 +58,4 @@ pub use store::{
     StoreError, StoreOptions,
 };
 pub use writer::{Recorder, RecorderConfig, RecorderError, RecorderStats};
+pub use writer_lock::{WriterLock, WriterLockError};

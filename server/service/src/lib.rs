@@ -305,7 +305,9 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
              anyone on the network could command the machine"
         );
     }
-    // Opening closes a run a crash left open as aborted.
+    // One console per database, taken before opening it: opening closes a run a crash
+    // left open as aborted, which would be a live run of another console's.
+    let _writer = feedtrack_recorder::WriterLock::acquire(db)?;
     let store = Store::open_with(
         db,
         feedtrack_recorder::StoreOptions {

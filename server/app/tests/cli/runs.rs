@@ -146,3 +146,61 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
     server.terminate();
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[tokio::test]
+async fn a_second_console_on_the_same_database_is_refused_and_the_first_ones_run_goes_on() {
+    let dir = std::env::temp_dir().join(format!("feedtrack-test-{}-writer", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = dir.join("runs.db");
+    let first = start(&db);
+    let c = first.client();
+    let run = start_paper(&c, &first, "live").await;
+
+    // Without the lock the second console's start-up closed this live run as aborted.
+    let mut second = crate::common::command_in(&[])
+        .args([
+            "serve",
+            "--listen",
+            "127.0.0.1:0",
+            "--sim-park",
+            "paper-start",
+            "--db",
+        ])
+        .arg(&db)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let t0 = Instant::now();
+    while second.try_wait().unwrap().is_none() {
+        if t0.elapsed() > Duration::from_secs(30) {
+            second.kill().unwrap();
+            panic!("a second console on the same database started and kept running");
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let second = second.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("is in use by another feedtrack serve")
+            && stderr.contains(&format!("(process {})", first.child.id())),
+        "{stderr}"
+    );
+    assert!(
+        !String::from_utf8_lossy(&second.stdout).contains("serving"),
+        "the second console never served"
+    );
+    let detail = get_value(&c, &first, &format!("runs/{run}")).await;
+    assert_eq!(detail["outcome"], "running", "{detail}");
+    assert_ne!(get_value(&c, &first, "status").await["mode"], "idle");
+
+    // The lock ends with its holder: the next console starts and closes the run.
+    first.kill();
+    let next = start(&db);
+    let detail = get_value(&c, &next, &format!("runs/{run}")).await;
+    assert_eq!(detail["outcome"], "aborted", "{detail}");
+    next.terminate();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
