@@ -5,8 +5,8 @@
 //! Zenoh session, keys and outbox in [`bus`], the console's drivers of devices on the
 //! bus in [`zenoh_drivers`], and the device node (`feedtrack node`) in [`node`].
 //!
-//! This is the only crate of the workspace that links Zenoh (a test of the binary crate
-//! reads `cargo metadata` to keep it so). Its threads never run the control law: they
+//! This is the only crate of the workspace that links Zenoh, with the binary
+//! (`tools/check-layers.py` keeps it so). Its threads never run the control law: they
 //! decode into bounded lock-free queues the loop drains at its ticks, and publish what
 //! the loop pushed into the outbox's.
 

@@ -2,9 +2,9 @@
 //! drivers, its mode machine, and the lock-free channels to the rest of the program.
 //!
 //! The invariant of this crate: nothing on the loop's thread allocates, locks, logs,
-//! awaits or touches a file or socket once it ticks (`tests/rt_alloc.rs` counts
-//! allocations). It links no async runtime, no database and no HTTP (a test of the
-//! binary crate reads `cargo metadata` to keep it so); devices on the network come in
+//! awaits or touches a file or socket once it ticks (`tests/rt/alloc.rs` counts
+//! allocations). It links no async runtime, no database and no HTTP
+//! (`tools/check-layers.py` keeps it so); devices on the network come in
 //! through the driver traits, from the bus crate.
 //!
 //! - [`drivers`]: one trait per device role; [`sim_drivers`] serves them all from one
