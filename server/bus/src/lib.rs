@@ -67,7 +67,7 @@ pub fn spawn_loop(
     options: SimOptions,
     bus_endpoint: Option<&str>,
 ) -> anyhow::Result<RtHandle> {
-    RtHandle::refuse_invalid(profile)?;
-    let plan = driver_plan(profile, options, bus_endpoint)?;
-    RtHandle::spawn_planned(profile, config, plan)
+    RtHandle::spawn_planned(profile, config, || {
+        driver_plan(profile, options, bus_endpoint)
+    })
 }

@@ -283,17 +283,21 @@ pub fn run(
             let mut gains_changed = true;
             let mut answers_tick = None;
             while !stop.load(Ordering::Relaxed) {
+                let worst_before = ticker.max_late_ns();
                 let Tick {
-                    index: k, missed, ..
+                    index: k,
+                    late_ns,
+                    missed,
+                    ..
                 } = ticker.wait();
                 if missed {
                     counters
                         .missed_deadlines
                         .store(ticker.missed_deadlines(), Ordering::Relaxed);
                 }
-                counters
-                    .max_late_ns
-                    .store(ticker.max_late_ns(), Ordering::Relaxed);
+                if late_ns > worst_before {
+                    counters.max_late_ns.store(late_ns, Ordering::Relaxed);
+                }
                 if let Some(p) = leg_commands.step(k, epoch_ns, &counters) {
                     d.actuators.command(&Legs::from(p.command.lengths_m));
                     answers_tick = Some(p.command.tick);

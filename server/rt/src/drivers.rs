@@ -8,10 +8,10 @@
 //!
 //! Times are seconds on the loop's clock: tick `k` happens at `k · period`.
 //!
-//! To add a kind: write `rt/<kind>_drivers.rs` implementing the three traits (its I/O
-//! on a thread of its own, as `zenoh_drivers.rs` does), add its name to
-//! `profile::DRIVER_KINDS`, and add an arm to the `match` in [`build`] that returns a
-//! factory building it. A driver whose devices can fall silent also gives [`Links`].
+//! To add a kind: write a module implementing the three traits (its I/O on a thread of
+//! its own, as the bus crate's `zenoh_drivers.rs` does), add its name to
+//! `feedtrack_profile::DRIVER_KINDS`, and add an arm to the `match` in
+//! `feedtrack_bus::driver_plan` that returns a [`DriverPlan`] building it. A driver whose devices can fall silent also gives [`Links`].
 
 use feedtrack_control::controller::CabinSample;
 use feedtrack_control::executive::ServoGains;

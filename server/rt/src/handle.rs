@@ -87,26 +87,22 @@ impl RtHandle {
         config: LoopConfig,
         options: SimOptions,
     ) -> anyhow::Result<Self> {
-        Self::refuse_invalid(profile)?;
-        let plan = super::sim_drivers::plan(profile, options)?;
-        Self::spawn_planned(profile, config, plan)
+        Self::spawn_planned(profile, config, || {
+            super::sim_drivers::plan(profile, options)
+        })
     }
 
-    /// The first problem of `profile` as an error: checked before any driver is built.
-    pub fn refuse_invalid(profile: &Profile) -> anyhow::Result<()> {
-        match profile.problems().first() {
-            Some(p) => anyhow::bail!("profile: {p}"),
-            None => Ok(()),
-        }
-    }
-
-    /// As [`Self::spawn`], with the drivers of `plan`.
+    /// As [`Self::spawn`], with the drivers `plan` builds. The profile is checked first,
+    /// so a bad one is refused naming its key before any driver is built (or any port
+    /// opened).
     pub fn spawn_planned(
         profile: &Profile,
         config: LoopConfig,
-        plan: DriverPlan,
+        plan: impl FnOnce() -> anyhow::Result<DriverPlan>,
     ) -> anyhow::Result<Self> {
-        Self::refuse_invalid(profile)?;
+        if let Some(p) = profile.problems().first() {
+            anyhow::bail!("profile: {p}");
+        }
         let controller = profile.controller_config()?;
         let max_cable_speed_m_s = profile
             .plant_config()
@@ -116,6 +112,7 @@ impl RtHandle {
             )?
             .winches
             .max_speed_m_per_s();
+        let plan = plan()?;
         let config = LoopConfig {
             guard: profile.gain_guard.config(),
             ..config

@@ -253,6 +253,7 @@ pub(super) fn run(
     }
     let mut max_compute_ns = 0u64;
     loop {
+        let worst_before = ticker.max_late_ns();
         let Tick {
             index: k,
             woke,
@@ -265,9 +266,9 @@ pub(super) fn run(
                 .missed_deadlines
                 .store(ticker.missed_deadlines(), Ordering::Relaxed);
         }
-        counters
-            .max_late_ns
-            .store(ticker.max_late_ns(), Ordering::Relaxed);
+        if late_ns > worst_before {
+            counters.max_late_ns.store(late_ns, Ordering::Relaxed);
+        }
         let now_s = k as f64 * period_s;
         let mut sink = QueueSink {
             events: &mut ends.events,
