@@ -1,508 +1,194 @@
 use super::*;
 
+/// Where two `{:#?}` renderings of one configuration type differ: every number compared
+/// to a relative 1e-12 (a unit conversion such as mm → m or deg → rad may round the last
+/// bit), everything else exactly. Each difference is named by its field path, so one
+/// loop over every key replaces a comparison written field by field, and a field added
+/// to a configuration is compared without anyone listing it.
+fn model_differences(ours: &str, theirs: &str) -> Vec<String> {
+    let (a, b): (Vec<&str>, Vec<&str>) = (ours.lines().collect(), theirs.lines().collect());
+    if a.len() != b.len() {
+        return vec![format!(
+            "the two have different shapes ({} against {} lines)",
+            a.len(),
+            b.len()
+        )];
+    }
+    // The open structs, lists and tuples above the current line: each one's name and
+    // how many unnamed items (list elements) it has shown.
+    let mut open: Vec<(String, usize)> = Vec::new();
+    let mut differences = Vec::new();
+    for (x, y) in a.iter().zip(&b) {
+        let line = x.trim();
+        if line.starts_with(['}', ']', ')']) {
+            open.pop();
+        }
+        let named = line
+            .split_once(": ")
+            .filter(|(n, _)| n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
+        let name = match (named, open.last_mut()) {
+            (Some((n, _)), _) => n.to_string(),
+            (None, Some((_, items))) if !line.starts_with(['}', ']', ')']) => {
+                *items += 1;
+                format!("[{}]", *items - 1)
+            }
+            _ => String::new(),
+        };
+        let path = || {
+            let mut names: Vec<&str> = open.iter().skip(1).map(|(n, _)| n.as_str()).collect();
+            names.push(&name);
+            names.join(".").replace(".[", "[")
+        };
+        let (tx, ty) = (debug_tokens(x), debug_tokens(y));
+        let same = tx.len() == ty.len()
+            && tx.iter().zip(&ty).all(|(p, q)| match (p, q) {
+                (DebugToken::Number(p), DebugToken::Number(q)) => {
+                    p == q || (p - q).abs() <= 1e-12 * p.abs().max(q.abs())
+                }
+                _ => p == q,
+            });
+        if !same {
+            let value = |l: &str| {
+                let l = l.trim();
+                named
+                    .map_or(l, |(n, _)| l[n.len() + 2..].trim_start())
+                    .to_string()
+            };
+            differences.push(format!("{}: {} against {}", path(), value(x), value(y)));
+        }
+        if line.ends_with(['{', '[', '(']) {
+            let name = if open.is_empty() {
+                String::new()
+            } else {
+                path()
+            };
+            open.push((name.rsplit('.').next().unwrap_or("").to_string(), 0));
+        }
+    }
+    differences
+}
+
+#[derive(Debug, PartialEq)]
+enum DebugToken<'a> {
+    Number(f64),
+    Text(&'a str),
+}
+
+/// A line of `Debug` output split into numbers and the text between them. A digit run
+/// inside a name (`leg_2`, `kp1`) is text.
+fn debug_tokens(line: &str) -> Vec<DebugToken<'_>> {
+    let bytes = line.as_bytes();
+    let is_name = |b: u8| b.is_ascii_alphanumeric() || b == b'_';
+    let mut tokens = Vec::new();
+    let (mut i, mut text) = (0, 0);
+    while i < bytes.len() {
+        let starts_number =
+            (bytes[i].is_ascii_digit() || bytes[i] == b'-') && (i == 0 || !is_name(bytes[i - 1]));
+        let end = if starts_number {
+            let mut j = i + 1;
+            while j < bytes.len()
+                && (bytes[j].is_ascii_digit()
+                    || matches!(bytes[j], b'.' | b'e' | b'E')
+                    || (matches!(bytes[j], b'-' | b'+') && matches!(bytes[j - 1], b'e' | b'E')))
+            {
+                j += 1;
+            }
+            line[i..j].parse::<f64>().ok().map(|v| (j, v))
+        } else {
+            None
+        };
+        match end {
+            Some((j, v)) => {
+                if text < i {
+                    tokens.push(DebugToken::Text(&line[text..i]));
+                }
+                tokens.push(DebugToken::Number(v));
+                i = j;
+                text = j;
+            }
+            None => i += 1,
+        }
+    }
+    if text < bytes.len() {
+        tokens.push(DebugToken::Text(&line[text..]));
+    }
+    tokens
+}
+
 #[test]
-fn the_shipped_profile_is_the_control_cores_field_model() {
+fn model_differences_finds_a_changed_number_a_changed_name_and_a_changed_shape() {
+    #[derive(Debug)]
+    #[expect(dead_code, reason = "read only through Debug")]
+    struct Leg {
+        kp1: f64,
+        mode: &'static str,
+        offsets: [f64; 2],
+    }
+    let base = Leg {
+        kp1: 0.5,
+        mode: "paper",
+        offsets: [1e-5, -2.0],
+    };
+    let same = format!("{base:#?}");
+    assert!(model_differences(&same, &same).is_empty());
+    // The last bit of a converted unit is not a difference; a part in 1e9 is.
+    let rounded = format!(
+        "{:#?}",
+        Leg {
+            offsets: [1e-5 * (1.0 + 1e-15), -2.0],
+            ..base
+        }
+    );
+    assert!(model_differences(&rounded, &same).is_empty());
+    let off = format!(
+        "{:#?}",
+        Leg {
+            offsets: [1e-5, -2.000_000_002],
+            ..base
+        }
+    );
+    assert_eq!(model_differences(&off, &same).len(), 1);
+    assert!(
+        model_differences(&off, &same)[0].starts_with("offsets[1]: "),
+        "{:?}",
+        model_differences(&off, &same)
+    );
+    let renamed = format!(
+        "{:#?}",
+        Leg {
+            mode: "kalman",
+            ..base
+        }
+    );
+    assert_eq!(model_differences(&renamed, &same).len(), 1);
+    let kp = format!("{:#?}", Leg { kp1: 0.6, ..base });
+    assert!(model_differences(&kp, &same)[0].contains("kp1"));
+    assert!(
+        !model_differences(&format!("{:#?}", Some(1.0)), &format!("{:#?}", None::<f64>)).is_empty()
+    );
+}
+
+/// Every key of the shipped profile against the control and plant crates' own field
+/// model, so the default runs are those of `fifty_metre_model()`.
+#[test]
+fn the_shipped_profile_is_the_field_model_of_the_control_and_plant_crates() {
     let profile = Profile::default_sim();
     assert!(profile.problems().is_empty(), "{:?}", profile.problems());
-    let f = profile.controller_config().unwrap();
-    let b = ControllerConfig::fifty_metre_model();
-    // Unit conversions (mm → m, deg → rad) may round the last bit.
-    let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.abs().max(1e-12);
-    assert!(close(f.period_s, b.period_s));
-    assert_eq!(f.predictor, b.predictor);
-    assert!(close(
-        f.stewart.base_pair_spread_rad,
-        b.stewart.base_pair_spread_rad
-    ));
-    assert!(close(
-        f.stewart.platform_pair_spread_rad,
-        b.stewart.platform_pair_spread_rad
-    ));
-    assert_eq!(
-        (
-            f.stewart.base_radius_m,
-            f.stewart.home_z_m,
-            f.stewart.stroke_m
-        ),
-        (
-            b.stewart.base_radius_m,
-            b.stewart.home_z_m,
-            b.stewart.stroke_m
-        )
-    );
-    for (x, y) in [
-        (f.limits.min_length(), b.limits.min_length()),
-        (f.limits.max_length(), b.limits.max_length()),
-        (f.limits.max_velocity(), b.limits.max_velocity()),
-        (f.limits.max_acceleration(), b.limits.max_acceleration()),
-        (f.limits.fault_margin(), b.limits.fault_margin()),
-        (f.workspace_margin_m, b.workspace_margin_m),
-        (f.macro_gain_per_s, b.macro_gain_per_s),
-        (f.macro_correction_limit_m, b.macro_correction_limit_m),
-        (f.tracker_timeout_s, b.tracker_timeout_s),
-        (f.supervisor.epsilon, b.supervisor.epsilon),
-        (f.supervisor.max_correction, b.supervisor.max_correction),
-        (f.supervisor.integral_limit, b.supervisor.integral_limit),
-        (
-            f.supervisor.derivative_time_constant,
-            b.supervisor.derivative_time_constant,
-        ),
-        (f.paper_predictor.max_gap_s, b.paper_predictor.max_gap_s),
-        (
-            f.paper_predictor.length_td.h0(),
-            b.paper_predictor.length_td.h0(),
-        ),
-        (
-            f.paper_predictor.rate_td.delta(),
-            b.paper_predictor.rate_td.delta(),
-        ),
-    ] {
-        assert!(close(x, y), "{x} vs {y}");
-    }
-    assert_eq!(f.cable_decimation, b.cable_decimation);
-    assert_eq!(f.sag_compensation, b.sag_compensation);
-    assert_eq!(f.cables.geometry, b.cables.geometry);
-    assert!(close(
-        f.cables.cable.axial_stiffness_n,
-        b.cables.cable.axial_stiffness_n
-    ));
-    assert_eq!(f.cables.load, b.cables.load);
-    assert_eq!(
-        (
-            f.supervisor.initial,
-            f.supervisor.min,
-            f.supervisor.max,
-            f.supervisor.gamma
-        ),
-        (
-            b.supervisor.initial,
-            b.supervisor.min,
-            b.supervisor.max,
-            b.supervisor.gamma
-        )
-    );
-    assert_eq!(f.paper_predictor.geometry, b.paper_predictor.geometry);
-    assert_eq!(f.kalman_predictor.geometry, b.kalman_predictor.geometry);
-    assert!(close(
-        f.kalman_predictor.measurement_sigma_m,
-        b.kalman_predictor.measurement_sigma_m
-    ));
-    assert!(close(
-        f.kalman_predictor.jerk_density_m2_s5,
-        b.kalman_predictor.jerk_density_m2_s5
-    ));
-    assert_eq!(f.stewart.pairing, b.stewart.pairing);
-    for (x, y) in [
-        (f.stewart.task_tilt_rad, b.stewart.task_tilt_rad),
-        (f.stewart.leg_diameter_m, b.stewart.leg_diameter_m),
-        (f.stewart.min_clearance_m, b.stewart.min_clearance_m),
-        (
-            f.stewart.universal_joint_limit_rad,
-            b.stewart.universal_joint_limit_rad,
-        ),
-        (
-            f.stewart.spherical_joint_limit_rad,
-            b.stewart.spherical_joint_limit_rad,
-        ),
-        (f.workspace.min_tension_n, b.workspace.min_tension_n),
-        (f.workspace.max_tension_n, b.workspace.max_tension_n),
-        (f.workspace.cable_diameter_m, b.workspace.cable_diameter_m),
-        (f.workspace.cable_clearance_m, b.workspace.cable_clearance_m),
-        (
-            f.workspace.shared_attachment_angle_rad,
-            b.workspace.shared_attachment_angle_rad,
-        ),
-        (f.workspace.shell_radius_m, b.workspace.shell_radius_m),
-        (f.workspace.shell_angle_rad, b.workspace.shell_angle_rad),
-        (f.workspace.tracker_range_m, b.workspace.tracker_range_m),
-        (f.workspace.max_zenith_rad, b.workspace.max_zenith_rad),
-    ] {
-        assert!(close(x, y), "{x} vs {y}");
-    }
-    assert_eq!(f.workspace.tracker_station_m, b.workspace.tracker_station_m);
-    assert_eq!(profile.site(), Site::fast_50m());
-}
-
-/// Relative closeness for values that went through a unit conversion.
-fn close(x: f64, y: f64) -> bool {
-    (x - y).abs() <= 1e-12 * y.abs().max(1e-12)
-}
-
-fn assert_close(name: &str, x: &[f64], y: &[f64]) {
-    assert_eq!(x.len(), y.len(), "{name}");
-    for (a, b) in x.iter().zip(y) {
-        assert!(close(*a, *b), "{name}: {x:?} vs {y:?}");
-    }
-}
-
-#[test]
-fn the_shipped_profile_is_the_simulators_field_model() {
-    let profile = Profile::default_sim();
     let controller = profile.controller_config().unwrap();
-    let f = profile.plant_config().unwrap();
-    let b = PlantConfig::fifty_metre_model();
+    let plant = profile.plant_config().unwrap();
     // The plant's models are the controller's, exactly.
-    assert_eq!(f.model, controller.cables);
-    assert_eq!(f.stewart, controller.stewart);
-    // Destructured so that a new field of the plant's configuration fails to compile
-    // here until the profile maps it.
-    let PlantConfig {
-        model,
-        calibration,
-        cabin,
-        stewart,
-        platform,
-        actuators,
-        winches,
-        wind,
-        tracker,
-        dynamics,
-        faults,
-        gravity_m_per_s2,
-    } = f;
-    assert_eq!(model.geometry, b.model.geometry);
-    assert_eq!(model.load, b.model.load);
-    assert_close(
-        "model.cable",
-        &[
-            model.cable.axial_stiffness_n,
-            model.cable.weight_per_length_n_per_m,
-        ],
-        &[
-            b.model.cable.axial_stiffness_n,
-            b.model.cable.weight_per_length_n_per_m,
-        ],
+    assert_eq!(plant.model, controller.cables);
+    assert_eq!(plant.stewart, controller.stewart);
+    assert_eq!(profile.site(), Site::fast_50m());
+    let mut differences = model_differences(
+        &format!("{controller:#?}"),
+        &format!("{:#?}", ControllerConfig::fifty_metre_model()),
     );
-    assert_eq!(
-        CableRobot {
-            cable: b.model.cable,
-            ..model
-        },
-        b.model
-    );
-    assert_eq!(gravity_m_per_s2, b.gravity_m_per_s2);
-    // The shipped profile schedules no fault.
-    assert_eq!(faults, b.faults);
-    assert_close(
-        "stewart",
-        &[
-            stewart.base_radius_m,
-            stewart.base_pair_spread_rad,
-            stewart.platform_radius_m,
-            stewart.platform_pair_spread_rad,
-            stewart.home_z_m,
-            stewart.stroke_m,
-            stewart.workspace_radius_m,
-        ],
-        &[
-            b.stewart.base_radius_m,
-            b.stewart.base_pair_spread_rad,
-            b.stewart.platform_radius_m,
-            b.stewart.platform_pair_spread_rad,
-            b.stewart.home_z_m,
-            b.stewart.stroke_m,
-            b.stewart.workspace_radius_m,
-        ],
-    );
-
-    let Calibration {
-        cable_modulus_ratio,
-        cable_weight_ratio,
-        drum_radius_ratio,
-        cable_zero_offset_m,
-        anchor_offset_m,
-        attachment_offset_m,
-        tower_lead_m,
-        stewart_base_offset_m,
-        stewart_platform_offset_m,
-    } = calibration;
-    let bc = &b.calibration;
-    assert_eq!(
-        (
-            cable_modulus_ratio,
-            cable_weight_ratio,
-            drum_radius_ratio,
-            tower_lead_m
-        ),
-        (
-            bc.cable_modulus_ratio,
-            bc.cable_weight_ratio,
-            bc.drum_radius_ratio,
-            bc.tower_lead_m
-        )
-    );
-    assert_close(
-        "cable_zero_offset",
-        &cable_zero_offset_m,
-        &bc.cable_zero_offset_m,
-    );
-    let flat = |v: &[Vector3<f64>; 6]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
-    for (name, x, y) in [
-        ("anchor_offset", &anchor_offset_m, &bc.anchor_offset_m),
-        (
-            "attachment_offset",
-            &attachment_offset_m,
-            &bc.attachment_offset_m,
-        ),
-        (
-            "stewart_base_offset",
-            &stewart_base_offset_m,
-            &bc.stewart_base_offset_m,
-        ),
-        (
-            "stewart_platform_offset",
-            &stewart_platform_offset_m,
-            &bc.stewart_platform_offset_m,
-        ),
-    ] {
-        assert_close(name, &flat(x), &flat(y));
-    }
-
-    let CabinBody {
-        mass_kg,
-        centre_of_mass_m,
-        inertia_kg_m2,
-    } = cabin;
-    assert_eq!(mass_kg, b.cabin.mass_kg);
-    assert_close(
-        "cabin.centre_of_mass",
-        centre_of_mass_m.coords.as_slice(),
-        b.cabin.centre_of_mass_m.coords.as_slice(),
-    );
-    assert_close(
-        "cabin.inertia",
-        inertia_kg_m2.as_slice(),
-        b.cabin.inertia_kg_m2.as_slice(),
-    );
-
-    let PlatformBody {
-        leg_mass_kg,
-        plate_mass_kg,
-        plate_centre_of_mass_m,
-        plate_inertia_kg_m2,
-    } = platform;
-    // Each leg's mass is what the plate leaves of the gross mass: arithmetic rounds.
-    assert_eq!(plate_mass_kg, b.platform.plate_mass_kg);
-    assert_close(
-        "platform",
-        &[leg_mass_kg, platform.gross_mass_kg()],
-        &[b.platform.leg_mass_kg, b.platform.gross_mass_kg()],
-    );
-    assert_close(
-        "platform.plate_centre_of_mass",
-        plate_centre_of_mass_m.coords.as_slice(),
-        b.platform.plate_centre_of_mass_m.coords.as_slice(),
-    );
-    assert_close(
-        "platform.plate_inertia",
-        plate_inertia_kg_m2.as_slice(),
-        b.platform.plate_inertia_kg_m2.as_slice(),
-    );
-
-    let ActuatorConfig {
-        reflected_mass_kg,
-        viscous_friction_n_s_per_m,
-        coulomb_friction_n,
-        stroke_m,
-        max_speed_m_per_s,
-        counts_per_metre,
-        lead_error_m,
-        lead_m,
-        scaling,
-        gains,
-    } = actuators;
-    let ba = &b.actuators;
-    assert_close(
-        "actuators",
-        &[
-            reflected_mass_kg,
-            viscous_friction_n_s_per_m,
-            coulomb_friction_n,
-            stroke_m,
-            max_speed_m_per_s,
-            counts_per_metre,
-            lead_error_m,
-            lead_m,
-        ],
-        &[
-            ba.reflected_mass_kg,
-            ba.viscous_friction_n_s_per_m,
-            ba.coulomb_friction_n,
-            ba.stroke_m,
-            ba.max_speed_m_per_s,
-            ba.counts_per_metre,
-            ba.lead_error_m,
-            ba.lead_m,
-        ],
-    );
-    let ServoScaling {
-        counts_per_metre,
-        newtons_per_dac,
-        period,
-        output_gain,
-        integrator_shift,
-        integrator_limit,
-    } = scaling;
-    let bs = &ba.scaling;
-    assert!(close(counts_per_metre, bs.counts_per_metre));
-    assert_eq!(
-        (
-            newtons_per_dac,
-            period,
-            output_gain,
-            integrator_shift,
-            integrator_limit
-        ),
-        (
-            bs.newtons_per_dac,
-            bs.period,
-            bs.output_gain,
-            bs.integrator_shift,
-            bs.integrator_limit
-        )
-    );
-    for (g, h) in gains.iter().zip(&ba.gains) {
-        let ServoGains {
-            kp,
-            ki,
-            kd,
-            kvff,
-            kaff,
-        } = *g;
-        assert_eq!((kp, ki, kd), (h.kp, h.ki, h.kd));
-        assert_close("feed-forward", &[kvff, kaff], &[h.kvff, h.kaff]);
-    }
-
-    let WinchConfig {
-        model_drum_radius_m,
-        gear_ratio,
-        encoder_lines_per_rev,
-        quadrature,
-        max_motor_rpm,
-        position_gain_per_s,
-        velocity_feed_forward,
-        velocity_time_constant_s,
-        max_acceleration_m_per_s2,
-    } = winches;
-    let bw = &b.winches;
-    assert_close(
-        "winches",
-        &[
-            model_drum_radius_m,
-            gear_ratio,
-            encoder_lines_per_rev,
-            quadrature,
-            max_motor_rpm,
-            position_gain_per_s,
-            velocity_feed_forward,
-            velocity_time_constant_s,
-            max_acceleration_m_per_s2,
-        ],
-        &[
-            bw.model_drum_radius_m,
-            bw.gear_ratio,
-            bw.encoder_lines_per_rev,
-            bw.quadrature,
-            bw.max_motor_rpm,
-            bw.position_gain_per_s,
-            bw.velocity_feed_forward,
-            bw.velocity_time_constant_s,
-            bw.max_acceleration_m_per_s2,
-        ],
-    );
-
-    let WindConfig {
-        mean_speed_m_per_s,
-        direction_rad,
-        turbulence_intensity,
-        length_scale_m,
-        gust,
-        air_density_kg_per_m3,
-        cabin_drag_horizontal,
-        cabin_area_horizontal_m2,
-        cabin_drag_vertical,
-        cabin_area_vertical_m2,
-        cable_drag,
-        cable_diameter_m,
-    } = wind;
-    let bw = &b.wind;
-    assert_eq!(gust, bw.gust);
-    assert_eq!(direction_rad, bw.direction_rad);
-    assert_close(
-        "wind",
-        &[
-            mean_speed_m_per_s,
-            turbulence_intensity,
-            length_scale_m,
-            air_density_kg_per_m3,
-            cabin_drag_horizontal,
-            cabin_area_horizontal_m2,
-            cabin_drag_vertical,
-            cabin_area_vertical_m2,
-            cable_drag,
-            cable_diameter_m,
-        ],
-        &[
-            bw.mean_speed_m_per_s,
-            bw.turbulence_intensity,
-            bw.length_scale_m,
-            bw.air_density_kg_per_m3,
-            bw.cabin_drag_horizontal,
-            bw.cabin_area_horizontal_m2,
-            bw.cabin_drag_vertical,
-            bw.cabin_area_vertical_m2,
-            bw.cable_drag,
-            bw.cable_diameter_m,
-        ],
-    );
-
-    let TrackerConfig {
-        rate_hz,
-        latency_s,
-        station_m,
-        rated_range_m,
-        lateral_sigma_per_m,
-        range_sigma_m,
-        angle_sigma_rad,
-        dropout_probability,
-    } = tracker;
-    let bt = &b.tracker;
-    assert_eq!(station_m, bt.station_m);
-    assert_eq!(rated_range_m, bt.rated_range_m);
-    assert_close(
-        "tracker",
-        &[
-            rate_hz,
-            latency_s,
-            lateral_sigma_per_m,
-            range_sigma_m,
-            angle_sigma_rad,
-            dropout_probability,
-        ],
-        &[
-            bt.rate_hz,
-            bt.latency_s,
-            bt.lateral_sigma_per_m,
-            bt.range_sigma_m,
-            bt.angle_sigma_rad,
-            bt.dropout_probability,
-        ],
-    );
-
-    let DynamicsConfig {
-        cable_damping_s,
-        max_substep_s,
-        catenary,
-    } = dynamics;
-    assert_close(
-        "dynamics",
-        &[cable_damping_s, max_substep_s],
-        &[b.dynamics.cable_damping_s, b.dynamics.max_substep_s],
-    );
-    assert_eq!(catenary, b.dynamics.catenary);
-    // With the conversions as written the field model comes out bit for bit, so the
-    // default runs are those of `PlantConfig::fifty_metre_model`.
-    assert_eq!(f, b);
+    differences.extend(model_differences(
+        &format!("{plant:#?}"),
+        &format!("{:#?}", PlantConfig::fifty_metre_model()),
+    ));
+    assert!(differences.is_empty(), "{}", differences.join("\n"));
 }
 
 #[test]
@@ -538,30 +224,6 @@ fn bad_sim_keys_are_named_by_their_path() {
     p.cabin.shell_radius_m = 0.09;
     let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
     assert_eq!(paths, ["cabin.centre_of_mass_height_m"]);
-}
-
-#[test]
-fn the_shipped_interlocks_are_the_control_cores() {
-    let f = Profile::default_sim()
-        .controller_config()
-        .unwrap()
-        .interlocks;
-    let b = feedtrack_control::interlocks::InterlockConfig::fifty_metre_model();
-    for (x, y) in [
-        (f.following_warning_m, b.following_warning_m),
-        (f.following_limit_m, b.following_limit_m),
-        (f.following_hold_s, b.following_hold_s),
-        (f.leg_speed_warning_m_s, b.leg_speed_warning_m_s),
-        (f.leg_speed_limit_m_s, b.leg_speed_limit_m_s),
-        (f.leg_speed_hold_s, b.leg_speed_hold_s),
-        (f.tension_warning_min_n, b.tension_warning_min_n),
-        (f.tension_warning_max_n, b.tension_warning_max_n),
-        (f.tension_limit_min_n, b.tension_limit_min_n),
-        (f.tension_limit_max_n, b.tension_limit_max_n),
-        (f.tension_hold_s, b.tension_hold_s),
-    ] {
-        assert!(close(x, y), "{x} vs {y}");
-    }
 }
 
 #[test]
