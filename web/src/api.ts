@@ -1,7 +1,14 @@
-// The console's REST API under /api/v1: typed calls signed with the session's token,
-// and errors that carry the server's own reason so the page can show it as it is.
+// The console's REST API under /api/v1: calls signed with the session's token, typed by
+// the OpenAPI document (`api-schema.d.ts`, generated from the snapshot web/openapi.json
+// at build time), and errors that carry the server's own reason so the page can show
+// it as it is.
 
+import type { components, paths } from './api-schema';
+import type { RunDetail, RunsPage } from './history/types';
 import { token } from './session';
+
+/** The document's named schemas: `Schemas['StatusBody']` is `GET /status`'s answer. */
+export type Schemas = components['schemas'];
 
 export class ApiError extends Error {
   constructor(
@@ -12,13 +19,14 @@ export class ApiError extends Error {
   }
 }
 
-async function call<T>(method: string, path: string, body?: unknown): Promise<T> {
-  const init: RequestInit = { method, headers: {} };
+async function call(method: string, path: string, body?: unknown): Promise<unknown> {
+  const headers: Record<string, string> = {};
+  const init: RequestInit = { method, headers };
   const t = token();
-  if (t) (init.headers as Record<string, string>).authorization = `Bearer ${t}`;
+  if (t) headers.authorization = `Bearer ${t}`;
   if (body !== undefined) {
     init.body = JSON.stringify(body);
-    (init.headers as Record<string, string>)['content-type'] = 'application/json';
+    headers['content-type'] = 'application/json';
   }
   let response: Response;
   try {
@@ -30,7 +38,7 @@ async function call<T>(method: string, path: string, body?: unknown): Promise<T>
   if (!response.ok) {
     let reason = text || response.statusText;
     try {
-      const parsed = JSON.parse(text) as { error?: string };
+      const parsed = JSON.parse(text) as Partial<Schemas['ErrorBody']>;
       if (parsed.error) reason = parsed.error;
     } catch {
       // A plain-text reason is shown as it came.
@@ -38,39 +46,96 @@ async function call<T>(method: string, path: string, body?: unknown): Promise<T>
     if (response.status === 401) window.dispatchEvent(new CustomEvent('feedtrack:unauthorized', { detail: reason }));
     throw new ApiError(response.status, reason);
   }
-  return (text ? JSON.parse(text) : undefined) as T;
+  return text ? JSON.parse(text) : undefined;
 }
 
+// What the generated `paths` say about one operation. A path without an operation for a
+// method has it as an optional `never` (so `undefined`).
+type Method = 'get' | 'put' | 'post' | 'delete';
+type PathsWith<M extends Method> = { [P in keyof paths]: paths[P][M] extends undefined ? never : P }[keyof paths];
+type Op<P extends keyof paths, M extends Method> = NonNullable<paths[P][M]>;
+type Success<O> = O extends { responses: infer R } ? R[Extract<keyof R, 200 | 201 | 204>] : never;
+/** The JSON body of a success, `undefined` where the document gives none. */
+type Reply<O> = Success<O> extends { content: { 'application/json': infer B } } ? B : undefined;
+type JsonContent<R> = R extends { content: { 'application/json': infer B } } ? B : never;
+type Body<O> = JsonContent<NonNullable<O extends { requestBody?: infer R } ? R : never>>;
+type PathParams<O> = O extends { parameters: { path: infer A } } ? A : never;
+type RequiredQuery<O> = O extends { parameters: { query: infer Q } } ? Q : never;
+type OptionalQuery<O> = O extends { parameters: { query?: infer Q } } ? Q : never;
+type Is<T> = [T] extends [never] ? false : true;
+/** `{id}` and the like in the path, and the query string, as the document names them. */
+type Params<O> = (Is<PathParams<O>> extends true ? { path: PathParams<O> } : { path?: never }) &
+  (Is<RequiredQuery<O>> extends true
+    ? { query: RequiredQuery<O> }
+    : Is<OptionalQuery<O>> extends true
+      ? { query?: OptionalQuery<O> }
+      : { query?: never });
+/** The parameters argument, required when the path has placeholders or a query it needs. */
+type ParamsArg<O> = Is<PathParams<O> | RequiredQuery<O>> extends true ? [params: Params<O>] : [params?: Params<O>];
+
+/** Paths whose GET succeeds with a JSON body the document does not describe. */
+type UndocumentedGets = { [P in PathsWith<'get'>]: Reply<Op<P, 'get'>> extends undefined ? P : never }[PathsWith<'get'>];
+
+/** The answers of GETs the document leaves out, typed by hand until it describes them. */
+interface HandTyped {
+  '/runs': RunsPage;
+  '/runs/{id}': RunDetail;
+  '/profile': Profile;
+}
+/** What a GET answers: the document's type, else the hand-written one. */
+type GetReply<P extends PathsWith<'get'>> = P extends UndocumentedGets ? (P extends keyof HandTyped ? HandTyped[P] : undefined) : Reply<Op<P, 'get'>>;
+// A path the document has come to describe must leave HandTyped: this fails to compile,
+// naming it, until it does.
+type DocumentedNow = Exclude<keyof HandTyped, UndocumentedGets>;
+const handTypesStillNeeded: [DocumentedNow] extends [never] ? true : DocumentedNow = true;
+void handTypesStillNeeded;
+
+function url(path: string, params?: { path?: unknown; query?: unknown }): string {
+  let out = path.replace(/\{(\w+)\}/g, (_, name: string) => {
+    const v = (params?.path as Record<string, string | number> | undefined)?.[name];
+    if (v === undefined) throw new Error(`${path}: no value for {${name}}`);
+    return encodeURIComponent(String(v));
+  });
+  const query = Object.entries((params?.query ?? {}) as Record<string, unknown>).filter(([, v]) => v !== undefined && v !== null);
+  if (query.length) out += `?${query.map(([k, v]) => `${encodeURIComponent(k)}=${encodeURIComponent(String(v))}`).join('&')}`;
+  return out;
+}
+
+// The casts below are the one place where JSON from the wire becomes a typed value: the
+// document says what each path answers, and the snapshot test keeps the document the
+// binary's.
 export const api = {
-  get: <T>(path: string) => call<T>('GET', path),
-  post: <T>(path: string, body?: unknown) => call<T>('POST', path, body ?? {}),
-  put: <T>(path: string, body: unknown) => call<T>('PUT', path, body),
-  del: <T>(path: string) => call<T>('DELETE', path),
+  get: <P extends PathsWith<'get'>>(path: P, ...[params]: ParamsArg<Op<P, 'get'>>) =>
+    call('GET', url(path, params)) as Promise<GetReply<P>>,
+  post: <P extends PathsWith<'post'>>(path: P, body?: Body<Op<P, 'post'>>, ...[params]: ParamsArg<Op<P, 'post'>>) =>
+    call('POST', url(path, params), body ?? {}) as Promise<Reply<Op<P, 'post'>>>,
+  put: <P extends PathsWith<'put'>>(path: P, body: Body<Op<P, 'put'>>, ...[params]: ParamsArg<Op<P, 'put'>>) =>
+    call('PUT', url(path, params), body) as Promise<Reply<Op<P, 'put'>>>,
+  del: <P extends PathsWith<'delete'>>(path: P, ...[params]: ParamsArg<Op<P, 'delete'>>) =>
+    call('DELETE', url(path, params)) as Promise<Reply<Op<P, 'delete'>>>,
 };
 
 /** `GET /status` and the `status` part of every stream snapshot. */
-export interface Status {
-  mode: 'idle' | 'tracking' | 'stopping' | 'fault' | 'estopped' | string;
-  run_id: number | null;
-  fault: string | null;
-  hour_angle_deg: number | null;
-  feed_pos_err_mm: number | null;
-  feed_point_err_deg: number | null;
-  cabin_pos_err_mm: number | null;
-  cabin_point_err_deg: number | null;
-  simulated: boolean;
-  loop_health: {
-    ticks: number;
-    missed_deadlines: number;
-    telemetry_dropped: number;
-    late_p50_us: number;
-    late_p99_us: number;
-    late_max_us: number;
-  };
-}
+export type Status = Schemas['StatusBody'];
+export type Health = Schemas['Health'];
+export type Session = Schemas['Session'];
+export type AlarmView = Schemas['AlarmView'];
+/** `GET /machine`: the machine as the control core resolved it from the profile. */
+export type MachineDoc = Schemas['MachineView'];
+/** `GET /workspace`: which source directions the machine can serve, and why not. */
+export type WorkspaceMap = Schemas['WorkspaceMap'];
+export type SeriesBody = Schemas['SeriesBody'];
 
 /** One telemetry sample keyed by the columns of DESIGN.md §6 (null: unknown). */
 export type Telemetry = Record<string, number | null>;
+
+/** `GET /profile`: the loaded hardware profile as its TOML tables (the document gives
+ * no schema: it is whatever the profile file holds). */
+// eslint-disable-next-line @typescript-eslint/no-explicit-any
+export type Profile = Record<string, any>;
+
+// The stream (`GET /stream`, a WebSocket) is not in the OpenAPI document: its messages
+// are typed here, from the REST schemas they carry (README, the API table).
 
 /** A stream event (`kind` names it; the other fields depend on the kind). */
 export interface StreamEvent {
@@ -80,94 +145,10 @@ export interface StreamEvent {
 }
 
 export type StreamMessage =
-  | { type: 'status'; status: Status; telemetry: Telemetry | null }
-  | { type: 'event'; event: StreamEvent };
+  | { type: 'hello'; next_seq: number }
+  | { type: 'status'; event_seq: number; status: Status; alarms: AlarmView[]; telemetry: Telemetry | null }
+  | { type: 'event'; seq: number; event: StreamEvent };
 
-export interface Health {
-  status: string;
-  version: string;
-  profile: string;
-  simulated: boolean;
-  uptime_s: number;
-}
-
-/** `GET /profile`: the loaded hardware profile as its TOML tables. */
-export type Profile = Record<string, any>;
-
-type Xyz = [number, number, number];
-
-/** `GET /machine`: the machine as the control core resolved it from the profile (m,
- * unless a name says mm or deg). Stewart joints and legs in the order legs 1–6. */
-export interface MachineDoc {
-  profile: string;
-  frames: { global: string; cabin: string; platform: string };
-  stewart: {
-    pairing: string;
-    /** Universal joints, cabin frame. */
-    base_joints_m: Xyz[];
-    /** Spherical joints, feed-platform frame. */
-    platform_joints_m: Xyz[];
-    /** The platform's centre at home, cabin frame. */
-    home_m: Xyz;
-    home_leg_length_m: number;
-    min_leg_length_m: number;
-    max_leg_length_m: number;
-    workspace_radius_m: number;
-    task_tilt_deg: number;
-    leg_diameter_mm: number;
-    min_clearance_mm: number;
-    universal_joint_limit_deg: number;
-    spherical_joint_limit_deg: number;
-    home_gap_mm: number;
-    /** 1-based leg numbers. */
-    home_closest_legs: [number, number];
-    home_condition_number: number;
-    task_space: {
-      buildable: boolean;
-      refusal: string | null;
-      min_gap_mm: number;
-      max_universal_deg: number;
-      max_spherical_deg: number;
-      max_stroke_used: number;
-    };
-  };
-  cables: {
-    /** Global frame. */
-    anchors_m: Xyz[];
-    /** Cabin frame. */
-    attachments_m: Xyz[];
-    diameter_mm: number;
-  };
-  cabin: { shell_radius_m: number };
-  tracker: { station_m: Xyz; rated_range_m: number };
-}
-
-/** One direction of `GET /workspace`'s map. */
-export interface WorkspacePoint {
-  zenith_deg: number;
-  /** From north towards east (the global frame's y points west). */
-  azimuth_deg: number;
-  /** The feed's position for that direction, global frame. */
-  feed_m: Xyz;
-  feasible: boolean;
-  /** The limit with the least margin (a name of `limits`). */
-  limiting: string;
-  margin: number;
-  margins: Record<string, number | null>;
-}
-
-/** `GET /workspace`: which source directions the machine can serve, and why not. */
-export interface WorkspaceMap {
-  profile: string;
-  max_zenith_deg: number;
-  zenith_step_deg: number;
-  azimuth_step_deg: number;
-  limits: string[];
-  points: WorkspacePoint[];
-  feasible_points: number;
-  paper_track: { hour_angle_deg: number; zenith_deg: number; azimuth_deg: number }[];
-}
-
-export const getMachine = () => api.get<MachineDoc>('/machine');
+export const getMachine = () => api.get('/machine');
 /** About a second on the console's first request (it computes the map then). */
-export const getWorkspace = () => api.get<WorkspaceMap>('/workspace');
+export const getWorkspace = () => api.get('/workspace');

@@ -3,12 +3,12 @@
 // route by hash (#/live, #/scene, #/history, #/runs/ID, #/compare/ID,ID,…).
 
 import './style.css';
-import { api, getMachine, type ApiError, type Health, type Profile } from './api';
+import { api, getMachine, type ApiError } from './api';
 import type { Context, Page } from './context';
 import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
 import { createScenePage } from './scene/page';
-import { session, setSession, takeTokenFromUrl, withToken, type Session } from './session';
+import { session, setSession, takeTokenFromUrl, withToken } from './session';
 import { mountShell, showSignIn } from './shell';
 import { Stream } from './stream';
 
@@ -24,10 +24,10 @@ function toast(message: string, kind: 'info' | 'error' = 'info'): void {
 async function boot(): Promise<void> {
   document.getElementById('toast')!.addEventListener('click', (e) => ((e.currentTarget as HTMLElement).hidden = true));
   takeTokenFromUrl();
-  const health = await api.get<Health>('/health');
+  const health = await api.get('/health');
   document.getElementById('sim-banner')!.hidden = !health.simulated;
   try {
-    setSession(await api.get<Session>('/session'));
+    setSession(await api.get('/session'));
   } catch (e) {
     if ((e as ApiError).status === 401) {
       showSignIn((e as ApiError).reason);
@@ -44,7 +44,7 @@ async function boot(): Promise<void> {
     },
     true,
   );
-  const [profile, machine] = await Promise.all([api.get<Profile>('/profile'), getMachine()]);
+  const [profile, machine] = await Promise.all([api.get('/profile'), getMachine()]);
   const ctx: Context = { stream: new Stream(), profile, machine, health, notify: toast };
   mountShell(ctx);
   const section = (id: string) => document.getElementById(`page-${id}`) as HTMLElement;

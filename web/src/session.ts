@@ -7,25 +7,9 @@
 // cannot carry headers, send it as `?access_token=` (the console accepts that on GET only
 // and never logs URLs).
 
+import type { Session } from './api';
+
 const KEY = 'feedtrack.token';
-
-export interface LeaseView {
-  holder: string | null;
-  holder_role: string | null;
-  since_ms: number | null;
-  expires_in_s: number | null;
-  requested_by: string | null;
-  timeout_s: number;
-}
-
-export interface Session {
-  auth: boolean;
-  name: string;
-  role: 'viewer' | 'operator' | 'admin';
-  may: { read: boolean; estop: boolean; command: boolean; administer: boolean };
-  holds_lease: boolean;
-  lease: LeaseView;
-}
 
 /** Moves a `#token=…` fragment into storage and out of the address bar. */
 export function takeTokenFromUrl(): void {

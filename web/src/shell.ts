@@ -4,7 +4,7 @@
 
 import { api, ApiError } from './api';
 import type { Context } from './context';
-import { onSession, session, setSession, setToken, type Session } from './session';
+import { onSession, session, setSession, setToken } from './session';
 
 function el<T extends HTMLElement>(id: string): T {
   return document.getElementById(id) as T;
@@ -39,7 +39,7 @@ export function showSignIn(reason: string): void {
     e.preventDefault();
     setToken(input.value);
     try {
-      await api.get<Session>('/session');
+      await api.get('/session');
       location.reload();
     } catch (err) {
       setToken(null);
@@ -63,15 +63,14 @@ export function mountShell(ctx: Context): void {
 
   const refresh = async () => {
     try {
-      setSession(await api.get<Session>('/session'));
+      setSession(await api.get('/session'));
     } catch (e) {
       if ((e as ApiError).status === 401) showSignIn(`signed out: ${(e as ApiError).reason}`);
     }
   };
-  const leaseCall = async (method: 'POST' | 'DELETE', path: string, body: unknown, what: string) => {
+  const leaseCall = async (send: () => Promise<unknown>, what: string) => {
     try {
-      if (method === 'POST') await api.post(path, body);
-      else await api.del(path);
+      await send();
       ctx.notify(what);
     } catch (e) {
       ctx.notify(`${what} refused: ${(e as ApiError).reason ?? e}`, 'error');
@@ -81,10 +80,10 @@ export function mountShell(ctx: Context): void {
   take.addEventListener('click', () => {
     const s = session();
     const force = !!s && s.role === 'admin' && !!s.lease.holder && !s.holds_lease;
-    void leaseCall('POST', '/lease', { force }, force ? 'control taken over' : 'control taken');
+    void leaseCall(() => api.post('/lease', { force }), force ? 'control taken over' : 'control taken');
   });
-  release.addEventListener('click', () => void leaseCall('DELETE', '/lease', undefined, 'control released'));
-  grant.addEventListener('click', () => void leaseCall('POST', '/lease/grant', {}, 'control handed over'));
+  release.addEventListener('click', () => void leaseCall(() => api.del('/lease'), 'control released'));
+  grant.addEventListener('click', () => void leaseCall(() => api.post('/lease/grant'), 'control handed over'));
 
   onSession((s) => {
     if (!s) return;
@@ -129,10 +128,10 @@ export function mountShell(ctx: Context): void {
     mode.textContent = s.mode;
     mode.dataset.mode = s.mode;
     mode.title = s.fault ?? '';
-    run.textContent = s.run_id === null ? 'no run' : `run ${s.run_id}`;
-    ha.textContent = s.hour_angle_deg === null ? 'H —' : `H ${s.hour_angle_deg.toFixed(3)}°`;
+    run.textContent = s.run_id === null || s.run_id === undefined ? 'no run' : `run ${s.run_id}`;
+    ha.textContent = s.hour_angle_deg === null || s.hour_angle_deg === undefined ? 'H —' : `H ${s.hour_angle_deg.toFixed(3)}°`;
     // The overall alarm state, rolled up by the console from every unshelved alarm.
-    const overall = (s as { alarm_state?: string }).alarm_state ?? '—';
+    const overall = s.alarm_state;
     alarmState.textContent = overall;
     alarmState.dataset.state = overall;
   });

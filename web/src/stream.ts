@@ -70,18 +70,17 @@ export class Stream {
       }
       // Events carry a sequence number: a gap means one was lost, so reconnect and
       // resync from the next snapshot, which carries the whole state.
-      const raw = m as unknown as { type: string; seq?: number; next_seq?: number };
-      if (raw.type === 'hello') {
-        this.nextSeq = raw.next_seq ?? null;
+      if (m.type === 'hello') {
+        this.nextSeq = m.next_seq ?? null;
         return;
       }
-      if (raw.type === 'event' && typeof raw.seq === 'number') {
-        if (this.nextSeq !== null && raw.seq !== this.nextSeq) {
+      if (m.type === 'event' && typeof m.seq === 'number') {
+        if (this.nextSeq !== null && m.seq !== this.nextSeq) {
           this.gaps += 1;
           socket.close();
           return;
         }
-        this.nextSeq = raw.seq + 1;
+        this.nextSeq = m.seq + 1;
       }
       for (const l of this.listeners) l(m);
     };

@@ -1,6 +1,6 @@
 // The tuning panel against the real binary: a gain changed on the page reaches the
 // console, shows in the panel and is undone; refused values change nothing; and the
-// panel follows whatever shape GET /gains has.
+// panel follows whatever shape GET /gains has, knowing the API from the build alone.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -112,15 +112,10 @@ test('the panel is built from the JSON GET /gains returns, whatever its shape', 
       await route.fulfill({ json: doc });
     }
   });
-  // Its OpenAPI document names the new keys in the PUT body, and a save endpoint.
-  await page.route('**/api/v1/openapi.json', async (route) => {
-    const api = await (await route.fetch()).json();
-    const ref = api.paths['/gains'].put.requestBody.content['application/json'].schema.$ref;
-    const props = api.components.schemas[ref.split('/').pop()].properties;
-    for (const k of ['td_delta_m_s2', 'executive', 'feedforward']) props[k] = {};
-    api.paths['/gains/save'] = { post: {} };
-    await route.fulfill({ json: api });
-  });
+  // The panel knows the API from the build's OpenAPI snapshot: it never asks for the
+  // document, and keys beyond the snapshot's are edited and sent back like the others.
+  const asked = [];
+  page.on('request', (r) => r.url().includes('openapi') && asked.push(r.url()));
   await page.goto(server.base + '/');
   await page.locator('#gains-form [data-path="executive.5.kp"]').waitFor({ timeout: 10_000 });
   await page.locator('#tuning').scrollIntoViewIfNeeded();
@@ -146,5 +141,6 @@ test('the panel is built from the JSON GET /gains returns, whatever its shape', 
   expected.td_delta_m_s2 = 30;
   expected.feedforward = [true, true];
   assert.deepEqual(sent, expected, 'the same shape and types go back, without the read-only keys');
+  assert.deepEqual(asked, [], 'no request for the OpenAPI document');
   await context.close();
 });

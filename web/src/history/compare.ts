@@ -2,12 +2,12 @@
 // start) and their metrics side by side, with each run's difference from the first —
 // the way the paper sets the system with supervision against the one without.
 
-import { api, ApiError } from '../api';
+import { api, ApiError, type SeriesBody } from '../api';
 import type { Context, Page } from '../context';
 import { duration, esc, rateHz, fixed, outcomePill, stat, trackText } from './format';
 import { fetchSeries, plot, RUN_COLOURS, type Trace } from './plots';
 import { ERROR_COLUMNS, METRIC_ROWS } from './run';
-import type { RunDetail, SeriesBody } from './types';
+import type { RunDetail } from './types';
 
 function delta(v: number | null | undefined, first: number | null | undefined, digits: number): string {
   if (v === null || v === undefined || first === null || first === undefined || !Number.isFinite(v) || !Number.isFinite(first)) return '<td class="num">—</td>';
@@ -60,7 +60,7 @@ export function createComparePage(el: HTMLElement, ctx: Context): Page {
     let runs: RunDetail[];
     let series: SeriesBody[];
     try {
-      runs = await Promise.all(ids.map((id) => api.get<RunDetail>(`/runs/${id}`)));
+      runs = await Promise.all(ids.map((id) => api.get('/runs/{id}', { path: { id } })));
       series = await Promise.all(ids.map((id) => fetchSeries(id, ERROR_COLUMNS, 1500)));
     } catch (e) {
       el.innerHTML = `<p class="error-text">${esc((e as ApiError).reason ?? e)}</p><p><a href="#/history">← all runs</a></p>`;

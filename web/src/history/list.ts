@@ -55,7 +55,7 @@ export function createHistoryPage(el: HTMLElement, ctx: Context): Page {
     const mine = ++loading;
     let page: RunsPage;
     try {
-      page = await api.get<RunsPage>(`/runs?offset=${offset}&limit=${PAGE}`);
+      page = await api.get('/runs', { query: { offset, limit: PAGE } });
     } catch (e) {
       ctx.notify(`Runs could not be read: ${(e as ApiError).reason ?? e}`, 'error');
       return;

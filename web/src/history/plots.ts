@@ -5,12 +5,12 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import { api } from '../api';
-import type { SeriesBody } from './types';
+import type { SeriesBody } from '../api';
 
 export const RUN_COLOURS = ['#58a6ff', '#f0883e', '#3fb950', '#d2a8ff', '#ff7b72', '#e3b341'];
 
 export function fetchSeries(id: number, columns: string[], points = 2000): Promise<SeriesBody> {
-  return api.get<SeriesBody>(`/runs/${id}/series?columns=${columns.join(',')}&points=${points}`);
+  return api.get('/runs/{id}/series', { path: { id }, query: { columns: columns.join(','), points } });
 }
 
 /** One line (or band) of a plot. */

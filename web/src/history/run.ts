@@ -1,11 +1,11 @@
 // #/runs/ID: one stored run — its parameters, metrics, events, CSV download, and its
 // stored telemetry plotted from the decimated series (never from the CSV).
 
-import { api, ApiError } from '../api';
+import { api, ApiError, type SeriesBody } from '../api';
 import type { Context, Page } from '../context';
 import { duration, esc, rateHz, fixed, outcomePill, SPEC, startTime, stat, trackText } from './format';
 import { fetchSeries, plot, RUN_COLOURS, type Trace } from './plots';
-import type { Metrics, RunDetail, SeriesBody } from './types';
+import type { Metrics, RunDetail } from './types';
 
 const LEG_COLOURS = ['#58a6ff', '#f0883e', '#3fb950', '#d2a8ff', '#ff7b72', '#e3b341'];
 const LEGS = [1, 2, 3, 4, 5, 6];
@@ -79,7 +79,7 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
     el.innerHTML = `<p class="muted">Loading run ${id}…</p>`;
     let run: RunDetail;
     try {
-      run = await api.get<RunDetail>(`/runs/${id}`);
+      run = await api.get('/runs/{id}', { path: { id } });
     } catch (e) {
       el.innerHTML = `<p class="error-text">Run ${id}: ${esc((e as ApiError).reason ?? e)}</p><p><a href="#/history">← all runs</a></p>`;
       return;

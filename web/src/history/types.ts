@@ -1,5 +1,7 @@
 // The stored runs as the console returns them (server/recorder/src/store.rs,
-// server/sim/src/metrics.rs, server/service/src/series_api.rs).
+// server/sim/src/metrics.rs), typed by hand: the OpenAPI document names `GET /runs` and
+// `GET /runs/{id}` but gives no schema for their answers. `api.ts` stops compiling when
+// it does, so that these give way to the generated types.
 
 /** RMS and maximum of one error channel (null: no value, e.g. no tick). */
 export interface Stat {
@@ -65,15 +67,4 @@ export interface RunsPage {
   total: number;
   offset: number;
   limit: number;
-}
-
-/** `GET /runs/{id}/series`: per bucket of ticks, each column's min and max. */
-export interface SeriesBody {
-  run_id: number;
-  ticks: number;
-  points: number;
-  t_s: number[];
-  /** Index of each bucket's first tick among the run's stored ticks. */
-  first_tick: number[];
-  columns: Record<string, { min: (number | null)[]; max: (number | null)[] }>;
 }

@@ -3,24 +3,8 @@
 // Shelve and Unshelve call the console; the list shown is always the server's, so every
 // console sees the same acknowledgements.
 
-import { api, ApiError } from '../api';
+import { api, ApiError, type AlarmView } from '../api';
 import { gate, h, setText } from './dom';
-
-/** One alarm as the console lists it. */
-export interface AlarmView {
-  id: string;
-  name: string;
-  severity: 'info' | 'warning' | 'critical' | 'fault' | string;
-  state: 'unack_active' | 'ack_active' | 'unack_rtn' | 'shelved' | string;
-  active: boolean;
-  message: string | null;
-  raised: { utc: string; tick: number } | null;
-  cleared: { utc: string; tick: number } | null;
-  count: number;
-  shelved_until: string | null;
-  acked_by: string | null;
-  acked_at: string | null;
-}
 
 const STATE_TEXT: Record<string, string> = {
   unack_active: 'active, unacknowledged',
@@ -57,7 +41,7 @@ export class Alarms {
       this.error,
     );
     void api
-      .get<{ alarms: AlarmView[] }>('/alarms')
+      .get('/alarms')
       .then((b) => this.update(b.alarms))
       .catch(() => {});
   }
@@ -67,11 +51,11 @@ export class Alarms {
     this.alarms = alarms;
   }
 
-  private async act(path: string, body?: unknown): Promise<void> {
+  private async act(send: () => Promise<unknown>): Promise<void> {
     try {
-      await api.post(path, body);
+      await send();
       setText(this.error, '');
-      const b = await api.get<{ alarms: AlarmView[] }>('/alarms');
+      const b = await api.get('/alarms');
       this.update(b.alarms);
       this.render();
     } catch (e) {
@@ -95,22 +79,22 @@ export class Alarms {
         ? 'alarm'
         : '';
     const rows = entries.map((e) => {
-      const enc = encodeURIComponent(e.id);
+      const path = { id: e.id };
       // Acknowledging and shelving are operator commands: gated by the role and the lease.
       const ack = h('button', { type: 'button', class: 'ack', 'data-needs': 'command' }, 'ack');
       gate(ack, e.state.startsWith('unack'), 'acknowledged already', 'Acknowledge on the console (every console sees it)');
-      ack.addEventListener('click', () => void this.act(`/alarms/${enc}/ack`));
+      ack.addEventListener('click', () => void this.act(() => api.post('/alarms/{id}/ack', undefined, { path })));
       const controls: HTMLElement[] = [ack];
       if (e.state === 'shelved') {
         const un = h('button', { type: 'button', class: 'unshelve', 'data-needs': 'command' }, 'unshelve');
         gate(un, true, '', 'End the shelving now');
-        un.addEventListener('click', () => void this.act(`/alarms/${enc}/unshelve`));
+        un.addEventListener('click', () => void this.act(() => api.post('/alarms/{id}/unshelve', undefined, { path })));
         controls.push(un);
       } else if (e.severity !== 'fault') {
         const pick = h('select', { class: 'shelve-for', title: 'shelve for' }, ...SHELVE_S.map(([s, t]) => h('option', { value: String(s) }, t))) as HTMLSelectElement;
         const sh = h('button', { type: 'button', class: 'shelve', 'data-needs': 'command' }, 'shelve');
         gate(sh, true, '', 'Hide it from the overall state for a while; it comes back by itself');
-        sh.addEventListener('click', () => void this.act(`/alarms/${enc}/shelve`, { duration_s: Number(pick.value) }));
+        sh.addEventListener('click', () => void this.act(() => api.post('/alarms/{id}/shelve', { duration_s: Number(pick.value) }, { path })));
         controls.push(pick, sh);
       }
       const when = e.cleared ? `${time(e.raised?.utc)}–${time(e.cleared.utc)}` : time(e.raised?.utc);

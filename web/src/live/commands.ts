@@ -10,7 +10,7 @@ export class Commands {
   private readonly reset = h('button', { type: 'button', id: 'fault-reset', class: 'cmd' }, 'Fault reset');
 
   constructor(notify: (m: string, kind?: 'info' | 'error') => void) {
-    const send = async (path: string, what: string) => {
+    const send = async (path: '/observations/stop' | '/faults/reset', what: string) => {
       try {
         await api.post(path);
         notify(what);

@@ -5,7 +5,7 @@
 import type { Profile, Status, Telemetry } from '../api';
 import type { Context, Page } from '../context';
 import { createScene, type SceneView } from '../scene';
-import { Alarms, type AlarmView } from './alarms';
+import { Alarms } from './alarms';
 import { Commands } from './commands';
 import { h } from './dom';
 import { Health } from './health';
@@ -90,7 +90,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
     const now = Date.now();
     if (m.type === 'status') {
       // Every snapshot carries the server's whole alarm list.
-      alarms.update((m as unknown as { alarms?: AlarmView[] }).alarms ?? []);
+      alarms.update(m.alarms);
       status = m.status;
       telemetry = m.telemetry;
       // A snapshot of a loop that has not ticked since the last one adds no point.

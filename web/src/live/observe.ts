@@ -2,13 +2,17 @@
 // every range (declination, hour angle, speed, reachability) is the console's to judge,
 // and its refusal is shown here word for word.
 
-import { api, ApiError, type Status } from '../api';
+import { api, ApiError, type Schemas, type Status } from '../api';
 import { gate, h, setText } from './dom';
 import { parseNumber } from './numbers';
 import type { RunTrack } from './progress';
 
+type StartObservation = Schemas['StartObservation'];
+/** The request's numbers, typed in by hand. */
+type NumberKey = 'declination_deg' | 'hour_angle_start_deg' | 'hour_angle_end_deg' | 'feed_speed_mm_s';
+
 interface Field {
-  key: string;
+  key: NumberKey;
   label: string;
   unit: string;
   hint: string;
@@ -26,8 +30,8 @@ const PREDICTORS = ['kalman', 'paper', 'finite-difference', 'none'];
 
 export class ObserveForm {
   readonly el: HTMLFormElement;
-  private readonly inputs = new Map<string, HTMLInputElement>();
-  private readonly messages = new Map<string, HTMLElement>();
+  private readonly inputs = new Map<NumberKey, HTMLInputElement>();
+  private readonly messages = new Map<NumberKey, HTMLElement>();
   private readonly speed: HTMLInputElement;
   private readonly sidereal: HTMLInputElement;
   private readonly predictor: HTMLSelectElement;
@@ -99,7 +103,7 @@ export class ObserveForm {
     this.check();
   }
 
-  private numberRow(key: string, label: string, unit: string, hint: string, value: string): HTMLElement {
+  private numberRow(key: NumberKey, label: string, unit: string, hint: string, value: string): HTMLElement {
     const input = h('input', { type: 'text', inputmode: 'decimal', name: key, id: `start-${key}`, value, 'aria-describedby': `msg-${key}`, size: 7 });
     const msg = h('span', { class: 'field-msg', id: `msg-${key}`, 'data-hint': hint }, hint);
     this.inputs.set(key, input);
@@ -115,8 +119,8 @@ export class ObserveForm {
   }
 
   /** Marks malformed fields and gates the submit button; returns the request or null. */
-  private check(): Record<string, unknown> | null {
-    const body: Record<string, unknown> = {};
+  private check(): StartObservation | null {
+    const numbers: Partial<Record<NumberKey, number>> = {};
     const problems: string[] = [];
     const useSpeed = !this.sidereal.checked;
     this.speed.disabled = !useSpeed;
@@ -137,19 +141,27 @@ export class ObserveForm {
         input.removeAttribute('aria-invalid');
         setText(msg, msg.dataset.hint ?? '');
         delete msg.dataset.error;
-        body[key] = r.value;
+        numbers[key] = r.value;
       }
     }
-    if (this.predictor.value) body.predictor = this.predictor.value;
-    if (this.supervisor.value) body.supervisor = this.supervisor.value === 'on';
-    if (this.label.value.trim()) body.label = this.label.value.trim();
     let why = problems.length > 0 ? `fix first — ${problems.join('; ')}` : '';
     if (!why && !this.connected) why = 'the console does not answer';
     else if (!why && this.mode !== 'idle') why = this.mode === 'tracking' || this.mode === 'stopping' ? 'an observation is running: stop it first' : `the machine is ${this.mode || 'not ready'}: reset it first`;
     if (!why && this.busy) why = 'starting…';
     gate(this.submit, why === '', why, 'POST /observations');
     setText(this.why, why);
-    return problems.length === 0 ? body : null;
+    if (problems.length > 0) return null;
+    // No problem: every field read is a number (the speed only when it is used).
+    const body: StartObservation = {
+      declination_deg: numbers.declination_deg!,
+      hour_angle_start_deg: numbers.hour_angle_start_deg!,
+      hour_angle_end_deg: numbers.hour_angle_end_deg!,
+    };
+    if (numbers.feed_speed_mm_s !== undefined) body.feed_speed_mm_s = numbers.feed_speed_mm_s;
+    if (this.predictor.value) body.predictor = this.predictor.value;
+    if (this.supervisor.value) body.supervisor = this.supervisor.value === 'on';
+    if (this.label.value.trim()) body.label = this.label.value.trim();
+    return body;
   }
 
   update(s: Status | null, connected: boolean): void {
@@ -167,11 +179,11 @@ export class ObserveForm {
     this.check();
     setText(this.refusal, '');
     try {
-      const r = await api.post<{ run_id: number }>('/observations', body);
+      const r = await api.post('/observations', body);
       this.onStarted(r.run_id, {
-        label: String(body.label ?? ''),
-        hourAngleStartDeg: body.hour_angle_start_deg as number,
-        hourAngleEndDeg: body.hour_angle_end_deg as number,
+        label: body.label ?? '',
+        hourAngleStartDeg: body.hour_angle_start_deg,
+        hourAngleEndDeg: body.hour_angle_end_deg,
       });
       this.notify(`run ${r.run_id} started`);
     } catch (e) {

@@ -10,10 +10,6 @@ export interface RunTrack {
   hourAngleEndDeg: number;
 }
 
-interface RunDetail {
-  label?: string;
-  parameters?: { hour_angle_start_deg?: number; hour_angle_end_deg?: number };
-}
 
 export class Progress {
   readonly el: HTMLElement;
@@ -56,7 +52,7 @@ export class Progress {
     if (known) return known;
     this.tracks.set(runId, 'loading');
     api
-      .get<RunDetail>(`/runs/${runId}`)
+      .get('/runs/{id}', { path: { id: runId } })
       .then((r) => {
         const p = r.parameters ?? {};
         if (typeof p.hour_angle_start_deg === 'number' && typeof p.hour_angle_end_deg === 'number') {
@@ -71,9 +67,10 @@ export class Progress {
     setText(this.mode, s.mode);
     this.mode.dataset.mode = s.mode;
     setText(this.fault, s.fault ? `fault: ${s.fault}` : '');
-    const track = s.run_id === null ? null : this.trackOf(s.run_id);
-    setText(this.run, s.run_id === null ? 'no run' : `run ${s.run_id}${track?.label ? ` · ${track.label}` : ''}`);
-    const ha = s.hour_angle_deg;
+    const runId = s.run_id ?? null;
+    const track = runId === null ? null : this.trackOf(runId);
+    setText(this.run, runId === null ? 'no run' : `run ${runId}${track?.label ? ` · ${track.label}` : ''}`);
+    const ha = s.hour_angle_deg ?? null;
     setText(this.ha, fmt(ha, 3));
     if (!track || ha === null) {
       this.bar.style.width = '0%';

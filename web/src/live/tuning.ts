@@ -2,32 +2,23 @@
 // PUT /gains, the console's refusals shown beside them, and an undo stack of what was
 // in force before each change. The adapted gains of the six legs are shown live from
 // the telemetry.
+//
+// The form follows the document GET returns, key by key (jsonform.ts); what it must know
+// of the API — which keys a PUT does not take back — comes from the OpenAPI snapshot's
+// generated types at build time, so a renamed key fails the build instead of the panel.
 
-import { api, ApiError, type Telemetry } from '../api';
+import { api, ApiError, type Schemas, type Telemetry } from '../api';
 import { fmt, gate, h, setText } from './dom';
 import { JsonForm, type Json } from './jsonform';
 
 type Doc = { [key: string]: Json };
+type GainsState = Schemas['GainsState'];
+type GainsSettings = Schemas['GainsSettings'];
 
-/** Keys GET /gains shows that a PUT does not take (the adapted gains). */
-const READ_ONLY_DEFAULT = ['current'];
-
-/** The top-level keys PUT /gains accepts, from the OpenAPI document, if it says. */
-async function putKeys(): Promise<{ keys: Set<string> | null; save: boolean }> {
-  try {
-    const doc = await api.get<any>('/openapi.json');
-    const paths = doc.paths ?? {};
-    const gains = paths['/api/v1/gains'] ?? paths['/gains'];
-    const save = Boolean((paths['/api/v1/gains/save'] ?? paths['/gains/save'])?.post);
-    let schema = gains?.put?.requestBody?.content?.['application/json']?.schema;
-    const ref = schema?.$ref as string | undefined;
-    if (ref?.startsWith('#/components/schemas/')) schema = doc.components?.schemas?.[ref.split('/').pop()!];
-    const props = schema?.properties;
-    return { keys: props ? new Set(Object.keys(props)) : null, save };
-  } catch {
-    return { keys: null, save: false };
-  }
-}
+/** The keys GET /gains shows that PUT /gains does not take (the adapted gains): every key
+ * of `GainsState` that `GainsSettings` lacks, no more and no fewer, or this does not
+ * compile. A key the console sends beyond the snapshot's is edited and sent back. */
+const READ_ONLY = { current: true } satisfies Record<Exclude<keyof GainsState, keyof GainsSettings>, true>;
 
 export class Tuning {
   readonly el: HTMLElement;
@@ -38,9 +29,9 @@ export class Tuning {
   private readonly apply = h('button', { type: 'button', class: 'primary', id: 'gains-apply' }, 'Apply');
   private readonly undo = h('button', { type: 'button', id: 'gains-undo' }, 'Undo');
   private readonly reload = h('button', { type: 'button', id: 'gains-reload', title: 'GET /gains again (discards edits)' }, 'Reload');
-  private readonly save = h('button', { type: 'button', id: 'gains-save', title: 'POST /gains/save: keep these gains in the profile', hidden: true }, 'Save to profile');
+  private readonly save = h('button', { type: 'button', id: 'gains-save', title: 'POST /gains/save: keep these gains in the profile' }, 'Save to profile');
   private readonly current: HTMLElement[][] = [];
-  private readonly readOnly = new Set(READ_ONLY_DEFAULT);
+  private readonly readOnly = new Set(Object.keys(READ_ONLY));
   private inForce: Doc | null = null;
   private readonly history: Doc[] = [];
   private busy = false;
@@ -74,14 +65,8 @@ export class Tuning {
     this.undo.addEventListener('click', () => void this.put(this.history[this.history.length - 1] ?? null, true));
     this.reload.addEventListener('click', () => void this.load());
     this.save.addEventListener('click', () => void this.saveToProfile());
-    void putKeys().then(({ keys, save }) => {
-      this.save.hidden = !save;
-      if (keys) this.keysFromSchema = keys;
-      return this.load();
-    });
+    void this.load();
   }
-
-  private keysFromSchema: Set<string> | null = null;
 
   /** The document as PUT takes it. */
   private sendable(doc: Doc): Doc {
@@ -90,8 +75,8 @@ export class Tuning {
     return out;
   }
 
-  private render(doc: Doc): void {
-    if (this.keysFromSchema) for (const k of Object.keys(doc)) if (!this.keysFromSchema.has(k)) this.readOnly.add(k);
+  private render(state: GainsState): void {
+    const doc: Doc = state;
     this.inForce = this.sendable(doc);
     this.body.replaceChildren(this.form.render(doc));
     this.check();
@@ -99,7 +84,7 @@ export class Tuning {
 
   async load(): Promise<void> {
     try {
-      this.render(await api.get<Doc>('/gains'));
+      this.render(await api.get('/gains'));
       setText(this.refusal, '');
     } catch (e) {
       this.showRefusal(e as ApiError);
@@ -132,7 +117,9 @@ export class Tuning {
     this.busy = true;
     this.check();
     try {
-      const state = await api.put<Doc>('/gains', body);
+      // The form gives back the document GET returned, less the read-only keys, with its
+      // types: a GainsSettings (plus any key the console has beyond the snapshot).
+      const state = await api.put('/gains', body as GainsSettings);
       if (isUndo) this.history.pop();
       else this.history.push(before);
       setText(this.refusal, '');
