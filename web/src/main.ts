@@ -9,7 +9,7 @@ import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
 import { createScenePage } from './scene/page';
 import { session, setSession, takeTokenFromUrl, withToken } from './session';
-import { mountShell, showSignIn } from './shell';
+import { armEstop, mountShell, showSignIn } from './shell';
 import { Stream } from './stream';
 
 function toast(message: string, kind: 'info' | 'error' = 'info'): void {
@@ -24,6 +24,7 @@ function toast(message: string, kind: 'info' | 'error' = 'info'): void {
 async function boot(): Promise<void> {
   document.getElementById('toast')!.addEventListener('click', (e) => ((e.currentTarget as HTMLElement).hidden = true));
   takeTokenFromUrl();
+  armEstop(toast);
   const health = await api.get('/health');
   document.getElementById('sim-banner')!.hidden = !health.simulated;
   try {

@@ -4,17 +4,11 @@
 
 import { api, ApiError } from './api';
 import type { Context } from './context';
+import { h } from './dom';
 import { onSession, session, setSession, setToken } from './session';
 
 function el<T extends HTMLElement>(id: string): T {
   return document.getElementById(id) as T;
-}
-
-function make<K extends keyof HTMLElementTagNameMap>(tag: K, attrs: Record<string, string>, text = ''): HTMLElementTagNameMap[K] {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
-  e.textContent = text;
-  return e;
 }
 
 /** How often the session (and so the lease, which others may change) is read again; the
@@ -25,14 +19,14 @@ const SESSION_POLL_MS = 5000;
  * starts with it. */
 export function showSignIn(reason: string): void {
   if (document.getElementById('signin')) return;
-  const box = make('form', { id: 'signin', class: 'signin' });
-  const input = make('input', { id: 'signin-token', type: 'password', autocomplete: 'off', placeholder: 'ft_…', size: '40', 'aria-label': 'token' });
-  const why = make('p', { class: 'signin-why', id: 'signin-why' }, reason);
+  const box = h('form', { id: 'signin', class: 'signin' });
+  const input = h('input', { id: 'signin-token', type: 'password', autocomplete: 'off', placeholder: 'ft_…', size: '40', 'aria-label': 'token' });
+  const why = h('p', { class: 'signin-why', id: 'signin-why' }, reason);
   box.append(
-    make('h2', {}, 'Sign in to feedtrack'),
-    make('p', { class: 'muted' }, 'Paste a token: the sign-in URL printed at the first start carries one, and `feedtrack token add` makes more.'),
+    h('h2', {}, 'Sign in to feedtrack'),
+    h('p', { class: 'muted' }, 'Paste a token: the sign-in URL printed at the first start carries one, and `feedtrack token add` makes more.'),
     input,
-    make('button', { type: 'submit', class: 'primary' }, 'Sign in'),
+    h('button', { type: 'submit', class: 'primary' }, 'Sign in'),
     why,
   );
   box.addEventListener('submit', async (e) => {
@@ -53,12 +47,12 @@ export function showSignIn(reason: string): void {
 export function mountShell(ctx: Context): void {
   el('sim-banner').hidden = !ctx.health.simulated;
   const pills = document.querySelector('header .pills')!;
-  const authOff = make('span', { id: 'auth-off', class: 'pill auth-off', title: 'started with --auth off: anyone on this computer may command the machine' }, 'AUTH OFF');
-  const who = make('span', { id: 'who', class: 'pill', title: 'signed in as' });
-  const lease = make('span', { id: 'lease', class: 'pill', title: 'who holds command authority' });
-  const take = make('button', { type: 'button', id: 'take-control', class: 'lease-btn' }, 'Take control');
-  const release = make('button', { type: 'button', id: 'release-control', class: 'lease-btn', title: 'DELETE /lease: give up command authority' }, 'Release');
-  const grant = make('button', { type: 'button', id: 'grant-control', class: 'lease-btn' }, 'Hand over');
+  const authOff = h('span', { id: 'auth-off', class: 'pill auth-off', title: 'started with --auth off: anyone on this computer may command the machine' }, 'AUTH OFF');
+  const who = h('span', { id: 'who', class: 'pill', title: 'signed in as' });
+  const lease = h('span', { id: 'lease', class: 'pill', title: 'who holds command authority' });
+  const take = h('button', { type: 'button', id: 'take-control', class: 'lease-btn' }, 'Take control');
+  const release = h('button', { type: 'button', id: 'release-control', class: 'lease-btn', title: 'DELETE /lease: give up command authority' }, 'Release');
+  const grant = h('button', { type: 'button', id: 'grant-control', class: 'lease-btn' }, 'Hand over');
   pills.prepend(authOff, who, lease, take, release, grant);
 
   const refresh = async () => {
@@ -135,12 +129,17 @@ export function mountShell(ctx: Context): void {
     alarmState.textContent = overall;
     alarmState.dataset.state = overall;
   });
+}
+
+/** The E-stop in the header, live from the page's first moment: it is in the static page,
+ * and a press while the dashboard still loads must stop the machine, not be lost. */
+export function armEstop(notify: Context['notify']): void {
   el<HTMLButtonElement>('estop').addEventListener('click', async () => {
     try {
       await api.post('/estop');
-      ctx.notify('E-stop: the machine is stopped', 'error');
+      notify('E-stop: the machine is stopped', 'error');
     } catch (e) {
-      ctx.notify(`E-stop refused: ${(e as ApiError).reason ?? e}`, 'error');
+      notify(`E-stop refused: ${(e as ApiError).reason ?? e}`, 'error');
     }
   });
 }

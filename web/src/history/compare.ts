@@ -4,33 +4,33 @@
 
 import { api, ApiError, type SeriesBody } from '../api';
 import type { Context, Page } from '../context';
-import { duration, esc, rateHz, fixed, outcomePill, stat, trackText } from './format';
+import { h } from '../dom';
+import { duration, rateHz, fixed, stat, trackText } from './format';
+import { outcomePill } from './outcome';
 import { fetchSeries, plot, RUN_COLOURS, type Trace } from './plots';
 import { ERROR_COLUMNS, METRIC_ROWS } from './run';
 import type { RunDetail } from './types';
 
-function delta(v: number | null | undefined, first: number | null | undefined, digits: number): string {
-  if (v === null || v === undefined || first === null || first === undefined || !Number.isFinite(v) || !Number.isFinite(first)) return '<td class="num">—</td>';
+function delta(v: number | null | undefined, first: number | null | undefined, digits: number): HTMLElement {
+  if (v === null || v === undefined || first === null || first === undefined || !Number.isFinite(v) || !Number.isFinite(first)) return h('td', { class: 'num' }, '—');
   const d = v - first;
   const pct = first !== 0 ? ` (${d >= 0 ? '+' : ''}${((100 * d) / first).toFixed(1)} %)` : '';
   const sign = d > 0 ? 'worse' : d < 0 ? 'better' : 'same';
-  return `<td class="num delta" data-sign="${sign}">${d >= 0 ? '+' : ''}${d.toFixed(digits)}${pct}</td>`;
+  return h('td', { class: 'num delta', 'data-sign': sign }, `${d >= 0 ? '+' : ''}${d.toFixed(digits)}${pct}`);
 }
 
-function table(runs: RunDetail[], ctx: Context): string {
-  const head = runs
-    .map((r, i) => {
-      const name = `<span class="swatch" style="--c:${RUN_COLOURS[i % RUN_COLOURS.length]}"></span>run ${r.id} ${esc(r.label || '')}`;
-      return i === 0 ? `<th class="num">${name}</th>` : `<th class="num">${name}</th><th class="num">Δ vs run ${runs[0].id}</th>`;
-    })
-    .join('');
-  const textRow = (what: string, f: (r: RunDetail) => string) =>
-    `<tr><td>${what}</td>${runs.map((r, i) => `<td class="num">${f(r)}</td>${i ? '<td></td>' : ''}`).join('')}</tr>`;
+function table(runs: RunDetail[], ctx: Context): HTMLElement {
+  const head = runs.flatMap((r, i) => {
+    const name = h('th', { class: 'num' }, h('span', { class: 'swatch', style: `--c:${RUN_COLOURS[i % RUN_COLOURS.length]}` }), `run ${r.id} ${r.label || ''}`);
+    return i === 0 ? [name] : [name, h('th', { class: 'num' }, `Δ vs run ${runs[0].id}`)];
+  });
+  const textRow = (what: string, f: (r: RunDetail) => Node | string) =>
+    h('tr', {}, h('td', {}, what), ...runs.flatMap((r, i) => [h('td', { class: 'num' }, f(r)), i ? h('td') : null]));
   const p = (r: RunDetail) => r.parameters ?? {};
   const rows = [
     textRow('outcome', (r) => outcomePill(r.outcome)),
-    textRow('track', (r) => esc(trackText(r))),
-    textRow('predictor', (r) => esc(p(r).predictor ?? '—')),
+    textRow('track', (r) => trackText(r)),
+    textRow('predictor', (r) => p(r).predictor ?? '—'),
     textRow('supervisor', (r) => (p(r).supervisor === undefined ? '—' : p(r).supervisor ? 'on' : 'off')),
     textRow('recorded', (r) => duration(r, ctx.profile)),
   ];
@@ -38,13 +38,21 @@ function table(runs: RunDetail[], ctx: Context): string {
     for (const which of ['rms', 'max'] as const) {
       const vals = runs.map((r) => stat(r.metrics, m.key)?.[which]);
       rows.push(
-        `<tr data-metric="${m.key}.${which}"><td>${m.what}, ${which === 'rms' ? 'RMS' : 'max'} [${m.unit}]</td>${vals
-          .map((v, i) => `<td class="num">${fixed(v, m.digits)}</td>${i ? delta(v, vals[0], m.digits) : ''}`)
-          .join('')}</tr>`,
+        h(
+          'tr',
+          { 'data-metric': `${m.key}.${which}` },
+          h('td', {}, `${m.what}, ${which === 'rms' ? 'RMS' : 'max'} [${m.unit}]`),
+          ...vals.flatMap((v, i) => [h('td', { class: 'num' }, fixed(v, m.digits)), i ? delta(v, vals[0], m.digits) : null]),
+        ),
       );
     }
   }
-  return `<table class="compare-table"><thead><tr><th></th>${head}</tr></thead><tbody>${rows.join('')}</tbody></table>`;
+  return h('table', { class: 'compare-table' }, h('thead', {}, h('tr', {}, h('th'), ...head)), h('tbody', {}, ...rows));
+}
+
+/** A line of text, and the way back to the list. */
+function failure(text: string): HTMLElement[] {
+  return [h('p', { class: 'error-text' }, text), h('p', {}, h('a', { href: '#/history' }, '← all runs'))];
 }
 
 export function createComparePage(el: HTMLElement, ctx: Context): Page {
@@ -56,27 +64,28 @@ export function createComparePage(el: HTMLElement, ctx: Context): Page {
   };
   const render = async (key: string, ids: number[]) => {
     clear();
-    el.innerHTML = `<p class="muted">Loading runs ${ids.join(', ')}…</p>`;
+    el.replaceChildren(h('p', { class: 'muted' }, `Loading runs ${ids.join(', ')}…`));
     let runs: RunDetail[];
     let series: SeriesBody[];
     try {
       runs = await Promise.all(ids.map((id) => api.get('/runs/{id}', { path: { id } })));
       series = await Promise.all(ids.map((id) => fetchSeries(id, ERROR_COLUMNS, 1500)));
     } catch (e) {
-      el.innerHTML = `<p class="error-text">${esc((e as ApiError).reason ?? e)}</p><p><a href="#/history">← all runs</a></p>`;
+      el.replaceChildren(...failure(String((e as ApiError).reason ?? e)));
       return;
     }
     if (shown !== key) return;
-    el.innerHTML = `
-      <div class="compare-page" data-runs="${ids.join(',')}">
-        <div class="history-bar">
-          <a href="#/history">← all runs</a>
-          <h2>Compare ${runs.map((r) => `<a href="#/runs/${r.id}">run ${r.id}</a>`).join(' · ')}</h2>
-        </div>
-        <div class="panel"><h3>Metrics — difference against run ${runs[0].id} (negative: smaller error)</h3>${table(runs, ctx)}</div>
-        <div class="plots" data-role="plots"></div>
-      </div>`;
-    const plots = el.querySelector<HTMLElement>('[data-role="plots"]')!;
+    const plots = h('div', { class: 'plots', 'data-role': 'plots' });
+    const links = runs.flatMap((r, i) => [i ? ' · ' : null, h('a', { href: `#/runs/${r.id}` }, `run ${r.id}`)]);
+    el.replaceChildren(
+      h(
+        'div',
+        { class: 'compare-page', 'data-runs': ids.join(',') },
+        h('div', { class: 'history-bar' }, h('a', { href: '#/history' }, '← all runs'), h('h2', {}, 'Compare ', ...links)),
+        h('div', { class: 'panel' }, h('h3', {}, `Metrics — difference against run ${runs[0].id} (negative: smaller error)`), table(runs, ctx)),
+        plots,
+      ),
+    );
     const traces = (column: string): Trace[] =>
       runs.map((r, i) => ({
         label: `run ${r.id}${r.label ? ` ${r.label}` : ''}`,
@@ -99,7 +108,7 @@ export function createComparePage(el: HTMLElement, ctx: Context): Page {
       const ids = key.split(',').map(Number);
       if (ids.length < 2 || ids.some((id) => !Number.isInteger(id) || id <= 0) || new Set(ids).size !== ids.length) {
         clear();
-        el.innerHTML = `<p class="error-text">Compare needs two or more different run ids, e.g. #/compare/3,4 (got “${esc(key)}”).</p><p><a href="#/history">← all runs</a></p>`;
+        el.replaceChildren(...failure(`Compare needs two or more different run ids, e.g. #/compare/3,4 (got “${key}”).`));
         return;
       }
       void render(key, ids);

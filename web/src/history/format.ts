@@ -3,10 +3,6 @@
 import type { Profile } from '../api';
 import type { Metrics, RunRecord, Stat } from './types';
 
-export function esc(s: unknown): string {
-  return String(s).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
-}
-
 export function startTime(ms: number): string {
   const d = new Date(ms);
   const p = (n: number) => String(n).padStart(2, '0');
@@ -46,8 +42,4 @@ export function trackText(run: RunRecord): string {
   const p = run.parameters ?? {};
   const speed = p.feed_speed_mm_s === null || p.feed_speed_mm_s === undefined ? 'sidereal' : `${p.feed_speed_mm_s} mm/s`;
   return `σ ${fixed(p.declination_deg, 1)}°, H ${fixed(p.hour_angle_start_deg, 2)}° → ${fixed(p.hour_angle_end_deg, 2)}°, ${speed}`;
-}
-
-export function outcomePill(outcome: string): string {
-  return `<span class="outcome" data-outcome="${esc(outcome)}">${esc(outcome)}</span>`;
 }

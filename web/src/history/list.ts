@@ -3,45 +3,60 @@
 
 import { api, ApiError } from '../api';
 import type { Context, Page } from '../context';
-import { duration, esc, fixed, outcomePill, startTime, stat, trackText } from './format';
+import { h } from '../dom';
+import { duration, fixed, startTime, stat, trackText } from './format';
+import { outcomePill } from './outcome';
 import type { RunsPage } from './types';
 
 const PAGE = 20;
 
 export function createHistoryPage(el: HTMLElement, ctx: Context): Page {
-  el.innerHTML = `
-    <div class="history">
-      <div class="history-bar">
-        <h2>Runs</h2>
-        <button type="button" data-act="compare" class="primary" disabled title="Tick two or more runs">Compare</button>
-        <span class="muted" data-role="chosen"></span>
-        <span class="spacer"></span>
-        <button type="button" data-act="prev" title="Newer runs">← newer</button>
-        <span class="mono" data-role="range"></span>
-        <button type="button" data-act="next" title="Older runs">older →</button>
-        <button type="button" data-act="refresh">Refresh</button>
-      </div>
-      <div class="panel">
-        <table class="runs">
-          <thead><tr>
-            <th></th><th class="num">run</th><th>label</th><th>outcome</th><th>started</th><th class="num">duration</th>
-            <th>track</th><th>predictor · supervisor</th>
-            <th class="num" title="true feed position error, RMS">feed RMS [mm]</th>
-            <th class="num" title="true feed position error, maximum">feed max [mm]</th>
-            <th class="num" title="true feed pointing error, RMS">pointing RMS [°]</th>
-          </tr></thead>
-          <tbody></tbody>
-        </table>
-        <p class="muted" data-role="empty" hidden>No runs stored yet: start an observation on the live page.</p>
-      </div>
-    </div>`;
-  const q = <T extends HTMLElement>(s: string) => el.querySelector<T>(s)!;
-  const body = q<HTMLTableSectionElement>('tbody');
-  const compare = q<HTMLButtonElement>('[data-act="compare"]');
-  const chosenText = q<HTMLElement>('[data-role="chosen"]');
-  const range = q<HTMLElement>('[data-role="range"]');
-  const prev = q<HTMLButtonElement>('[data-act="prev"]');
-  const next = q<HTMLButtonElement>('[data-act="next"]');
+  const button = (act: string, text: string, title?: string) => h('button', { type: 'button', 'data-act': act, title }, text);
+  const compare = h('button', { type: 'button', 'data-act': 'compare', class: 'primary', disabled: true, title: 'Tick two or more runs' }, 'Compare');
+  const chosenText = h('span', { class: 'muted', 'data-role': 'chosen' });
+  const range = h('span', { class: 'mono', 'data-role': 'range' });
+  const prev = button('prev', '← newer', 'Newer runs');
+  const next = button('next', 'older →', 'Older runs');
+  const refresh = button('refresh', 'Refresh');
+  const body = h('tbody');
+  const empty = h('p', { class: 'muted', 'data-role': 'empty', hidden: true }, 'No runs stored yet: start an observation on the live page.');
+  const column = (text: string, num = false, title?: string) => h('th', { class: num ? 'num' : undefined, title }, text);
+  el.replaceChildren(
+    h(
+      'div',
+      { class: 'history' },
+      h('div', { class: 'history-bar' }, h('h2', {}, 'Runs'), compare, chosenText, h('span', { class: 'spacer' }), prev, range, next, refresh),
+      h(
+        'div',
+        { class: 'panel' },
+        h(
+          'table',
+          { class: 'runs' },
+          h(
+            'thead',
+            {},
+            h(
+              'tr',
+              {},
+              column(''),
+              column('run', true),
+              column('label'),
+              column('outcome'),
+              column('started'),
+              column('duration', true),
+              column('track'),
+              column('predictor · supervisor'),
+              column('feed RMS [mm]', true, 'true feed position error, RMS'),
+              column('feed max [mm]', true, 'true feed position error, maximum'),
+              column('pointing RMS [°]', true, 'true feed pointing error, RMS'),
+            ),
+          ),
+          body,
+        ),
+        empty,
+      ),
+    ),
+  );
   const chosen = new Set<number>();
   let offset = 0;
   let visible = false;
@@ -65,27 +80,29 @@ export function createHistoryPage(el: HTMLElement, ctx: Context): Page {
       offset = Math.max(0, offset - PAGE);
       return load();
     }
-    body.innerHTML = page.runs
-      .map((r) => {
+    body.replaceChildren(
+      ...page.runs.map((r) => {
         const feed = stat(r.metrics, 'feed_pos_err_mm');
         const point = stat(r.metrics, 'feed_point_err_deg');
         const p = r.parameters ?? {};
-        return `<tr data-run="${r.id}" data-outcome="${esc(r.outcome)}">
-          <td><input type="checkbox" aria-label="choose run ${r.id}" ${chosen.has(r.id) ? 'checked' : ''}></td>
-          <td class="num"><a href="#/runs/${r.id}">${r.id}</a></td>
-          <td class="label"><a href="#/runs/${r.id}">${esc(r.label || '(no label)')}</a></td>
-          <td>${outcomePill(r.outcome)}</td>
-          <td class="mono">${startTime(r.started_at_ms)}</td>
-          <td class="num">${r.outcome === 'running' ? 'running' : duration(r, ctx.profile)}</td>
-          <td>${esc(trackText(r))}</td>
-          <td>${esc(p.predictor ?? '—')} · ${p.supervisor === undefined ? '—' : p.supervisor ? 'on' : 'off'}</td>
-          <td class="num">${fixed(feed?.rms, 3)}</td>
-          <td class="num">${fixed(feed?.max, 3)}</td>
-          <td class="num">${fixed(point?.rms, 4)}</td>
-        </tr>`;
-      })
-      .join('');
-    q<HTMLElement>('[data-role="empty"]').hidden = page.total > 0;
+        return h(
+          'tr',
+          { 'data-run': r.id, 'data-outcome': r.outcome },
+          h('td', {}, h('input', { type: 'checkbox', 'aria-label': `choose run ${r.id}`, checked: chosen.has(r.id) })),
+          h('td', { class: 'num' }, h('a', { href: `#/runs/${r.id}` }, String(r.id))),
+          h('td', { class: 'label' }, h('a', { href: `#/runs/${r.id}` }, r.label || '(no label)')),
+          h('td', {}, outcomePill(r.outcome)),
+          h('td', { class: 'mono' }, startTime(r.started_at_ms)),
+          h('td', { class: 'num' }, r.outcome === 'running' ? 'running' : duration(r, ctx.profile)),
+          h('td', {}, trackText(r)),
+          h('td', {}, `${p.predictor ?? '—'} · ${p.supervisor === undefined ? '—' : p.supervisor ? 'on' : 'off'}`),
+          h('td', { class: 'num' }, fixed(feed?.rms, 3)),
+          h('td', { class: 'num' }, fixed(feed?.max, 3)),
+          h('td', { class: 'num' }, fixed(point?.rms, 4)),
+        );
+      }),
+    );
+    empty.hidden = page.total > 0;
     range.textContent = page.total ? `${offset + 1}–${offset + page.runs.length} of ${page.total}` : '0 runs';
     prev.disabled = offset === 0;
     next.disabled = offset + page.runs.length >= page.total;
@@ -110,7 +127,7 @@ export function createHistoryPage(el: HTMLElement, ctx: Context): Page {
     offset += PAGE;
     void load();
   });
-  q('[data-act="refresh"]').addEventListener('click', () => void load());
+  refresh.addEventListener('click', () => void load());
   // A run that starts or ends changes the list.
   ctx.stream.onMessage((m) => {
     if (visible && m.type === 'event' && (m.event.kind === 'run_started' || m.event.kind === 'run_ended')) {

@@ -4,8 +4,8 @@
 
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
-import { api } from '../api';
-import type { SeriesBody } from '../api';
+import { api, type SeriesBody } from '../api';
+import { h } from '../dom';
 
 export const RUN_COLOURS = ['#58a6ff', '#f0883e', '#3fb950', '#d2a8ff', '#ff7b72', '#e3b341'];
 
@@ -60,12 +60,9 @@ const axis = (label: string, scale: string, side: 1 | 2 | 3): uPlot.Axis => ({
 
 /** A plot in a panel of its own; resizes with its container. Returns the panel. */
 export function plot(host: HTMLElement, spec: PlotSpec): { el: HTMLElement; destroy(): void } {
-  const panel = document.createElement('div');
-  panel.className = 'panel plot-panel';
-  panel.innerHTML = `<h3></h3><div class="plot-host"></div>`;
-  panel.querySelector('h3')!.textContent = spec.title;
+  const target = h('div', { class: 'plot-host' });
+  const panel = h('div', { class: 'panel plot-panel' }, h('h3', {}, spec.title), target);
   host.appendChild(panel);
-  const target = panel.querySelector<HTMLElement>('.plot-host')!;
 
   // One table per distinct series body (a run), joined on time from the run's start.
   const tables: uPlot.AlignedData[] = [];

@@ -3,7 +3,9 @@
 
 import { api, ApiError, type SeriesBody } from '../api';
 import type { Context, Page } from '../context';
-import { duration, esc, rateHz, fixed, outcomePill, SPEC, startTime, stat, trackText } from './format';
+import { h } from '../dom';
+import { duration, rateHz, fixed, SPEC, startTime, stat, trackText } from './format';
+import { outcomePill } from './outcome';
 import { fetchSeries, plot, RUN_COLOURS, type Trace } from './plots';
 import type { Metrics, RunDetail } from './types';
 
@@ -24,24 +26,37 @@ export const METRIC_ROWS: { key: keyof Metrics; what: string; unit: string; digi
   { key: 'prediction_angle_err_deg', what: 'cabin prediction error, angle', unit: '°', digits: 5 },
 ];
 
-function specCell(v: number | null | undefined, spec: number | undefined): string {
-  if (spec === undefined || v === null || v === undefined) return '';
-  return v < spec ? ' data-spec="ok"' : ' data-spec="over"';
+function specCell(v: number | null | undefined, spec: number | undefined): 'ok' | 'over' | undefined {
+  if (spec === undefined || v === null || v === undefined) return undefined;
+  return v < spec ? 'ok' : 'over';
 }
 
-function metricsTable(run: RunDetail): string {
+function metricsTable(run: RunDetail): HTMLElement {
   if (!run.metrics || Object.keys(run.metrics).length === 0)
-    return `<p class="muted">${run.outcome === 'running' ? 'Metrics come when the run ends.' : 'No metrics stored.'}</p>`;
-  return `<table class="metrics"><thead><tr><th></th><th class="num">RMS</th><th class="num">max</th><th class="num">spec</th></tr></thead><tbody>${METRIC_ROWS.map((m) => {
-    const s = stat(run.metrics, m.key);
-    return `<tr data-metric="${m.key}"><td>${m.what} [${m.unit}]</td>
-      <td class="num"${specCell(s?.rms, m.spec)}>${fixed(s?.rms, m.digits)}</td>
-      <td class="num">${fixed(s?.max, m.digits)}</td>
-      <td class="num muted">${m.spec === undefined ? '' : `RMS &lt; ${m.spec}`}</td></tr>`;
-  }).join('')}</tbody></table>`;
+    return h('p', { class: 'muted' }, run.outcome === 'running' ? 'Metrics come when the run ends.' : 'No metrics stored.');
+  return h(
+    'table',
+    { class: 'metrics' },
+    h('thead', {}, h('tr', {}, h('th'), h('th', { class: 'num' }, 'RMS'), h('th', { class: 'num' }, 'max'), h('th', { class: 'num' }, 'spec'))),
+    h(
+      'tbody',
+      {},
+      ...METRIC_ROWS.map((m) => {
+        const s = stat(run.metrics, m.key);
+        return h(
+          'tr',
+          { 'data-metric': m.key },
+          h('td', {}, `${m.what} [${m.unit}]`),
+          h('td', { class: 'num', 'data-spec': specCell(s?.rms, m.spec) }, fixed(s?.rms, m.digits)),
+          h('td', { class: 'num' }, fixed(s?.max, m.digits)),
+          h('td', { class: 'num muted' }, m.spec === undefined ? '' : `RMS < ${m.spec}`),
+        );
+      }),
+    ),
+  );
 }
 
-function parametersTable(run: RunDetail, ctx: Context): string {
+function parametersTable(run: RunDetail, ctx: Context): HTMLElement {
   const p = run.parameters ?? {};
   const g = run.gains as { gamma_per_s?: number; initial?: { kp?: number; ki_per_s?: number; kd_s?: number } };
   const rows: [string, string][] = [
@@ -54,17 +69,37 @@ function parametersTable(run: RunDetail, ctx: Context): string {
     ['ended', run.ended_at_ms === null ? '—' : startTime(run.ended_at_ms)],
     ['recorded', `${duration(run, ctx.profile)} · ${run.ticks.toLocaleString('en')} ticks · ${run.ticks ? (run.telemetry_bytes / run.ticks).toFixed(0) : '—'} B/tick`],
   ];
-  return `<table class="params"><tbody>${rows.map(([k, v]) => `<tr><th>${esc(k)}</th><td>${esc(v)}</td></tr>`).join('')}</tbody></table>`;
+  return h('table', { class: 'params' }, h('tbody', {}, ...rows.map(([k, v]) => h('tr', {}, h('th', {}, k), h('td', {}, v)))));
 }
 
-function eventsTable(run: RunDetail): string {
-  if (run.events.length === 0) return '<p class="muted">No events.</p>';
-  return `<table class="events"><thead><tr><th>time</th><th class="num">t [s]</th><th>kind</th><th>severity</th><th>message</th></tr></thead><tbody>${run.events
-    .map(
-      (e) => `<tr data-severity="${esc(e.severity)}"><td class="mono">${startTime(e.at_ms)}</td><td class="num">${fixed(e.t_s, 3)}</td>
-        <td>${esc(e.kind)}</td><td><span class="severity" data-severity="${esc(e.severity)}">${esc(e.severity)}</span></td><td>${esc(e.message)}</td></tr>`,
-    )
-    .join('')}</tbody></table>`;
+function eventsTable(run: RunDetail): HTMLElement {
+  if (run.events.length === 0) return h('p', { class: 'muted' }, 'No events.');
+  const head = ['time', 't [s]', 'kind', 'severity', 'message'].map((c) => h('th', { class: c === 't [s]' ? 'num' : undefined }, c));
+  return h(
+    'table',
+    { class: 'events' },
+    h('thead', {}, h('tr', {}, ...head)),
+    h(
+      'tbody',
+      {},
+      ...run.events.map((e) =>
+        h(
+          'tr',
+          { 'data-severity': e.severity },
+          h('td', { class: 'mono' }, startTime(e.at_ms)),
+          h('td', { class: 'num' }, fixed(e.t_s, 3)),
+          h('td', {}, e.kind),
+          h('td', {}, h('span', { class: 'severity', 'data-severity': e.severity }, e.severity)),
+          h('td', {}, e.message),
+        ),
+      ),
+    ),
+  );
+}
+
+/** A line of text, and the way back to the list. */
+function failure(text: string): HTMLElement[] {
+  return [h('p', { class: 'error-text' }, text), h('p', {}, h('a', { href: '#/history' }, '← all runs'))];
 }
 
 export function createRunPage(el: HTMLElement, ctx: Context): Page {
@@ -76,37 +111,54 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
   };
   const render = async (id: number) => {
     clear();
-    el.innerHTML = `<p class="muted">Loading run ${id}…</p>`;
+    el.replaceChildren(h('p', { class: 'muted' }, `Loading run ${id}…`));
     let run: RunDetail;
     try {
       run = await api.get('/runs/{id}', { path: { id } });
     } catch (e) {
-      el.innerHTML = `<p class="error-text">Run ${id}: ${esc((e as ApiError).reason ?? e)}</p><p><a href="#/history">← all runs</a></p>`;
+      el.replaceChildren(...failure(`Run ${id}: ${(e as ApiError).reason ?? e}`));
       return;
     }
     if (shown !== String(id)) return;
-    el.innerHTML = `
-      <div class="run-page" data-run="${run.id}">
-        <div class="history-bar">
-          <a href="#/history">← all runs</a>
-          <h2>Run ${run.id} <span class="run-label">${esc(run.label || '(no label)')}</span></h2>
-          ${outcomePill(run.outcome)}
-          <span class="spacer"></span>
-          <button type="button" data-act="reload">Reload</button>
-          <a class="button" data-role="csv" href="/api/v1/runs/${run.id}/telemetry.csv" download="run-${run.id}-telemetry.csv"
-             title="every stored tick, the columns of DESIGN.md §6">Download CSV (${run.ticks.toLocaleString('en')} rows)</a>
-        </div>
-        <div class="run-grid">
-          <div class="panel"><h3>Parameters</h3>${parametersTable(run, ctx)}</div>
-          <div class="panel"><h3>Metrics</h3>${metricsTable(run)}</div>
-        </div>
-        <div class="plots" data-role="plots"><p class="muted">Loading telemetry…</p></div>
-        <div class="panel"><h3>Events</h3>${eventsTable(run)}</div>
-      </div>`;
-    el.querySelector('[data-act="reload"]')!.addEventListener('click', () => void render(id));
-    const plots = el.querySelector<HTMLElement>('[data-role="plots"]')!;
+    const reload = h('button', { type: 'button', 'data-act': 'reload' }, 'Reload');
+    const plots = h('div', { class: 'plots', 'data-role': 'plots' }, h('p', { class: 'muted' }, 'Loading telemetry…'));
+    el.replaceChildren(
+      h(
+        'div',
+        { class: 'run-page', 'data-run': run.id },
+        h(
+          'div',
+          { class: 'history-bar' },
+          h('a', { href: '#/history' }, '← all runs'),
+          h('h2', {}, `Run ${run.id} `, h('span', { class: 'run-label' }, run.label || '(no label)')),
+          outcomePill(run.outcome),
+          h('span', { class: 'spacer' }),
+          reload,
+          h(
+            'a',
+            {
+              class: 'button',
+              'data-role': 'csv',
+              href: `/api/v1/runs/${run.id}/telemetry.csv`,
+              download: `run-${run.id}-telemetry.csv`,
+              title: 'every stored tick, the columns of DESIGN.md §6',
+            },
+            `Download CSV (${run.ticks.toLocaleString('en')} rows)`,
+          ),
+        ),
+        h(
+          'div',
+          { class: 'run-grid' },
+          h('div', { class: 'panel' }, h('h3', {}, 'Parameters'), parametersTable(run, ctx)),
+          h('div', { class: 'panel' }, h('h3', {}, 'Metrics'), metricsTable(run)),
+        ),
+        plots,
+        h('div', { class: 'panel' }, h('h3', {}, 'Events'), eventsTable(run)),
+      ),
+    );
+    reload.addEventListener('click', () => void render(id));
     if (run.ticks === 0) {
-      plots.innerHTML = '<p class="muted">No telemetry stored.</p>';
+      plots.replaceChildren(h('p', { class: 'muted' }, 'No telemetry stored.'));
       return;
     }
     let errors: SeriesBody;
@@ -114,11 +166,11 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
     try {
       [errors, legs] = await Promise.all([fetchSeries(id, ERROR_COLUMNS), fetchSeries(id, LEG_COLUMNS, 1000)]);
     } catch (e) {
-      plots.innerHTML = `<p class="error-text">Telemetry: ${esc((e as ApiError).reason ?? e)}</p>`;
+      plots.replaceChildren(h('p', { class: 'error-text' }, `Telemetry: ${(e as ApiError).reason ?? e}`));
       return;
     }
     if (shown !== String(id)) return;
-    plots.innerHTML = '';
+    plots.replaceChildren();
     const sync = `run-${id}`;
     const band = (column: string, label: string, colour: string, scale: 'y' | 'y2' = 'y'): Trace => ({
       label, colour, series: errors, column, mode: 'band', scale,
@@ -161,7 +213,7 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
       shown = params[0] ?? '';
       if (!Number.isInteger(id) || id <= 0) {
         clear();
-        el.innerHTML = `<p class="error-text">No such run: ${esc(params[0] ?? '')}</p>`;
+        el.replaceChildren(h('p', { class: 'error-text' }, `No such run: ${params[0] ?? ''}`));
         return;
       }
       void render(id);

@@ -4,7 +4,7 @@
 // console sees the same acknowledgements.
 
 import { api, ApiError, type AlarmView } from '../api';
-import { gate, h, setText } from './dom';
+import { gate, h, setText } from '../dom';
 
 const STATE_TEXT: Record<string, string> = {
   unack_active: 'active, unacknowledged',

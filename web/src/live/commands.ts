@@ -2,7 +2,7 @@
 // E-stop is in the header, always.
 
 import { api, ApiError, type Status } from '../api';
-import { gate, h } from './dom';
+import { gate, h } from '../dom';
 
 export class Commands {
   readonly el: HTMLElement;

@@ -1,7 +1,7 @@
 // The real-time loop's health: lateness quantiles, missed deadlines, telemetry drops.
 
 import type { Status } from '../api';
-import { fmt, h, setText } from './dom';
+import { fmt, h, setText } from '../dom';
 
 /** DESIGN.md §7: p99 lateness of the 1 kHz loop under 100 µs. */
 const P99_BUDGET_US = 100;

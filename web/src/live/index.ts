@@ -7,7 +7,7 @@ import type { Context, Page } from '../context';
 import { createScene, type SceneView } from '../scene';
 import { Alarms } from './alarms';
 import { Commands } from './commands';
-import { h } from './dom';
+import { h } from '../dom';
 import { Health } from './health';
 import { ObserveForm } from './observe';
 import { Plots } from './plots';

@@ -4,7 +4,7 @@
 // table, arrays of scalars become a row of inputs. Units come from the key's suffix.
 // `read()` rebuilds the same document from the inputs, with its original types.
 
-import { h } from './dom';
+import { h } from '../dom';
 import { parseNumber } from './numbers';
 
 export type Json = number | boolean | string | null | Json[] | { [key: string]: Json };

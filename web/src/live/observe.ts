@@ -3,7 +3,7 @@
 // and its refusal is shown here word for word.
 
 import { api, ApiError, type Schemas, type Status } from '../api';
-import { gate, h, setText } from './dom';
+import { gate, h, setText } from '../dom';
 import { parseNumber } from './numbers';
 import type { RunTrack } from './progress';
 

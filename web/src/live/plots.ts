@@ -4,7 +4,7 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import type { Status, Telemetry } from '../api';
-import { fmt, h, setText } from './dom';
+import { fmt, h, setText } from '../dom';
 import { Ring } from './ring';
 
 /** Seconds of history every chart keeps. */

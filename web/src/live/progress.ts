@@ -1,7 +1,7 @@
 // Where the machine is: mode, run, hour angle and progress along the run's track.
 
 import { api, type Status } from '../api';
-import { fmt, h, setText } from './dom';
+import { fmt, h, setText } from '../dom';
 
 /** What the page knows of a run's track (from the start form or GET /runs/{id}). */
 export interface RunTrack {

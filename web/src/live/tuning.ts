@@ -8,7 +8,7 @@
 // generated types at build time, so a renamed key fails the build instead of the panel.
 
 import { api, ApiError, type Schemas, type Telemetry } from '../api';
-import { fmt, gate, h, setText } from './dom';
+import { fmt, gate, h, setText } from '../dom';
 import { JsonForm, type Json } from './jsonform';
 
 type Doc = { [key: string]: Json };

@@ -8,6 +8,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import type { MachineDoc, Profile, Telemetry } from '../api';
+import { h } from '../dom';
 import { legGaps, type LegAxis } from './clearance';
 import {
   apply,
@@ -187,24 +188,35 @@ interface Toolbar {
 }
 
 function toolbar(container: HTMLElement, m: Machine, withWorkspace: boolean): Toolbar {
-  const root = document.createElement('div');
-  root.className = 'scene-tools';
-  root.innerHTML = `
-    <button type="button" data-act="follow" aria-pressed="false" title="Zoom to the cabin and keep it centred">Follow cabin</button>
-    <button type="button" data-act="reset" title="Back to the whole field">Whole field</button>
-    ${withWorkspace ? '<button type="button" data-act="workspace" aria-pressed="false" title="The directions the machine can serve (GET /workspace) on the focal surface">Workspace</button>' : ''}
-    <span class="scene-legend"><i style="--c:${css(COLOURS.cable)}"></i>cables <i style="--c:${css(COLOURS.leg)}"></i>legs
-      <i style="--c:${css(COLOURS.legWarn)}"></i>gap &lt; ${2 * m.minClearanceMm} mm
-      <i style="--c:${css(COLOURS.axis)}"></i>feed axis <i style="--c:${css(COLOURS.trail)}"></i>track
-      <span class="scene-gap" data-role="gap" title="The smallest gap between two legs' bodies, as drawn">closest legs —</span></span>`;
+  const swatch = (colour: number) => h('i', { style: `--c:${css(colour)}` });
+  const follow = h('button', { type: 'button', 'data-act': 'follow', 'aria-pressed': 'false', title: 'Zoom to the cabin and keep it centred' }, 'Follow cabin');
+  const reset = h('button', { type: 'button', 'data-act': 'reset', title: 'Back to the whole field' }, 'Whole field');
+  const workspace = withWorkspace
+    ? h(
+        'button',
+        { type: 'button', 'data-act': 'workspace', 'aria-pressed': 'false', title: 'The directions the machine can serve (GET /workspace) on the focal surface' },
+        'Workspace',
+      )
+    : null;
+  const gap = h('span', { class: 'scene-gap', 'data-role': 'gap', title: "The smallest gap between two legs' bodies, as drawn" }, 'closest legs —');
+  const legend = h(
+    'span',
+    { class: 'scene-legend' },
+    swatch(COLOURS.cable),
+    'cables ',
+    swatch(COLOURS.leg),
+    'legs ',
+    swatch(COLOURS.legWarn),
+    `gap < ${2 * m.minClearanceMm} mm `,
+    swatch(COLOURS.axis),
+    'feed axis ',
+    swatch(COLOURS.trail),
+    'track ',
+    gap,
+  );
+  const root = h('div', { class: 'scene-tools' }, follow, reset, workspace, legend);
   container.appendChild(root);
-  return {
-    root,
-    follow: root.querySelector('[data-act="follow"]')!,
-    reset: root.querySelector('[data-act="reset"]')!,
-    workspace: root.querySelector('[data-act="workspace"]'),
-    gap: root.querySelector('[data-role="gap"]')!,
-  };
+  return { root, follow, reset, workspace, gap };
 }
 
 export interface SceneOptions {
@@ -220,9 +232,7 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
     // The buffer is kept so a frame can be read back (screenshots, tests) after it is drawn.
     renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
   } catch (e) {
-    const note = document.createElement('p');
-    note.className = 'scene-error';
-    note.textContent = `No 3D view: WebGL is not available in this browser (${(e as Error).message}).`;
+    const note = h('p', { class: 'scene-error' }, `No 3D view: WebGL is not available in this browser (${(e as Error).message}).`);
     container.appendChild(note);
     return { update() {}, dispose: () => note.remove() };
   }
@@ -399,9 +409,7 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
 
   // The workspace overlay: fetched the first time it is switched on, then shown or hidden.
   let overlay: THREE.Group | null = null;
-  const wsLegend = document.createElement('div');
-  wsLegend.className = 'scene-legend scene-ws-legend';
-  wsLegend.hidden = true;
+  const wsLegend = h('div', { class: 'scene-legend scene-ws-legend', hidden: true });
   container.appendChild(wsLegend);
   container.dataset.workspace = 'off';
   const setWorkspace = async (on: boolean) => {
@@ -426,7 +434,7 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
           const built = workspaceOverlay(m, map, renderer.getPixelRatio());
           overlay = built.group;
           scene.add(overlay);
-          wsLegend.innerHTML = built.legend;
+          wsLegend.replaceChildren(...built.legend);
           container.dataset.workspacePoints = String(built.points);
         }
       } catch (e) {

@@ -2,20 +2,30 @@
 // stream. The scene is built when the page shows and freed when it hides.
 
 import type { Context, Page } from '../context';
+import { h } from '../dom';
 import { createScene, type SceneView } from './index';
 
 export function createScenePage(el: HTMLElement, ctx: Context): Page {
-  el.innerHTML = `
-    <div class="scene-page">
-      <div class="scene-head">
-        <h2>Machine</h2>
-        <span class="muted">towers, cables, cabin, Stewart legs and feed as the stream reports them, on the console's geometry (GET /machine) — drag to turn, wheel to zoom</span>
-        <span class="mono scene-readout" data-role="readout">no sample yet</span>
-      </div>
-      <div class="scene-host" data-role="host"></div>
-    </div>`;
-  const host = el.querySelector<HTMLElement>('[data-role="host"]')!;
-  const readout = el.querySelector<HTMLElement>('[data-role="readout"]')!;
+  const readout = h('span', { class: 'mono scene-readout', 'data-role': 'readout' }, 'no sample yet');
+  const host = h('div', { class: 'scene-host', 'data-role': 'host' });
+  el.replaceChildren(
+    h(
+      'div',
+      { class: 'scene-page' },
+      h(
+        'div',
+        { class: 'scene-head' },
+        h('h2', {}, 'Machine'),
+        h(
+          'span',
+          { class: 'muted' },
+          "towers, cables, cabin, Stewart legs and feed as the stream reports them, on the console's geometry (GET /machine) — drag to turn, wheel to zoom",
+        ),
+        readout,
+      ),
+      host,
+    ),
+  );
   let view: SceneView | null = null;
   ctx.stream.onMessage((msg) => {
     if (!view || msg.type !== 'status' || !msg.telemetry) return;

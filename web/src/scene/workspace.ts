@@ -5,6 +5,7 @@
 
 import * as THREE from 'three';
 import { getWorkspace, type WorkspaceMap } from '../api';
+import { h } from '../dom';
 import { feedPosition, type Machine, type Vec3 } from './geometry';
 
 const DEG = Math.PI / 180;
@@ -65,8 +66,8 @@ function dot(): THREE.Texture {
 
 export interface WorkspaceOverlay {
   group: THREE.Group;
-  /** The legend's entries, as HTML. */
-  legend: string;
+  /** The legend's entries (lines of the legend's column). */
+  legend: (HTMLElement | string)[];
   points: number;
 }
 
@@ -115,16 +116,14 @@ export function workspaceOverlay(m: Machine, map: WorkspaceMap, pixelRatio: numb
     line.renderOrder = 1;
     group.add(line);
   }
-  const esc = (t: string) => t.replace(/[&<>"]/g, (ch) => `&#${ch.charCodeAt(0)};`);
-  const swatch = (css: string) => `<i style="--c:${css}"></i>`;
+  const swatch = (css: string) => h('i', { style: `--c:${css}` });
   const feasible = n - [...refused.values()].reduce((a, b) => a + b, 0);
-  const legend = [
-    `<b>Workspace</b> ${n} directions to ${map.max_zenith_deg}° from the zenith`,
-    `<span>${swatch(`linear-gradient(90deg, ${FEASIBLE_PALE}, ${FEASIBLE_FULL})`)}feasible ${feasible} (paler: less margin)</span>`,
-    ...[...refused]
-      .sort((a, b) => b[1] - a[1])
-      .map(([name, count]) => `<span>${swatch(limitColour(map, name))}${esc(name)} ${count}</span>`),
-    map.paper_track.length > 1 ? `<span>${swatch(PAPER_TRACK)}the paper's track</span>` : '',
-  ].join('');
+  const legend: (HTMLElement | string)[] = [
+    h('b', {}, 'Workspace'),
+    ` ${n} directions to ${map.max_zenith_deg}° from the zenith`,
+    h('span', {}, swatch(`linear-gradient(90deg, ${FEASIBLE_PALE}, ${FEASIBLE_FULL})`), `feasible ${feasible} (paler: less margin)`),
+    ...[...refused].sort((a, b) => b[1] - a[1]).map(([name, count]) => h('span', {}, swatch(limitColour(map, name)), `${name} ${count}`)),
+  ];
+  if (map.paper_track.length > 1) legend.push(h('span', {}, swatch(PAPER_TRACK), "the paper's track"));
   return { group, legend, points: n };
 }

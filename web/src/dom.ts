@@ -1,21 +1,21 @@
-// A few DOM helpers the live panels share.
+// The one way the dashboard builds its DOM: elements made with `h`, text set as text
+// (never parsed as HTML, so a label or a console's message cannot inject markup), and
+// a few helpers the panels share.
 
-import { applyGate } from '../session';
+import { applyGate } from './session';
 
 type Attrs = Record<string, string | number | boolean | undefined>;
+/** A child: a node, text, or nothing (null, undefined, false are left out). */
+export type Child = Node | string | null | undefined | false;
 
-/** An element with attributes (`class`, `title`, `data-*`, …) and children. */
-export function h<K extends keyof HTMLElementTagNameMap>(
-  tag: K,
-  attrs: Attrs = {},
-  ...children: (Node | string)[]
-): HTMLElementTagNameMap[K] {
+/** An element with attributes (`class`, `title`, `style`, `data-*`, …) and children. */
+export function h<K extends keyof HTMLElementTagNameMap>(tag: K, attrs: Attrs = {}, ...children: Child[]): HTMLElementTagNameMap[K] {
   const e = document.createElement(tag);
   for (const [k, v] of Object.entries(attrs)) {
     if (v === undefined || v === false) continue;
     e.setAttribute(k, v === true ? '' : String(v));
   }
-  e.append(...children);
+  for (const c of children) if (c !== null && c !== undefined && c !== false) e.append(c);
   return e;
 }
 
