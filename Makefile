@@ -22,8 +22,10 @@ web/node_modules/.package-lock.json: web/package-lock.json web/package.json
 	tools/ensure-web-deps.sh node
 	cd web && npm ci --no-audit --no-fund
 
-# The dashboard in Debian's headless Chromium against the real binary.
+# The dashboard's lint (ESLint with typescript-eslint) and formatting (prettier), then its
+# tests in Debian's headless Chromium against the real binary.
 web-test: web
+	cd web && npm run lint && npm run format:check
 	tools/ensure-web-deps.sh chromium
 	# The binary as the Rust tests build it (their feature set): no second build after them.
 	cargo test -p feedtrack --locked --no-run --test cli

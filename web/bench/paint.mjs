@@ -25,7 +25,11 @@ try {
   const { page } = await openPage(browser, server.base);
   await page.locator('#conn[data-state="open"]').waitFor({ timeout: 10_000 });
   const started = await rest(server.base, 'POST', '/observations', {
-    declination_deg: 30, hour_angle_start_deg: -8, hour_angle_end_deg: 8, feed_speed_mm_s: 5, label: 'paint bench',
+    declination_deg: 30,
+    hour_angle_start_deg: -8,
+    hour_angle_end_deg: 8,
+    feed_speed_mm_s: 5,
+    label: 'paint bench',
   });
   if (started.status !== 201) throw new Error(JSON.stringify(started.body));
   await page.waitForTimeout(seconds * 1000);

@@ -65,11 +65,7 @@ type OptionalQuery<O> = O extends { parameters: { query?: infer Q } } ? Q : neve
 type Is<T> = [T] extends [never] ? false : true;
 /** `{id}` and the like in the path, and the query string, as the document names them. */
 type Params<O> = (Is<PathParams<O>> extends true ? { path: PathParams<O> } : { path?: never }) &
-  (Is<RequiredQuery<O>> extends true
-    ? { query: RequiredQuery<O> }
-    : Is<OptionalQuery<O>> extends true
-      ? { query?: OptionalQuery<O> }
-      : { query?: never });
+  (Is<RequiredQuery<O>> extends true ? { query: RequiredQuery<O> } : Is<OptionalQuery<O>> extends true ? { query?: OptionalQuery<O> } : { query?: never });
 /** The parameters argument, required when the path has placeholders or a query it needs. */
 type ParamsArg<O> = Is<PathParams<O> | RequiredQuery<O>> extends true ? [params: Params<O>] : [params?: Params<O>];
 
@@ -105,8 +101,7 @@ function url(path: string, params?: { path?: unknown; query?: unknown }): string
 // document says what each path answers, and the snapshot test keeps the document the
 // binary's.
 export const api = {
-  get: <P extends PathsWith<'get'>>(path: P, ...[params]: ParamsArg<Op<P, 'get'>>) =>
-    call('GET', url(path, params)) as Promise<GetReply<P>>,
+  get: <P extends PathsWith<'get'>>(path: P, ...[params]: ParamsArg<Op<P, 'get'>>) => call('GET', url(path, params)) as Promise<GetReply<P>>,
   post: <P extends PathsWith<'post'>>(path: P, body?: Body<Op<P, 'post'>>, ...[params]: ParamsArg<Op<P, 'post'>>) =>
     call('POST', url(path, params), body ?? {}) as Promise<Reply<Op<P, 'post'>>>,
   put: <P extends PathsWith<'put'>>(path: P, body: Body<Op<P, 'put'>>, ...[params]: ParamsArg<Op<P, 'put'>>) =>
@@ -129,10 +124,9 @@ export type SeriesBody = Schemas['SeriesBody'];
 /** One telemetry sample keyed by the columns of DESIGN.md §6 (null: unknown). */
 export type Telemetry = Record<string, number | null>;
 
-/** `GET /profile`: the loaded hardware profile as its TOML tables (the document gives
- * no schema: it is whatever the profile file holds). */
-// eslint-disable-next-line @typescript-eslint/no-explicit-any
-export type Profile = Record<string, any>;
+/** `GET /profile`: the loaded hardware profile, its TOML tables by name (the document
+ * gives no schema: it is whatever the profile file holds; `profileTable` reads one). */
+export type Profile = Record<string, unknown>;
 
 // The stream (`GET /stream`, a WebSocket) is not in the OpenAPI document: its messages
 // are typed here, from the REST schemas they carry (README, the API table).

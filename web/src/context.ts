@@ -11,7 +11,7 @@ export interface Context {
   machine: MachineDoc;
   health: Health;
   /** Shows a message in the page's toast; errors stay until dismissed. */
-  notify(message: string, kind?: 'info' | 'error'): void;
+  notify: (message: string, kind?: 'info' | 'error') => void;
 }
 
 /** A page of the dashboard, shown by the router with the route's parameters. */

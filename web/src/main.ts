@@ -3,7 +3,7 @@
 // route by hash (#/live, #/scene, #/history, #/runs/ID, #/compare/ID,ID,…).
 
 import './style.css';
-import { api, getMachine, type ApiError } from './api';
+import { api, ApiError, getMachine } from './api';
 import type { Context, Page } from './context';
 import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
@@ -40,7 +40,7 @@ async function boot(): Promise<void> {
   document.addEventListener(
     'click',
     (e) => {
-      const a = (e.target as HTMLElement).closest?.('a[href^="/api/v1/"]') as HTMLAnchorElement | null;
+      const a = (e.target as HTMLElement).closest?.<HTMLAnchorElement>('a[href^="/api/v1/"]');
       if (a) a.href = withToken(a.getAttribute('href')!);
     },
     true,
@@ -77,4 +77,4 @@ async function boot(): Promise<void> {
   route();
 }
 
-boot().catch((e) => toast(`The dashboard could not start: ${e.reason ?? e}`, 'error'));
+boot().catch((e: unknown) => toast(`The dashboard could not start: ${e instanceof ApiError ? e.reason : String(e)}`, 'error'));

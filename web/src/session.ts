@@ -75,7 +75,9 @@ export function refusal(b: HTMLElement): string {
   if (needs === 'admin') return current.may.administer ? '' : `needs the admin role; you are ${current.role}`;
   if (!current.may.command) return `needs the operator role; you are ${current.role}`;
   if (!current.holds_lease) {
-    return current.lease.holder ? `${current.lease.holder} holds the command lease: ask for control` : 'take control first (no console holds the command lease)';
+    return current.lease.holder
+      ? `${current.lease.holder} holds the command lease: ask for control`
+      : 'take control first (no console holds the command lease)';
   }
   return '';
 }

@@ -29,8 +29,7 @@ export function showSignIn(reason: string): void {
     h('button', { type: 'submit', class: 'primary' }, 'Sign in'),
     why,
   );
-  box.addEventListener('submit', async (e) => {
-    e.preventDefault();
+  const signIn = async () => {
     setToken(input.value);
     try {
       await api.get('/session');
@@ -39,6 +38,10 @@ export function showSignIn(reason: string): void {
       setToken(null);
       why.textContent = `refused: ${(err as ApiError).reason ?? err}`;
     }
+  };
+  box.addEventListener('submit', (e) => {
+    e.preventDefault();
+    void signIn();
   });
   document.body.append(box);
   input.focus();
@@ -47,7 +50,11 @@ export function showSignIn(reason: string): void {
 export function mountShell(ctx: Context): void {
   el('sim-banner').hidden = !ctx.health.simulated;
   const pills = document.querySelector('header .pills')!;
-  const authOff = h('span', { id: 'auth-off', class: 'pill auth-off', title: 'started with --auth off: anyone on this computer may command the machine' }, 'AUTH OFF');
+  const authOff = h(
+    'span',
+    { id: 'auth-off', class: 'pill auth-off', title: 'started with --auth off: anyone on this computer may command the machine' },
+    'AUTH OFF',
+  );
   const who = h('span', { id: 'who', class: 'pill', title: 'signed in as' });
   const lease = h('span', { id: 'lease', class: 'pill', title: 'who holds command authority' });
   const take = h('button', { type: 'button', id: 'take-control', class: 'lease-btn' }, 'Take control');
@@ -134,12 +141,13 @@ export function mountShell(ctx: Context): void {
 /** The E-stop in the header, live from the page's first moment: it is in the static page,
  * and a press while the dashboard still loads must stop the machine, not be lost. */
 export function armEstop(notify: Context['notify']): void {
-  el<HTMLButtonElement>('estop').addEventListener('click', async () => {
+  const estop = async () => {
     try {
       await api.post('/estop');
       notify('E-stop: the machine is stopped', 'error');
     } catch (e) {
       notify(`E-stop refused: ${(e as ApiError).reason ?? e}`, 'error');
     }
-  });
+  };
+  el<HTMLButtonElement>('estop').addEventListener('click', () => void estop());
 }

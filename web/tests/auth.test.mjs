@@ -38,7 +38,10 @@ test('the printed sign-in URL signs in: name and role shown, the token gone from
   assert.ok(await page.locator('#auth-off').isHidden());
   // Only the stream carries the token in its URL; REST calls send the header.
   const carrying = urls.filter((u) => u.includes(server.token));
-  assert.ok(carrying.every((u) => u.includes('/api/v1/stream')), carrying.join('\n'));
+  assert.ok(
+    carrying.every((u) => u.includes('/api/v1/stream')),
+    carrying.join('\n'),
+  );
   await screenshot(page, 'auth-admin');
   await context.close();
   assert.deepEqual(errors, []);
@@ -115,7 +118,7 @@ test('without a token the dashboard asks for one, refuses a wrong one and signs 
   await page.fill('#signin-token', server.token);
   await page.click('#signin button[type="submit"]');
   await page.locator('#who', { hasText: 'first-admin · admin' }).waitFor({ timeout: 10_000 });
-  assert.ok(await page.locator('#signin').count() === 0);
+  assert.ok((await page.locator('#signin').count()) === 0);
   await context.close();
 });
 

@@ -65,10 +65,22 @@ test('an end against the interior of the other segment', () => {
 
 test('leg gaps: axis distance less a diameter, the closest pair named', () => {
   const legs = [
-    [[0, 0, 0], [0, 0, -1]],
-    [[0.1, 0, 0], [0.1, 0, -1]], // 100 mm from leg 0
-    [[1, 0, 0], [1, 0, -1]],
-    [[1, 0.08, 0], [1, 0.07, -1]], // 70 mm from leg 2 at its far end
+    [
+      [0, 0, 0],
+      [0, 0, -1],
+    ],
+    [
+      [0.1, 0, 0],
+      [0.1, 0, -1],
+    ], // 100 mm from leg 0
+    [
+      [1, 0, 0],
+      [1, 0, -1],
+    ],
+    [
+      [1, 0.08, 0],
+      [1, 0.07, -1],
+    ], // 70 mm from leg 2 at its far end
   ];
   const g = legGaps(legs, 60);
   assert.deepEqual(g.pair, [2, 3]);

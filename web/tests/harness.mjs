@@ -34,8 +34,16 @@ function signedInState() {
 export async function startServer(extraArgs = [], { takeLease = true } = {}) {
   const dir = mkdtempSync(join(tmpdir(), 'feedtrack-web-'));
   const args = [
-    'serve', '--listen', '127.0.0.1:0', '--db', join(dir, 'runs.db'),
-    '--sim-park', 'paper-start', '--web-dir', join(webRoot, 'dist'), ...extraArgs,
+    'serve',
+    '--listen',
+    '127.0.0.1:0',
+    '--db',
+    join(dir, 'runs.db'),
+    '--sim-park',
+    'paper-start',
+    '--web-dir',
+    join(webRoot, 'dist'),
+    ...extraArgs,
   ];
   const child = spawn(binary(), args, { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
@@ -89,8 +97,13 @@ export async function launchBrowser() {
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
     headless: true,
     args: [
-      '--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-quic',
-      '--no-first-run', '--disable-background-networking', '--disable-component-update',
+      '--no-sandbox',
+      '--disable-gpu',
+      '--enable-unsafe-swiftshader',
+      '--disable-quic',
+      '--no-first-run',
+      '--disable-background-networking',
+      '--disable-component-update',
       '--disable-sync',
     ],
   });

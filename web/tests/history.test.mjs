@@ -12,11 +12,18 @@ import { launchBrowser, openPage, rest, screenshot, startServer } from './harnes
 const POSES = ['feed_des', 'feed_meas', 'feed_true', 'cabin_des', 'cabin_meas', 'cabin_pred', 'cabin_true'];
 const LEGS = [1, 2, 3, 4, 5, 6];
 const COLUMNS = [
-  't_s', 'hour_angle_deg',
+  't_s',
+  'hour_angle_deg',
   ...POSES.flatMap((p) => ['x_m', 'y_m', 'z_m', 'qw', 'qx', 'qy', 'qz'].map((s) => `${p}_${s}`)),
-  ...LEGS.map((i) => `leg${i}_cmd_m`), ...LEGS.map((i) => `leg${i}_act_m`), ...LEGS.map((i) => `cable${i}_cmd_m`),
+  ...LEGS.map((i) => `leg${i}_cmd_m`),
+  ...LEGS.map((i) => `leg${i}_act_m`),
+  ...LEGS.map((i) => `cable${i}_cmd_m`),
   ...['kp', 'ki', 'kd'].flatMap((k) => LEGS.map((i) => `${k}${i}`)),
-  'feed_pos_err_mm', 'feed_point_err_deg', 'cabin_pos_err_mm', 'cabin_point_err_deg', 'loop_late_us',
+  'feed_pos_err_mm',
+  'feed_point_err_deg',
+  'cabin_pos_err_mm',
+  'cabin_point_err_deg',
+  'loop_late_us',
 ];
 
 let server;
@@ -35,7 +42,12 @@ async function waitFor(what, f, timeoutMs = 30_000) {
 
 async function run(label, supervisor, stopAfterMs) {
   const r = await rest(server.base, 'POST', '/observations', {
-    declination_deg: 30, hour_angle_start_deg: -8, hour_angle_end_deg: -7.8, feed_speed_mm_s: 5, supervisor, label,
+    declination_deg: 30,
+    hour_angle_start_deg: -8,
+    hour_angle_end_deg: -7.8,
+    feed_speed_mm_s: 5,
+    supervisor,
+    label,
   });
   assert.equal(r.status, 201, JSON.stringify(r.body));
   const id = r.body.run_id;
@@ -98,12 +110,15 @@ test('a run page plots its stored telemetry, lists its events and downloads its 
   assert.match(await plots.nth(0).getAttribute('data-series'), /feed max\|feed min\|cabin max\|cabin min/);
   assert.match(await plots.nth(2).getAttribute('data-series'), /leg 6 cmd\|leg 6 act/);
   // The plot has drawn something: its canvas is not blank.
-  const lit = await plots.nth(0).locator('canvas').evaluate((c) => {
-    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-    let n = 0;
-    for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++;
-    return n;
-  });
+  const lit = await plots
+    .nth(0)
+    .locator('canvas')
+    .evaluate((c) => {
+      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++;
+      return n;
+    });
   assert.ok(lit > 2000, `plot pixels drawn: ${lit}`);
   const events = await page.locator('table.events tbody').innerText();
   assert.match(events, /run started/);

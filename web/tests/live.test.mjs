@@ -38,7 +38,7 @@ test('idle: the panels are there, the form holds the paper track, the charts fil
   await page.waitForFunction(() => Number(document.querySelector('[data-health="ticks"]')?.textContent) > 0);
   await page.waitForFunction(() => Number(document.querySelector('#plot-lateness')?.dataset.points) > 10);
   for (const id of ['position', 'pointing', 'legs', 'gains', 'lateness']) {
-    assert.ok(await page.locator(`#plot-${id} canvas`).count() > 0, `${id} chart drawn`);
+    assert.ok((await page.locator(`#plot-${id} canvas`).count()) > 0, `${id} chart drawn`);
   }
   // The specification lines are on the error charts.
   assert.ok(await page.locator('#plot-position [data-series="spec 4 mm"]').isVisible());
@@ -77,10 +77,14 @@ test('an observation started from the form tracks: hour angle, progress and erro
   await page.waitForFunction(() => /\d/.test(document.querySelector('#ha')?.textContent ?? ''));
   const h1 = await headerHourAngle(page);
   const p1 = await points(page, 'position');
-  await page.waitForFunction((h) => {
-    const m = (document.querySelector('#ha')?.textContent ?? '').match(/-?\d+\.\d+/);
-    return m && Number(m[0]) > h + 0.002;
-  }, h1, { timeout: 20_000 });
+  await page.waitForFunction(
+    (h) => {
+      const m = (document.querySelector('#ha')?.textContent ?? '').match(/-?\d+\.\d+/);
+      return m && Number(m[0]) > h + 0.002;
+    },
+    h1,
+    { timeout: 20_000 },
+  );
   const h2 = await headerHourAngle(page);
   assert.ok(h2 > h1, `hour angle ${h1} → ${h2}`);
   assert.ok(h2 <= -7.8 + 1e-9, `within the track: ${h2}`);
@@ -123,7 +127,10 @@ test('the console refuses a start: its reason appears on the page as it sent it'
   await page.fill('#start-hour_angle_start_deg', '200');
   assert.ok(await page.locator('#start-submit').isEnabled());
   const expected = await rest(server.base, 'POST', '/observations', {
-    declination_deg: 30, hour_angle_start_deg: 200, hour_angle_end_deg: 8, feed_speed_mm_s: 5,
+    declination_deg: 30,
+    hour_angle_start_deg: 200,
+    hour_angle_end_deg: 8,
+    feed_speed_mm_s: 5,
   });
   assert.equal(expected.status, 422);
   await page.click('#start-submit');
@@ -137,7 +144,10 @@ test('the console refuses a start: its reason appears on the page as it sent it'
   assert.equal(await page.locator('#start-refusal').innerText(), '');
   await context.close();
   // The browser logs the refused request itself; nothing else may fail.
-  assert.deepEqual(errors.filter((e) => !/status of 422/.test(e)), []);
+  assert.deepEqual(
+    errors.filter((e) => !/status of 422/.test(e)),
+    [],
+  );
 });
 
 test('E-stop raises a fault alarm; fault reset is offered only then; acknowledged and cleared, it leaves the list', async () => {

@@ -27,26 +27,29 @@ after(async () => {
  * and, when `keep` names an earlier snapshot, how many differ from it.
  */
 async function pixels(page, keep, against) {
-  return page.evaluate(([keep, against]) => {
-    const gl = document.querySelector('#page-scene .scene3d canvas');
-    const c = document.createElement('canvas');
-    c.width = gl.width;
-    c.height = gl.height;
-    const ctx = c.getContext('2d');
-    ctx.drawImage(gl, 0, 0);
-    const d = ctx.getImageData(0, 0, c.width, c.height).data;
-    const near = (i, r, g, b) => Math.abs(d[i] - r) + Math.abs(d[i + 1] - g) + Math.abs(d[i + 2] - b) <= 30;
-    let lit = 0;
-    let changed = 0;
-    const old = against ? window.__snapshots[against] : null;
-    for (let i = 0; i < d.length; i += 4) {
-      // The clear colour is #0b0e13.
-      if (!near(i, 0x0b, 0x0e, 0x13)) lit++;
-      if (old && !near(i, old[i], old[i + 1], old[i + 2])) changed++;
-    }
-    if (keep) (window.__snapshots ??= {})[keep] = d;
-    return { lit, changed, total: d.length / 4 };
-  }, [keep, against]);
+  return page.evaluate(
+    ([keep, against]) => {
+      const gl = document.querySelector('#page-scene .scene3d canvas');
+      const c = document.createElement('canvas');
+      c.width = gl.width;
+      c.height = gl.height;
+      const ctx = c.getContext('2d');
+      ctx.drawImage(gl, 0, 0);
+      const d = ctx.getImageData(0, 0, c.width, c.height).data;
+      const near = (i, r, g, b) => Math.abs(d[i] - r) + Math.abs(d[i + 1] - g) + Math.abs(d[i + 2] - b) <= 30;
+      let lit = 0;
+      let changed = 0;
+      const old = against ? window.__snapshots[against] : null;
+      for (let i = 0; i < d.length; i += 4) {
+        // The clear colour is #0b0e13.
+        if (!near(i, 0x0b, 0x0e, 0x13)) lit++;
+        if (old && !near(i, old[i], old[i + 1], old[i + 2])) changed++;
+      }
+      if (keep) (window.__snapshots ??= {})[keep] = d;
+      return { lit, changed, total: d.length / 4 };
+    },
+    [keep, against],
+  );
 }
 
 const dataset = (page, key) => page.locator('#page-scene .scene3d').evaluate((el, k) => el.dataset[k] ?? null, key);
@@ -76,7 +79,11 @@ test('the 3D view draws the machine, idles without a render loop, and moves with
   await page.getByRole('button', { name: 'Follow cabin' }).click();
   await page.waitForFunction(() => document.querySelector('#page-scene .scene3d')?.dataset.follow === 'true');
   const r = await rest(server.base, 'POST', '/observations', {
-    declination_deg: 30, hour_angle_start_deg: -8, hour_angle_end_deg: -7.8, feed_speed_mm_s: 5, label: 'scene',
+    declination_deg: 30,
+    hour_angle_start_deg: -8,
+    hour_angle_end_deg: -7.8,
+    feed_speed_mm_s: 5,
+    label: 'scene',
   });
   assert.equal(r.status, 201, JSON.stringify(r.body));
   // The track's clock runs once the settling at its start is over.
@@ -162,8 +169,14 @@ test('the 3D view draws the machine GET /machine describes, and shows how close 
     for (let j = i + 1; j < legs; j++) {
       const base = dist(machine.stewart.base_joints_m[i], machine.stewart.base_joints_m[j]);
       const plat = dist(machine.stewart.platform_joints_m[i], machine.stewart.platform_joints_m[j]);
-      assert.ok(Math.abs(dist(ends[i][0], ends[j][0]) - base) < 1e-5, `universal joints ${i + 1}–${j + 1}: ${dist(ends[i][0], ends[j][0])} m, /machine ${base} m`);
-      assert.ok(Math.abs(dist(ends[i][1], ends[j][1]) - plat) < 1e-5, `spherical joints ${i + 1}–${j + 1}: ${dist(ends[i][1], ends[j][1])} m, /machine ${plat} m`);
+      assert.ok(
+        Math.abs(dist(ends[i][0], ends[j][0]) - base) < 1e-5,
+        `universal joints ${i + 1}–${j + 1}: ${dist(ends[i][0], ends[j][0])} m, /machine ${base} m`,
+      );
+      assert.ok(
+        Math.abs(dist(ends[i][1], ends[j][1]) - plat) < 1e-5,
+        `spherical joints ${i + 1}–${j + 1}: ${dist(ends[i][1], ends[j][1])} m, /machine ${plat} m`,
+      );
     }
     const length = dist(ends[i][0], ends[i][1]);
     assert.ok(length >= machine.stewart.min_leg_length_m && length <= machine.stewart.max_leg_length_m, `leg ${i + 1} is ${length} m long`);
@@ -176,7 +189,8 @@ test('the 3D view draws the machine GET /machine describes, and shows how close 
   const gap = Number(drawn.gapMm);
   const pair = drawn.gapPair.split(',').map(Number);
   let sampled = Infinity;
-  for (let i = 0; i < legs; i++) for (let j = i + 1; j < legs; j++) sampled = Math.min(sampled, sampledDistance(ends[i], ends[j]) * 1000 - machine.stewart.leg_diameter_mm);
+  for (let i = 0; i < legs; i++)
+    for (let j = i + 1; j < legs; j++) sampled = Math.min(sampled, sampledDistance(ends[i], ends[j]) * 1000 - machine.stewart.leg_diameter_mm);
   assert.ok(Math.abs(gap - sampled) < 0.2, `smallest gap ${gap} mm on the page, ${sampled} mm sampled`);
   const pairGap = sampledDistance(ends[pair[0] - 1], ends[pair[1] - 1]) * 1000 - machine.stewart.leg_diameter_mm;
   assert.ok(pair[0] >= 1 && pair[1] <= legs && pair[0] < pair[1] && Math.abs(pairGap - gap) < 0.2, `legs ${pair}: ${pairGap} mm sampled`);

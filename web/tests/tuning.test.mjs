@@ -34,8 +34,7 @@ test('a gain changed in the panel is applied, shown, and undone', async () => {
   assert.ok(await page.locator('#gains-apply').isDisabled(), 'nothing to apply yet');
   assert.ok(await page.locator('#gains-undo').isDisabled());
   // Every key GET returns is an input, except the read-only adapted gains.
-  for (const path of ['enabled', 'initial.0.kp', 'initial.5.ki_per_s', 'min.kd_s', 'max.kp',
-    'executive.0.kp', 'differentiator.rate_delta_m_s3']) {
+  for (const path of ['enabled', 'initial.0.kp', 'initial.5.ki_per_s', 'min.kd_s', 'max.kp', 'executive.0.kp', 'differentiator.rate_delta_m_s3']) {
     assert.equal(await page.locator(`#gains-form [data-path="${path}"]`).count(), 1, path);
   }
   assert.equal(await page.locator('#gains-form [data-path^="current"]').count(), 0);
@@ -84,7 +83,10 @@ test('refused gains: the console\u2019s reason for a negative γ is shown, NaN n
   assert.match(await page.locator('#gains-apply').getAttribute('title'), /gamma_per_s: not a number/);
   assert.deepEqual(await gains(), before);
   await context.close();
-  assert.deepEqual(errors.filter((e) => !/status of 422/.test(e)), []);
+  assert.deepEqual(
+    errors.filter((e) => !/status of 422/.test(e)),
+    [],
+  );
 });
 
 test('the panel is built from the JSON GET /gains returns, whatever its shape', async () => {

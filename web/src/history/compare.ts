@@ -12,7 +12,8 @@ import { ERROR_COLUMNS, METRIC_ROWS } from './run';
 import type { RunDetail } from './types';
 
 function delta(v: number | null | undefined, first: number | null | undefined, digits: number): HTMLElement {
-  if (v === null || v === undefined || first === null || first === undefined || !Number.isFinite(v) || !Number.isFinite(first)) return h('td', { class: 'num' }, '—');
+  if (v === null || v === undefined || first === null || first === undefined || !Number.isFinite(v) || !Number.isFinite(first))
+    return h('td', { class: 'num' }, '—');
   const d = v - first;
   const pct = first !== 0 ? ` (${d >= 0 ? '+' : ''}${((100 * d) / first).toFixed(1)} %)` : '';
   const sign = d > 0 ? 'worse' : d < 0 ? 'better' : 'same';
@@ -96,7 +97,13 @@ export function createComparePage(el: HTMLElement, ctx: Context): Page {
       }));
     const sync = `compare-${key}`;
     destroyers = [
-      plot(plots, { title: 'Feed position error (true) — min–max per point', yLabel: '[mm]', sync, rateHz: rateHz(ctx.profile), traces: traces('feed_pos_err_mm') }),
+      plot(plots, {
+        title: 'Feed position error (true) — min–max per point',
+        yLabel: '[mm]',
+        sync,
+        rateHz: rateHz(ctx.profile),
+        traces: traces('feed_pos_err_mm'),
+      }),
       plot(plots, { title: 'Feed pointing error (true)', yLabel: '[°]', sync, rateHz: rateHz(ctx.profile), traces: traces('feed_point_err_deg') }),
       plot(plots, { title: 'Cabin position error', yLabel: '[mm]', sync, rateHz: rateHz(ctx.profile), traces: traces('cabin_pos_err_mm') }),
     ].map((p) => p.destroy);

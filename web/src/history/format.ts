@@ -1,6 +1,7 @@
 // How runs read on the page: times, durations, metrics with their units.
 
 import type { Profile } from '../api';
+import { profileTable } from '../profile';
 import type { Metrics, RunRecord, Stat } from './types';
 
 export function startTime(ms: number): string {
@@ -11,7 +12,7 @@ export function startTime(ms: number): string {
 
 /** Control ticks per second, from the profile. */
 export function rateHz(profile: Profile): number {
-  const r = profile.control?.rate_hz;
+  const r = profileTable(profile, 'control').rate_hz;
   return typeof r === 'number' && r > 0 ? r : 1000;
 }
 

@@ -59,7 +59,7 @@ const axis = (label: string, scale: string, side: 1 | 2 | 3): uPlot.Axis => ({
 });
 
 /** A plot in a panel of its own; resizes with its container. Returns the panel. */
-export function plot(host: HTMLElement, spec: PlotSpec): { el: HTMLElement; destroy(): void } {
+export function plot(host: HTMLElement, spec: PlotSpec): { el: HTMLElement; destroy: () => void } {
   const target = h('div', { class: 'plot-host' });
   const panel = h('div', { class: 'panel plot-panel' }, h('h3', {}, spec.title), target);
   host.appendChild(panel);
@@ -101,7 +101,7 @@ export function plot(host: HTMLElement, spec: PlotSpec): { el: HTMLElement; dest
       seriesOpts.push({ ...common, label: `${tr.label} min`, width: 0.75, value: fmt });
       bands.push({ series: [seriesOpts.length - 2, seriesOpts.length - 1], fill: alpha(tr.colour, 0.25) });
     } else {
-      table.push(env.min.map((lo, i) => (lo === null || env.max[i] === null ? null : f((lo + (env.max[i] as number)) / 2))));
+      table.push(env.min.map((lo, i) => (lo === null || env.max[i] === null ? null : f((lo + env.max[i]) / 2))));
       placed.push({ table: bodies.indexOf(tr.series), column: table.length - 1 });
       seriesOpts.push({ ...common, label: tr.label, value: fmt });
     }
@@ -133,7 +133,7 @@ export function plot(host: HTMLElement, spec: PlotSpec): { el: HTMLElement; dest
   panel.dataset.points = String(data[0].length);
   panel.dataset.series = seriesOpts
     .slice(1)
-    .map((s) => s.label)
+    .map((s) => (typeof s.label === 'string' ? s.label : ''))
     .join('|');
   const observer = new ResizeObserver(() => {
     const w = target.clientWidth;

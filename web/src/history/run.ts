@@ -63,11 +63,17 @@ function parametersTable(run: RunDetail, ctx: Context): HTMLElement {
     ['track', trackText(run)],
     ['predictor', String(p.predictor ?? '—')],
     ['supervisor', p.supervisor === undefined ? '—' : p.supervisor ? 'on (AIPID)' : 'off (plan fed forward)'],
-    ['AIPID γ, initial gains', g?.initial ? `γ ${fixed(g.gamma_per_s, 3)} /s · kp ${g.initial.kp} · ki ${g.initial.ki_per_s} /s · kd ${g.initial.kd_s} s` : '—'],
+    [
+      'AIPID γ, initial gains',
+      g?.initial ? `γ ${fixed(g.gamma_per_s, 3)} /s · kp ${g.initial.kp} · ki ${g.initial.ki_per_s} /s · kd ${g.initial.kd_s} s` : '—',
+    ],
     ['profile', run.profile],
     ['started', startTime(run.started_at_ms)],
     ['ended', run.ended_at_ms === null ? '—' : startTime(run.ended_at_ms)],
-    ['recorded', `${duration(run, ctx.profile)} · ${run.ticks.toLocaleString('en')} ticks · ${run.ticks ? (run.telemetry_bytes / run.ticks).toFixed(0) : '—'} B/tick`],
+    [
+      'recorded',
+      `${duration(run, ctx.profile)} · ${run.ticks.toLocaleString('en')} ticks · ${run.ticks ? (run.telemetry_bytes / run.ticks).toFixed(0) : '—'} B/tick`,
+    ],
   ];
   return h('table', { class: 'params' }, h('tbody', {}, ...rows.map(([k, v]) => h('tr', {}, h('th', {}, k), h('td', {}, v)))));
 }
@@ -173,7 +179,12 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
     plots.replaceChildren();
     const sync = `run-${id}`;
     const band = (column: string, label: string, colour: string, scale: 'y' | 'y2' = 'y'): Trace => ({
-      label, colour, series: errors, column, mode: 'band', scale,
+      label,
+      colour,
+      series: errors,
+      column,
+      mode: 'band',
+      scale,
     });
     const home = legHome(legs);
     const made = [

@@ -23,8 +23,6 @@ export interface Metrics {
   prediction_angle_err_deg?: Stat;
 }
 
-export type Outcome = 'running' | 'completed' | 'stopped' | 'faulted' | 'aborted';
-
 export interface RunRecord {
   id: number;
   label: string;
@@ -42,7 +40,8 @@ export interface RunRecord {
   gains: Record<string, unknown>;
   started_at_ms: number;
   ended_at_ms: number | null;
-  outcome: Outcome | string;
+  /** running, completed, stopped, faulted or aborted (a newer console may add more). */
+  outcome: string;
   metrics: Metrics | null;
   ticks: number;
   telemetry_bytes: number;
@@ -53,7 +52,8 @@ export interface EventRecord {
   t_s: number | null;
   at_ms: number;
   kind: string;
-  severity: 'info' | 'warning' | 'alarm' | 'fault' | string;
+  /** info, warning, alarm or fault. */
+  severity: string;
   message: string;
   details: Record<string, unknown>;
 }

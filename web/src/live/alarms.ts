@@ -33,13 +33,7 @@ export class Alarms {
   private shown = '';
 
   constructor(private readonly notify: (text: string, level: 'error' | 'info') => void = () => {}) {
-    this.el = h(
-      'div',
-      { class: 'panel alarms' },
-      h('div', { class: 'panel-head' }, h('h3', {}, 'Alarms ', this.count)),
-      this.list,
-      this.error,
-    );
+    this.el = h('div', { class: 'panel alarms' }, h('div', { class: 'panel-head' }, h('h3', {}, 'Alarms ', this.count)), this.list, this.error);
     void api
       .get('/alarms')
       .then((b) => this.update(b.alarms))
@@ -73,11 +67,7 @@ export class Alarms {
     const entries = this.alarms;
     const unacked = entries.filter((e) => e.state === 'unack_active' || e.state === 'unack_rtn');
     setText(this.count, String(entries.length));
-    this.count.dataset.level = unacked.some((e) => e.severity === 'fault')
-      ? 'fault'
-      : unacked.length > 0
-        ? 'alarm'
-        : '';
+    this.count.dataset.level = unacked.some((e) => e.severity === 'fault') ? 'fault' : unacked.length > 0 ? 'alarm' : '';
     const rows = entries.map((e) => {
       const path = { id: e.id };
       // Acknowledging and shelving are operator commands: gated by the role and the lease.
@@ -91,7 +81,7 @@ export class Alarms {
         un.addEventListener('click', () => void this.act(() => api.post('/alarms/{id}/unshelve', undefined, { path })));
         controls.push(un);
       } else if (e.severity !== 'fault') {
-        const pick = h('select', { class: 'shelve-for', title: 'shelve for' }, ...SHELVE_S.map(([s, t]) => h('option', { value: String(s) }, t))) as HTMLSelectElement;
+        const pick = h('select', { class: 'shelve-for', title: 'shelve for' }, ...SHELVE_S.map(([s, t]) => h('option', { value: String(s) }, t)));
         const sh = h('button', { type: 'button', class: 'shelve', 'data-needs': 'command' }, 'shelve');
         gate(sh, true, '', 'Hide it from the overall state for a while; it comes back by itself');
         sh.addEventListener('click', () => void this.act(() => api.post('/alarms/{id}/shelve', { duration_s: Number(pick.value) }, { path })));
@@ -106,7 +96,13 @@ export class Alarms {
         { 'data-id': e.id, 'data-severity': e.severity, 'data-state': e.state, 'data-active': String(e.active), title: detail },
         h('span', { class: 'sev' }, e.severity),
         h('span', { class: 'num time' }, when),
-        h('span', { class: 'text' }, e.name, e.message ? h('span', { class: 'muted' }, `: ${e.message}`) : '', e.count > 1 ? h('span', { class: 'muted' }, ` ×${e.count}`) : ''),
+        h(
+          'span',
+          { class: 'text' },
+          e.name,
+          e.message ? h('span', { class: 'muted' }, `: ${e.message}`) : '',
+          e.count > 1 ? h('span', { class: 'muted' }, ` ×${e.count}`) : '',
+        ),
         h('span', { class: 'state' }, STATE_TEXT[e.state] ?? e.state),
         h('span', { class: 'alarm-actions' }, ...controls),
       );

@@ -31,7 +31,17 @@ export class Commands {
       gate(this.reset, false, 'the console does not answer', '');
       return;
     }
-    gate(this.stop, mode === 'tracking', mode === 'stopping' ? 'already stopping' : 'nothing is running', 'a controlled stop of the observation (POST /observations/stop)');
-    gate(this.reset, mode === 'fault' || mode === 'estopped', 'no fault or E-stop to reset', 'clears the fault or E-stop once its cause is gone (POST /faults/reset)');
+    gate(
+      this.stop,
+      mode === 'tracking',
+      mode === 'stopping' ? 'already stopping' : 'nothing is running',
+      'a controlled stop of the observation (POST /observations/stop)',
+    );
+    gate(
+      this.reset,
+      mode === 'fault' || mode === 'estopped',
+      'no fault or E-stop to reset',
+      'clears the fault or E-stop once its cause is gone (POST /faults/reset)',
+    );
   }
 }

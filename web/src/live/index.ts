@@ -4,6 +4,7 @@
 
 import type { Profile, Status, Telemetry } from '../api';
 import type { Context, Page } from '../context';
+import { profileTable } from '../profile';
 import { createScene, type SceneView } from '../scene';
 import { Alarms } from './alarms';
 import { Commands } from './commands';
@@ -16,10 +17,9 @@ import { Tuning } from './tuning';
 
 /** The profile's predictor, wherever its table keeps it. */
 function profilePredictor(p: Profile): string | undefined {
-  for (const table of Object.values(p ?? {})) {
-    if (table && typeof table === 'object' && typeof (table as Record<string, unknown>).predictor === 'string') {
-      return (table as Record<string, string>).predictor;
-    }
+  for (const name of Object.keys(p)) {
+    const predictor = profileTable(p, name).predictor;
+    if (typeof predictor === 'string') return predictor;
   }
   return undefined;
 }

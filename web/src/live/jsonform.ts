@@ -94,9 +94,19 @@ export class JsonForm {
           i++;
           rows.push([entries[i][0], entries[i][1] as JsonObject]);
         }
-        out.push(this.table(rows.length > 1 ? '' : key, rows.map(([k, v]) => [labelOf(k).label, v, [...path, k]])));
-      } else if (Array.isArray(value) && value.length > 0 && value.every(isFlat) && value.every((v) => keysOf(v as JsonObject) === keysOf(value[0] as JsonObject))) {
-        out.push(this.table(key, value.map((v, j) => [String(j + 1), v as JsonObject, [...path, key, j]])));
+        out.push(
+          this.table(
+            rows.length > 1 ? '' : key,
+            rows.map(([k, v]) => [labelOf(k).label, v, [...path, k]]),
+          ),
+        );
+      } else if (Array.isArray(value) && value.length > 0 && value.every(isFlat) && value.every((v) => keysOf(v) === keysOf(value[0]))) {
+        out.push(
+          this.table(
+            key,
+            value.map((v, j) => [String(j + 1), v, [...path, key, j]]),
+          ),
+        );
       } else if (Array.isArray(value) && value.every(isScalar)) {
         const { label, unit } = labelOf(key);
         out.push(
@@ -104,7 +114,7 @@ export class JsonForm {
             'fieldset',
             { class: 'jf-group' },
             h('legend', {}, label, unit ? h('span', { class: 'unit' }, ` ${unit}`) : ''),
-            h('div', { class: 'jf-row' }, ...value.map((v, j) => this.scalarField(String(j + 1), v as number | boolean | string, [...path, key, j], ''))),
+            h('div', { class: 'jf-row' }, ...value.map((v, j) => this.scalarField(String(j + 1), v, [...path, key, j], ''))),
           ),
         );
       } else if (isObject(value)) {
@@ -119,10 +129,15 @@ export class JsonForm {
 
   private table(title: string, rows: [string, JsonObject, Path][]): HTMLElement {
     const cols = Object.keys(rows[0][1]);
-    const head = h('tr', {}, h('th', {}, title ? labelOf(title).label : ''), ...cols.map((c) => {
-      const { label, unit } = labelOf(c);
-      return h('th', { title: c }, label, unit ? h('span', { class: 'unit' }, ` ${unit}`) : '');
-    }));
+    const head = h(
+      'tr',
+      {},
+      h('th', {}, title ? labelOf(title).label : ''),
+      ...cols.map((c) => {
+        const { label, unit } = labelOf(c);
+        return h('th', { title: c }, label, unit ? h('span', { class: 'unit' }, ` ${unit}`) : '');
+      }),
+    );
     const body = rows.map(([label, obj, path]) =>
       h('tr', {}, h('th', {}, label), ...cols.map((c) => h('td', {}, this.input(obj[c] as number | boolean | string, [...path, c])))),
     );
@@ -185,8 +200,10 @@ export class JsonForm {
   }
 }
 
+/** Puts `v` at `path` in `doc`, whose containers along it exist (read() clones the
+ * rendered document, and every path is one of its leaves). */
 function set(doc: JsonObject, path: Path, v: Json): void {
-  let at: any = doc;
-  for (const p of path.slice(0, -1)) at = at[p];
-  at[path[path.length - 1]] = v;
+  let at = doc as Json[] | JsonObject;
+  for (const p of path.slice(0, -1)) at = (at as Record<string | number, Json>)[p] as Json[] | JsonObject;
+  (at as Record<string | number, Json>)[path[path.length - 1]] = v;
 }

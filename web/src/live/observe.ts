@@ -108,14 +108,7 @@ export class ObserveForm {
     const msg = h('span', { class: 'field-msg', id: `msg-${key}`, 'data-hint': hint }, hint);
     this.inputs.set(key, input);
     this.messages.set(key, msg);
-    return h(
-      'label',
-      { class: 'field' },
-      h('span', { class: 'flabel' }, label),
-      input,
-      h('span', { class: 'unit' }, unit),
-      msg,
-    );
+    return h('label', { class: 'field' }, h('span', { class: 'flabel' }, label), input, h('span', { class: 'unit' }, unit), msg);
   }
 
   /** Marks malformed fields and gates the submit button; returns the request or null. */
@@ -146,7 +139,11 @@ export class ObserveForm {
     }
     let why = problems.length > 0 ? `fix first — ${problems.join('; ')}` : '';
     if (!why && !this.connected) why = 'the console does not answer';
-    else if (!why && this.mode !== 'idle') why = this.mode === 'tracking' || this.mode === 'stopping' ? 'an observation is running: stop it first' : `the machine is ${this.mode || 'not ready'}: reset it first`;
+    else if (!why && this.mode !== 'idle')
+      why =
+        this.mode === 'tracking' || this.mode === 'stopping'
+          ? 'an observation is running: stop it first'
+          : `the machine is ${this.mode || 'not ready'}: reset it first`;
     if (!why && this.busy) why = 'starting…';
     gate(this.submit, why === '', why, 'POST /observations');
     setText(this.why, why);

@@ -84,11 +84,7 @@ function specs(): PlotSpec[] {
       unit: 'mm',
       digits: 2,
       groups: ['all', 'feed', 'cabin'],
-      series: [
-        ...positionSeries('feed'),
-        ...positionSeries('cabin'),
-        { label: 'spec 4 mm', color: SPEC_COLOUR, dash: [6, 4], constant: SPEC_POSITION_MM },
-      ],
+      series: [...positionSeries('feed'), ...positionSeries('cabin'), { label: 'spec 4 mm', color: SPEC_COLOUR, dash: [6, 4], constant: SPEC_POSITION_MM }],
     },
     {
       id: 'pointing',
@@ -285,7 +281,8 @@ class Plot {
     this.uplot.setData(this.data);
     this.el.dataset.points = String(n);
     if (n > 0) {
-      for (let i = 0; i < this.readouts.length; i++) if (!this.constants[i]) setText(this.readouts[i], fmt(data[i + 1][n - 1], this.spec.series[i].digits ?? this.spec.digits));
+      for (let i = 0; i < this.readouts.length; i++)
+        if (!this.constants[i]) setText(this.readouts[i], fmt(data[i + 1][n - 1], this.spec.series[i].digits ?? this.spec.digits));
     }
   }
 }

@@ -10,7 +10,6 @@ export interface RunTrack {
   hourAngleEndDeg: number;
 }
 
-
 export class Progress {
   readonly el: HTMLElement;
   private readonly tracks = new Map<number, RunTrack | 'loading'>();

@@ -42,7 +42,11 @@ export class Tuning {
     const table = h('table', { class: 'current-gains', id: 'current-gains' });
     table.append(h('thead', {}, h('tr', {}, h('th', {}, 'leg'), ...[1, 2, 3, 4, 5, 6].map((l) => h('th', { class: 'num' }, String(l))))));
     const tbody = h('tbody');
-    for (const [g, unit] of [['kp', ''], ['ki', '1/s'], ['kd', 's']]) {
+    for (const [g, unit] of [
+      ['kp', ''],
+      ['ki', '1/s'],
+      ['kd', 's'],
+    ]) {
       const cells = [1, 2, 3, 4, 5, 6].map((l) => h('td', { class: 'num', 'data-gain': `${g}${l}` }, '—'));
       this.current.push(cells);
       tbody.append(h('tr', {}, h('th', {}, g, unit ? h('span', { class: 'unit' }, ` ${unit}`) : ''), ...cells));
@@ -51,7 +55,12 @@ export class Tuning {
     this.el = h(
       'div',
       { class: 'panel tuning', id: 'tuning' },
-      h('div', { class: 'panel-head' }, h('h3', {}, 'Tuning · AIPID supervisor'), h('div', { class: 'buttons' }, this.apply, this.undo, this.reload, this.save)),
+      h(
+        'div',
+        { class: 'panel-head' },
+        h('h3', {}, 'Tuning · AIPID supervisor'),
+        h('div', { class: 'buttons' }, this.apply, this.undo, this.reload, this.save),
+      ),
       h(
         'div',
         { class: 'tuning-grid' },

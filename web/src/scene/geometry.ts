@@ -4,6 +4,7 @@
 // sag is drawn from come from the profile, which `/machine` does not repeat.
 
 import type { MachineDoc, Profile, Telemetry } from '../api';
+import { profileTable } from '../profile';
 
 export type Vec3 = [number, number, number];
 /** Unit quaternion (w, x, y, z). */
@@ -59,9 +60,9 @@ function rings(points: Vec3[]): { radius: number; height: number }[] {
 }
 
 export function machine(profile: Profile, doc: MachineDoc): Machine {
-  const site = profile.site ?? {};
-  const cables = profile.cables ?? {};
-  const cabin = profile.cabin ?? {};
+  const site = profileTable(profile, 'site');
+  const cables = profileTable(profile, 'cables');
+  const cabin = profileTable(profile, 'cabin');
   const rc = num(site.curvature_radius_m, 35.35);
   const anchors = doc.cables.anchors_m.map(vec);
   const attachments = doc.cables.attachments_m.map(vec);
@@ -104,11 +105,7 @@ export function apply(pose: Pose, v: Vec3): Vec3 {
   const tx = 2 * (y * v[2] - z * v[1]);
   const ty = 2 * (z * v[0] - x * v[2]);
   const tz = 2 * (x * v[1] - y * v[0]);
-  return [
-    v[0] + w * tx + (y * tz - z * ty) + pose.p[0],
-    v[1] + w * ty + (z * tx - x * tz) + pose.p[1],
-    v[2] + w * tz + (x * ty - y * tx) + pose.p[2],
-  ];
+  return [v[0] + w * tx + (y * tz - z * ty) + pose.p[0], v[1] + w * ty + (z * tx - x * tz) + pose.p[1], v[2] + w * tz + (x * ty - y * tx) + pose.p[2]];
 }
 
 /**

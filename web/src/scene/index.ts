@@ -10,18 +10,7 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import type { MachineDoc, Profile, Telemetry } from '../api';
 import { h } from '../dom';
 import { legGaps, type LegAxis } from './clearance';
-import {
-  apply,
-  cableCurve,
-  declinationOf,
-  feedPosition,
-  machine,
-  poseOf,
-  sourceDirection,
-  type Machine,
-  type Pose,
-  type Vec3,
-} from './geometry';
+import { apply, cableCurve, declinationOf, feedPosition, machine, poseOf, sourceDirection, type Machine, type Pose, type Vec3 } from './geometry';
 import { loadWorkspace, workspaceOverlay } from './workspace';
 
 export interface SceneView {
@@ -69,18 +58,24 @@ function dish(m: Machine): THREE.Group {
   const g = new THREE.Group();
   const rc = m.curvatureRadius;
   const half = Math.asin(Math.min(m.aperture / rc, 1));
-  const at = (polar: number, az: number): Vec3 => [
-    rc * Math.sin(polar) * Math.cos(az),
-    rc * Math.sin(polar) * Math.sin(az),
-    rc - rc * Math.cos(polar),
-  ];
+  const at = (polar: number, az: number): Vec3 => [rc * Math.sin(polar) * Math.cos(az), rc * Math.sin(polar) * Math.sin(az), rc - rc * Math.cos(polar)];
   for (let k = 0; k < 12; k++) {
     const az = (k * Math.PI) / 6;
-    g.add(line(Array.from({ length: 13 }, (_, i) => at((i / 12) * half, az)), COLOURS.dish));
+    g.add(
+      line(
+        Array.from({ length: 13 }, (_, i) => at((i / 12) * half, az)),
+        COLOURS.dish,
+      ),
+    );
   }
   for (const f of [1 / 3, 2 / 3, 1]) {
     const polar = f * half;
-    g.add(line(Array.from({ length: 73 }, (_, i) => at(polar, (i / 72) * 2 * Math.PI)), COLOURS.dish));
+    g.add(
+      line(
+        Array.from({ length: 73 }, (_, i) => at(polar, (i / 72) * 2 * Math.PI)),
+        COLOURS.dish,
+      ),
+    );
   }
   return g;
 }
@@ -152,7 +147,15 @@ function feed(m: Machine): THREE.Group {
   horn.position.z = -0.09;
   g.add(horn);
   // The feed's z axis, which points at the source (DESIGN.md §2).
-  g.add(line([[0, 0, -0.3], [0, 0, 2.5]], COLOURS.axis));
+  g.add(
+    line(
+      [
+        [0, 0, -0.3],
+        [0, 0, 2.5],
+      ],
+      COLOURS.axis,
+    ),
+  );
   const joint = new THREE.SphereGeometry(0.02, 8, 6);
   const jm = new THREE.MeshBasicMaterial({ color: COLOURS.leg });
   for (const p of m.platform) {
@@ -194,7 +197,12 @@ function toolbar(container: HTMLElement, m: Machine, withWorkspace: boolean): To
   const workspace = withWorkspace
     ? h(
         'button',
-        { type: 'button', 'data-act': 'workspace', 'aria-pressed': 'false', title: 'The directions the machine can serve (GET /workspace) on the focal surface' },
+        {
+          type: 'button',
+          'data-act': 'workspace',
+          'aria-pressed': 'false',
+          title: 'The directions the machine can serve (GET /workspace) on the focal surface',
+        },
         'Workspace',
       )
     : null;
@@ -369,7 +377,10 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
 
   // Leg clearance, from the legs as drawn: every pair's gap, the pairs under the limit
   // in the warning colour, the smallest gap in the legend and the dataset.
-  const axes: LegAxis[] = m.base.map((): LegAxis => [[0, 0, 0], [0, 0, 0]]);
+  const axes: LegAxis[] = m.base.map((): LegAxis => [
+    [0, 0, 0],
+    [0, 0, 0],
+  ]);
   const gapLimitMm = 2 * m.minClearanceMm;
   const gaps = new Float64Array(axes.length * axes.length);
   const warned = new Array<boolean | null>(axes.length).fill(null); // none coloured yet

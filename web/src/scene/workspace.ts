@@ -112,7 +112,7 @@ export function workspaceOverlay(m: Machine, map: WorkspaceMap, pixelRatio: numb
     const track = map.paper_track.map((s) => new THREE.Vector3(...feedPosition(m, direction(s.zenith_deg, s.azimuth_deg))));
     const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints(track), new THREE.LineBasicMaterial({ color: PAPER_TRACK }));
     // Over the points it runs through, not hidden among them.
-    (line.material as THREE.LineBasicMaterial).depthTest = false;
+    line.material.depthTest = false;
     line.renderOrder = 1;
     group.add(line);
   }
