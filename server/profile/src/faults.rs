@@ -8,21 +8,22 @@ use nalgebra::Vector3;
 
 use super::*;
 
-/// `[interlocks]` (optional; absent: [`InterlockConfig::fifty_metre_model`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InterlocksSection {
-    pub following_warning_mm: f64,
-    pub following_limit_mm: f64,
-    pub following_hold_ms: f64,
-    pub leg_speed_warning_mm_s: f64,
-    pub leg_speed_limit_mm_s: f64,
-    pub leg_speed_hold_ms: f64,
-    pub tension_warning_min_n: f64,
-    pub tension_warning_max_n: f64,
-    pub tension_limit_min_n: f64,
-    pub tension_limit_max_n: f64,
-    pub tension_hold_ms: f64,
+section! {
+    /// `[interlocks]` (optional; absent: [`InterlockConfig::fifty_metre_model`]). Each
+    /// warning lies inside its fault level.
+    pub struct InterlocksSection {
+        pub following_warning_mm: f64 => NonNegative,
+        pub following_limit_mm: f64 => NonNegative,
+        pub following_hold_ms: f64 => NonNegative,
+        pub leg_speed_warning_mm_s: f64 => NonNegative,
+        pub leg_speed_limit_mm_s: f64 => NonNegative,
+        pub leg_speed_hold_ms: f64 => NonNegative,
+        pub tension_warning_min_n: f64 => NonNegative,
+        pub tension_warning_max_n: f64 => NonNegative,
+        pub tension_limit_min_n: f64 => NonNegative,
+        pub tension_limit_max_n: f64 => NonNegative,
+        pub tension_hold_ms: f64 => NonNegative,
+    }
 }
 
 impl InterlocksSection {
@@ -271,28 +272,9 @@ impl Profile {
     pub(super) fn interlock_problems(&self, p: &mut Checker) {
         let Some(s) = &self.interlocks else { return };
         // Every key on its own first, so each bad number is named, not only the first.
-        let mut numbers = true;
-        for (key, v) in [
-            ("following_warning_mm", s.following_warning_mm),
-            ("following_limit_mm", s.following_limit_mm),
-            ("following_hold_ms", s.following_hold_ms),
-            ("leg_speed_warning_mm_s", s.leg_speed_warning_mm_s),
-            ("leg_speed_limit_mm_s", s.leg_speed_limit_mm_s),
-            ("leg_speed_hold_ms", s.leg_speed_hold_ms),
-            ("tension_warning_min_n", s.tension_warning_min_n),
-            ("tension_warning_max_n", s.tension_warning_max_n),
-            ("tension_limit_min_n", s.tension_limit_min_n),
-            ("tension_limit_max_n", s.tension_limit_max_n),
-            ("tension_hold_ms", s.tension_hold_ms),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                p.push(
-                    &format!("interlocks.{key}"),
-                    format!("must be a non-negative number, is {v}"),
-                );
-                numbers = false;
-            }
-        }
+        let before = p.problems.len();
+        s.check_keys("interlocks", Rule::Any, p);
+        let numbers = p.problems.len() == before;
         if numbers && let Err(name) = self.interlock_config().validate() {
             p.push(
                 &format!("interlocks.{}", interlock_key(name)),

@@ -1,20 +1,20 @@
 //! `[gain_guard]`: how a live gain change is watched and rolled back
 //! (`rt::guard`). Optional: without the section the defaults hold.
 
-use serde::{Deserialize, Serialize};
+use super::keys::{Checker, Keys, Rule, section};
 
-use super::Checker;
-
-/// `[gain_guard]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GainGuardSection {
-    pub enabled: bool,
-    pub window_s: f64,
-    pub averaging_s: f64,
-    pub error_rms_mm: f64,
-    pub oscillation_rms_mm: f64,
-    pub oscillation_cutoff_hz: f64,
+section! {
+    /// `[gain_guard]`; a missing key takes its default.
+    #[serde(default)]
+    pub struct GainGuardSection {
+        pub enabled: bool => Any,
+        pub window_s: f64 => Positive,
+        pub averaging_s: f64 => Positive,
+        pub error_rms_mm: f64 => Positive,
+        pub oscillation_rms_mm: f64 => Positive,
+        /// Below the loop's Nyquist frequency, `control.rate_hz / 2`.
+        pub oscillation_cutoff_hz: f64 => Positive,
+    }
 }
 
 impl Default for GainGuardSection {
@@ -45,17 +45,15 @@ impl GainGuardSection {
     }
 
     pub(super) fn check(&self, p: &mut Checker, rate_hz: f64) {
-        p.positive("gain_guard.window_s", self.window_s);
-        p.positive("gain_guard.averaging_s", self.averaging_s);
-        p.positive("gain_guard.error_rms_mm", self.error_rms_mm);
-        p.positive("gain_guard.oscillation_rms_mm", self.oscillation_rms_mm);
+        self.check_keys("gain_guard", Rule::Any, p);
         // The high-pass must sit below the loop's Nyquist frequency to mean anything.
-        p.range(
-            "gain_guard.oscillation_cutoff_hz",
-            self.oscillation_cutoff_hz,
-            f64::MIN_POSITIVE,
-            rate_hz / 2.0,
-        );
+        let cutoff = self.oscillation_cutoff_hz;
+        if cutoff.is_finite() && cutoff > 0.0 && cutoff > rate_hz / 2.0 {
+            p.push(
+                "gain_guard.oscillation_cutoff_hz",
+                format!("must lie within [0, {}], is {cutoff}", rate_hz / 2.0),
+            );
+        }
     }
 }
 

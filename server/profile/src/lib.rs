@@ -41,6 +41,7 @@ use serde::{Deserialize, Serialize};
 mod control;
 mod faults;
 mod guard;
+mod keys;
 pub mod machine;
 mod network;
 mod save;
@@ -48,6 +49,10 @@ mod sim;
 #[cfg(test)]
 mod tests;
 pub mod workspace_map;
+
+use keys::{Checker, Keys, section};
+
+pub use keys::Rule;
 
 pub use faults::{FAULT_KINDS, FaultSpec, FaultSpecError, InterlocksSection};
 pub use guard::{GainGuardSection, GuardConfig};
@@ -106,134 +111,141 @@ pub struct Profile {
     pub source: Option<std::path::PathBuf>,
 }
 
-/// `[site]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SiteSection {
-    pub latitude_deg: f64,
-    pub curvature_radius_m: f64,
-    pub focal_ratio: f64,
+section! {
+    /// `[site]`
+    pub struct SiteSection {
+        pub latitude_deg: f64 => Within(-90.0, 90.0),
+        pub curvature_radius_m: f64 => Positive,
+        pub focal_ratio: f64 => Within(0.01, 0.99),
+    }
 }
 
-/// `[stewart]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StewartSection {
-    pub base_radius_m: f64,
-    pub base_pair_spread_deg: f64,
-    pub platform_radius_m: f64,
-    pub platform_pair_spread_deg: f64,
-    pub pairing: String,
-    pub home_z_m: f64,
-    pub stroke_m: f64,
-    pub workspace_radius_m: f64,
-    pub task_tilt_deg: f64,
-    pub leg_diameter_mm: f64,
-    pub min_clearance_mm: f64,
-    pub universal_joint_limit_deg: f64,
-    pub spherical_joint_limit_deg: f64,
+section! {
+    /// `[stewart]`
+    pub struct StewartSection {
+        pub base_radius_m: f64 => Positive,
+        pub base_pair_spread_deg: f64 => Within(0.1, 119.9),
+        pub platform_radius_m: f64 => Positive,
+        pub platform_pair_spread_deg: f64 => Within(0.1, 119.9),
+        /// One of [`Pairing::ALL`] by name.
+        pub pairing: String => Any,
+        pub home_z_m: f64 => Within(-10.0, -0.01),
+        pub stroke_m: f64 => Positive,
+        pub workspace_radius_m: f64 => Positive,
+        pub task_tilt_deg: f64 => Within(0.0, 45.0),
+        pub leg_diameter_mm: f64 => Positive,
+        pub min_clearance_mm: f64 => NonNegative,
+        pub universal_joint_limit_deg: f64 => Within(0.1, 90.0),
+        pub spherical_joint_limit_deg: f64 => Within(0.1, 90.0),
+    }
 }
 
-/// `[cables]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CablesSection {
-    pub tower_radius_m: f64,
-    pub anchor_height_m: f64,
-    pub attachment_rings_m: [[f64; 2]; 2],
-    pub diameter_mm: f64,
-    pub linear_density_kg_m: f64,
-    pub modulus_gpa: f64,
-    pub sag_compensation: bool,
-    pub command_rate_hz: f64,
+section! {
+    /// `[cables]`
+    pub struct CablesSection {
+        pub tower_radius_m: f64 => Positive,
+        pub anchor_height_m: f64 => Finite,
+        /// Two rings of `[radius, height]`; each radius is also checked positive.
+        pub attachment_rings_m: [[f64; 2]; 2] => Finite,
+        pub diameter_mm: f64 => Positive,
+        pub linear_density_kg_m: f64 => Positive,
+        pub modulus_gpa: f64 => Positive,
+        pub sag_compensation: bool => Any,
+        /// At most `control.rate_hz`.
+        pub command_rate_hz: f64 => Positive,
+    }
 }
 
-/// `[cabin]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CabinSection {
-    pub mass_kg: f64,
-    pub centre_of_mass_height_m: f64,
-    pub platform_mass_kg: f64,
-    pub shell_radius_m: f64,
+section! {
+    /// `[cabin]`
+    pub struct CabinSection {
+        pub mass_kg: f64 => Positive,
+        pub centre_of_mass_height_m: f64 => Finite,
+        pub platform_mass_kg: f64 => NonNegative,
+        pub shell_radius_m: f64 => Positive,
+    }
 }
 
-/// `[tracker]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrackerSection {
-    pub station_m: [f64; 3],
-    pub rated_range_m: f64,
+section! {
+    /// `[tracker]`
+    pub struct TrackerSection {
+        pub station_m: [f64; 3] => Finite,
+        pub rated_range_m: f64 => Positive,
+    }
 }
 
-/// `[workspace]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WorkspaceSection {
-    pub min_tension_n: f64,
-    pub max_tension_n: f64,
-    pub cable_clearance_mm: f64,
-    pub shared_attachment_angle_deg: f64,
-    pub shell_angle_deg: f64,
-    pub max_zenith_deg: f64,
+section! {
+    /// `[workspace]`
+    pub struct WorkspaceSection {
+        pub min_tension_n: f64 => Positive,
+        /// Above `min_tension_n`.
+        pub max_tension_n: f64 => Finite,
+        pub cable_clearance_mm: f64 => NonNegative,
+        pub shared_attachment_angle_deg: f64 => Within(0.0, 180.0),
+        pub shell_angle_deg: f64 => Within(0.0, 89.0),
+        pub max_zenith_deg: f64 => Within(0.1, 89.0),
+    }
 }
 
-/// `[control]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControlSection {
-    pub rate_hz: f64,
-    pub predictor: String,
-    pub extra_horizon_ms: f64,
-    pub tracker_timeout_ms: f64,
-    pub macro_gain_per_s: f64,
-    pub macro_correction_limit_mm: f64,
+section! {
+    /// `[control]`
+    pub struct ControlSection {
+        pub rate_hz: f64 => Within(1.0, 20_000.0),
+        /// `paper`, `finite-difference`, `none` or `kalman`.
+        pub predictor: String => Any,
+        pub extra_horizon_ms: f64 => NonNegative,
+        pub tracker_timeout_ms: f64 => Positive,
+        pub macro_gain_per_s: f64 => NonNegative,
+        pub macro_correction_limit_mm: f64 => NonNegative,
+    }
 }
 
-/// `[predictor]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PredictorSection {
-    pub suppositional_base_radius_m: f64,
-    pub suppositional_base_height_m: f64,
-    pub suppositional_base_pair_spread_deg: f64,
-    pub suppositional_platform_radius_m: f64,
-    pub suppositional_platform_pair_spread_deg: f64,
-    pub kalman_measurement_sigma_um: f64,
-    pub kalman_jerk_density_m2_s5: f64,
-    pub tracker_rate_hz: f64,
-    pub length_delta_m_s2: f64,
-    pub length_filter_factor_samples: f64,
-    pub rate_delta_m_s3: f64,
-    pub rate_filter_factor_samples: f64,
-    pub max_gap_ms: f64,
+section! {
+    /// `[predictor]`
+    pub struct PredictorSection {
+        pub suppositional_base_radius_m: f64 => Positive,
+        pub suppositional_base_height_m: f64 => Finite,
+        pub suppositional_base_pair_spread_deg: f64 => Within(0.1, 119.9),
+        pub suppositional_platform_radius_m: f64 => Positive,
+        pub suppositional_platform_pair_spread_deg: f64 => Within(0.1, 119.9),
+        pub kalman_measurement_sigma_um: f64 => Positive,
+        pub kalman_jerk_density_m2_s5: f64 => Positive,
+        pub tracker_rate_hz: f64 => Positive,
+        pub length_delta_m_s2: f64 => Positive,
+        pub length_filter_factor_samples: f64 => AtLeast(1.0),
+        pub rate_delta_m_s3: f64 => Positive,
+        pub rate_filter_factor_samples: f64 => AtLeast(1.0),
+        pub max_gap_ms: f64 => Positive,
+    }
 }
 
-/// `[supervisor]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SupervisorSection {
-    pub enabled: bool,
-    pub gamma_per_s: f64,
-    /// One set for every leg, or six (legs 1–6).
-    pub initial: InitialGains,
-    pub min: GainsSection,
-    pub max: GainsSection,
-    pub epsilon_mm: f64,
-    pub time_scale_s: f64,
-    pub leakage_per_s: f64,
-    pub integral_limit_mm_s: f64,
-    pub derivative_filter_ms: f64,
-    pub max_correction_mm: f64,
+section! {
+    /// `[supervisor]`
+    pub struct SupervisorSection {
+        pub enabled: bool => Any,
+        pub gamma_per_s: f64 => NonNegative,
+        /// One set for every leg, or six (legs 1–6), each within [`min`, `max`].
+        pub initial: InitialGains => Any,
+        /// At most `max`, gain by gain.
+        pub min: GainsSection => Any,
+        pub max: GainsSection => Any,
+        pub epsilon_mm: f64 => Positive,
+        pub time_scale_s: f64 => Positive,
+        pub leakage_per_s: f64 => NonNegative,
+        pub integral_limit_mm_s: f64 => NonNegative,
+        pub derivative_filter_ms: f64 => NonNegative,
+        pub max_correction_mm: f64 => NonNegative,
+    }
 }
 
-/// A set of PID gains.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GainsSection {
-    pub kp: f64,
-    pub ki_per_s: f64,
-    pub kd_s: f64,
+section! {
+    /// A set of PID gains.
+    #[derive(Copy)]
+    pub struct GainsSection {
+        pub kp: f64 => NonNegative,
+        pub ki_per_s: f64 => NonNegative,
+        pub kd_s: f64 => NonNegative,
+    }
 }
 
 /// `supervisor.initial`: one gains table for all six legs, or an array of six.
@@ -267,14 +279,24 @@ impl InitialGains {
     }
 }
 
-/// `[limits]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LimitsSection {
-    pub max_velocity_mm_s: f64,
-    pub max_acceleration_m_s2: f64,
-    pub stroke_fault_margin_mm: f64,
-    pub workspace_margin_mm: f64,
+/// One table for every leg is checked (and reported) once.
+impl Keys for InitialGains {
+    fn check_keys(&self, path: &str, rule: Rule, p: &mut Checker) {
+        match self {
+            InitialGains::All(g) => g.check_keys(path, rule, p),
+            InitialGains::PerLeg(g) => g.check_keys(path, rule, p),
+        }
+    }
+}
+
+section! {
+    /// `[limits]`
+    pub struct LimitsSection {
+        pub max_velocity_mm_s: f64 => Positive,
+        pub max_acceleration_m_s2: f64 => Positive,
+        pub stroke_fault_margin_mm: f64 => NonNegative,
+        pub workspace_margin_mm: f64 => NonNegative,
+    }
 }
 
 /// `[drivers]`: which implementation serves each device role.
@@ -348,26 +370,10 @@ impl Profile {
     /// what the control core refuses.
     pub fn problems(&self) -> Vec<Problem> {
         let mut p = Checker::default();
-        let s = &self.site;
-        p.range("site.latitude_deg", s.latitude_deg, -90.0, 90.0);
-        p.positive("site.curvature_radius_m", s.curvature_radius_m);
-        p.range("site.focal_ratio", s.focal_ratio, 0.01, 0.99);
+        self.site.check_keys("site", Rule::Any, &mut p);
         let st = &self.stewart;
         let stewart_start = p.problems.len();
-        p.positive("stewart.base_radius_m", st.base_radius_m);
-        p.range(
-            "stewart.base_pair_spread_deg",
-            st.base_pair_spread_deg,
-            0.1,
-            119.9,
-        );
-        p.positive("stewart.platform_radius_m", st.platform_radius_m);
-        p.range(
-            "stewart.platform_pair_spread_deg",
-            st.platform_pair_spread_deg,
-            0.1,
-            119.9,
-        );
+        st.check_keys("stewart", Rule::Any, &mut p);
         let pairing = Pairing::from_name(&st.pairing);
         if pairing.is_none() {
             let names: Vec<&str> = Pairing::ALL.iter().map(|p| p.name()).collect();
@@ -380,24 +386,6 @@ impl Profile {
                 ),
             );
         }
-        p.range("stewart.home_z_m", st.home_z_m, -10.0, -0.01);
-        p.positive("stewart.stroke_m", st.stroke_m);
-        p.positive("stewart.workspace_radius_m", st.workspace_radius_m);
-        p.range("stewart.task_tilt_deg", st.task_tilt_deg, 0.0, 45.0);
-        p.positive("stewart.leg_diameter_mm", st.leg_diameter_mm);
-        p.non_negative("stewart.min_clearance_mm", st.min_clearance_mm);
-        p.range(
-            "stewart.universal_joint_limit_deg",
-            st.universal_joint_limit_deg,
-            0.1,
-            90.0,
-        );
-        p.range(
-            "stewart.spherical_joint_limit_deg",
-            st.spherical_joint_limit_deg,
-            0.1,
-            90.0,
-        );
         // A layout whose legs collide, or whose joints bind, somewhere in its own task
         // space cannot be built: refused with the first pose that fails.
         if p.problems.len() == stewart_start
@@ -414,31 +402,17 @@ impl Profile {
             );
         }
         let c = &self.cables;
-        p.positive("cables.tower_radius_m", c.tower_radius_m);
-        p.finite("cables.anchor_height_m", c.anchor_height_m);
-        for (i, [radius, height]) in c.attachment_rings_m.iter().enumerate() {
-            p.positive(&format!("cables.attachment_rings_m[{i}][0]"), *radius);
-            p.finite(&format!("cables.attachment_rings_m[{i}][1]"), *height);
+        c.check_keys("cables", Rule::Any, &mut p);
+        for (i, [radius, _]) in c.attachment_rings_m.iter().enumerate() {
+            if radius.is_finite() {
+                p.positive(&format!("cables.attachment_rings_m[{i}][0]"), *radius);
+            }
         }
-        p.positive("cables.diameter_mm", c.diameter_mm);
-        p.positive("cables.linear_density_kg_m", c.linear_density_kg_m);
-        p.positive("cables.modulus_gpa", c.modulus_gpa);
-        p.positive("cables.command_rate_hz", c.command_rate_hz);
-        let cab = &self.cabin;
-        p.positive("cabin.mass_kg", cab.mass_kg);
-        p.finite("cabin.centre_of_mass_height_m", cab.centre_of_mass_height_m);
-        p.non_negative("cabin.platform_mass_kg", cab.platform_mass_kg);
-        p.positive("cabin.shell_radius_m", cab.shell_radius_m);
-        let tr = &self.tracker;
-        for (i, x) in tr.station_m.iter().enumerate() {
-            p.finite(&format!("tracker.station_m[{i}]"), *x);
-        }
-        p.positive("tracker.rated_range_m", tr.rated_range_m);
+        self.cabin.check_keys("cabin", Rule::Any, &mut p);
+        self.tracker.check_keys("tracker", Rule::Any, &mut p);
         let ws = &self.workspace;
-        p.positive("workspace.min_tension_n", ws.min_tension_n);
-        if p.finite("workspace.max_tension_n", ws.max_tension_n)
-            && ws.max_tension_n <= ws.min_tension_n
-        {
+        ws.check_keys("workspace", Rule::Any, &mut p);
+        if ws.max_tension_n.is_finite() && ws.max_tension_n <= ws.min_tension_n {
             p.push(
                 "workspace.max_tension_n",
                 format!(
@@ -447,17 +421,8 @@ impl Profile {
                 ),
             );
         }
-        p.non_negative("workspace.cable_clearance_mm", ws.cable_clearance_mm);
-        p.range(
-            "workspace.shared_attachment_angle_deg",
-            ws.shared_attachment_angle_deg,
-            0.0,
-            180.0,
-        );
-        p.range("workspace.shell_angle_deg", ws.shell_angle_deg, 0.0, 89.0);
-        p.range("workspace.max_zenith_deg", ws.max_zenith_deg, 0.1, 89.0);
         let ctl = &self.control;
-        p.range("control.rate_hz", ctl.rate_hz, 1.0, 20_000.0);
+        ctl.check_keys("control", Rule::Any, &mut p);
         if PredictorKind::from_name(&ctl.predictor).is_none() {
             p.push(
                 "control.predictor",
@@ -467,13 +432,6 @@ impl Profile {
                 ),
             );
         }
-        p.non_negative("control.extra_horizon_ms", ctl.extra_horizon_ms);
-        p.positive("control.tracker_timeout_ms", ctl.tracker_timeout_ms);
-        p.non_negative("control.macro_gain_per_s", ctl.macro_gain_per_s);
-        p.non_negative(
-            "control.macro_correction_limit_mm",
-            ctl.macro_correction_limit_mm,
-        );
         if ctl.rate_hz.is_finite()
             && c.command_rate_hz.is_finite()
             && c.command_rate_hz > ctl.rate_hz
@@ -483,105 +441,19 @@ impl Profile {
                 "must not exceed control.rate_hz".into(),
             );
         }
-        let pr = &self.predictor;
-        p.positive(
-            "predictor.suppositional_base_radius_m",
-            pr.suppositional_base_radius_m,
-        );
-        p.finite(
-            "predictor.suppositional_base_height_m",
-            pr.suppositional_base_height_m,
-        );
-        p.range(
-            "predictor.suppositional_base_pair_spread_deg",
-            pr.suppositional_base_pair_spread_deg,
-            0.1,
-            119.9,
-        );
-        p.positive(
-            "predictor.suppositional_platform_radius_m",
-            pr.suppositional_platform_radius_m,
-        );
-        p.range(
-            "predictor.suppositional_platform_pair_spread_deg",
-            pr.suppositional_platform_pair_spread_deg,
-            0.1,
-            119.9,
-        );
-        p.positive(
-            "predictor.kalman_measurement_sigma_um",
-            pr.kalman_measurement_sigma_um,
-        );
-        p.positive(
-            "predictor.kalman_jerk_density_m2_s5",
-            pr.kalman_jerk_density_m2_s5,
-        );
-        p.positive("predictor.tracker_rate_hz", pr.tracker_rate_hz);
-        p.positive("predictor.length_delta_m_s2", pr.length_delta_m_s2);
-        p.at_least(
-            "predictor.length_filter_factor_samples",
-            pr.length_filter_factor_samples,
-            1.0,
-        );
-        p.positive("predictor.rate_delta_m_s3", pr.rate_delta_m_s3);
-        p.at_least(
-            "predictor.rate_filter_factor_samples",
-            pr.rate_filter_factor_samples,
-            1.0,
-        );
-        p.positive("predictor.max_gap_ms", pr.max_gap_ms);
+        self.predictor.check_keys("predictor", Rule::Any, &mut p);
         let sup = &self.supervisor;
-        p.non_negative("supervisor.gamma_per_s", sup.gamma_per_s);
-        let initial = sup.initial.per_leg();
-        let mut sets: Vec<(String, GainsSection)> = vec![
-            ("supervisor.min".into(), sup.min),
-            ("supervisor.max".into(), sup.max),
-        ];
-        // One table for every leg is reported once.
-        let legs = if matches!(sup.initial, InitialGains::All(_)) {
-            1
-        } else {
-            6
-        };
-        for (k, g) in initial.iter().enumerate().take(legs) {
-            sets.push((sup.initial.path(k), *g));
-        }
-        for (path, g) in &sets {
-            p.finite(&format!("{path}.kp"), g.kp);
-            p.finite(&format!("{path}.ki_per_s"), g.ki_per_s);
-            p.finite(&format!("{path}.kd_s"), g.kd_s);
-        }
-        for (k, init) in initial.iter().enumerate().take(legs) {
-            for (key, lo, init, hi) in [
-                ("kp", sup.min.kp, init.kp, sup.max.kp),
-                (
-                    "ki_per_s",
-                    sup.min.ki_per_s,
-                    init.ki_per_s,
-                    sup.max.ki_per_s,
-                ),
-                ("kd_s", sup.min.kd_s, init.kd_s, sup.max.kd_s),
-            ] {
-                if !(lo <= init && init <= hi) {
-                    p.push(
-                        &format!("{}.{key}", sup.initial.path(k)),
-                        format!("must lie within [supervisor.min.{key}, supervisor.max.{key}] = [{lo}, {hi}], is {init}"),
-                    );
-                }
-            }
-        }
-        p.positive("supervisor.epsilon_mm", sup.epsilon_mm);
-        p.positive("supervisor.time_scale_s", sup.time_scale_s);
-        p.non_negative("supervisor.leakage_per_s", sup.leakage_per_s);
-        p.non_negative("supervisor.integral_limit_mm_s", sup.integral_limit_mm_s);
-        p.non_negative("supervisor.derivative_filter_ms", sup.derivative_filter_ms);
-        p.non_negative("supervisor.max_correction_mm", sup.max_correction_mm);
+        sup.check_keys("supervisor", Rule::Any, &mut p);
+        gains_within_clamps(
+            &sup.initial.per_leg(),
+            &sup.min,
+            &sup.max,
+            |k| sup.initial.path(k),
+            "supervisor.",
+            &mut p,
+        );
         self.interlock_problems(&mut p);
-        let lim = &self.limits;
-        p.positive("limits.max_velocity_mm_s", lim.max_velocity_mm_s);
-        p.positive("limits.max_acceleration_m_s2", lim.max_acceleration_m_s2);
-        p.non_negative("limits.stroke_fault_margin_mm", lim.stroke_fault_margin_mm);
-        p.non_negative("limits.workspace_margin_mm", lim.workspace_margin_mm);
+        self.limits.check_keys("limits", Rule::Any, &mut p);
         self.gain_guard.check(&mut p, self.control.rate_hz);
         for (role, d) in [
             ("tracker", &self.drivers.tracker),
@@ -609,7 +481,8 @@ impl Profile {
         {
             p.push(
                 "drivers",
-                "every role must have the same kind: the simulated roles share one plant, and                  a node on the bus can simulate any of them (`feedtrack node`)"
+                "every role must have the same kind: the simulated roles share one plant, and \
+                     a node on the bus can simulate any of them (`feedtrack node`)"
                     .into(),
             );
         }
@@ -619,7 +492,8 @@ impl Profile {
                 if kinds.iter().any(|k| *k == "zenoh") {
                     p.push(
                         "network",
-                        "missing: a zenoh driver is configured, so the [network] section is                          required"
+                        "missing: a zenoh driver is configured, so the [network] section is \
+                     required"
                             .into(),
                     );
                 }
@@ -657,6 +531,58 @@ impl Profile {
     }
 }
 
+/// The rules between the supervisor's gains: each clamp `min` at most `max`, each leg's
+/// initial gains within them. `path(k)` names leg `k`'s gains, `prefix` the clamps'
+/// section (`supervisor.` in a profile, empty in the body of `PUT /gains`). One table
+/// for every leg (all six the same and named alike) is reported once.
+pub(crate) fn gains_within_clamps(
+    initial: &[GainsSection; 6],
+    min: &GainsSection,
+    max: &GainsSection,
+    path: impl Fn(usize) -> String,
+    prefix: &str,
+    p: &mut Checker,
+) {
+    let keys = |g: &GainsSection| [("kp", g.kp), ("ki_per_s", g.ki_per_s), ("kd_s", g.kd_s)];
+    // A set with a bad number of its own is reported for that alone.
+    let reported = |p: &Checker, set: &str| {
+        let set = format!("{set}.");
+        p.problems.iter().any(|x| x.path.starts_with(&set))
+    };
+    if reported(p, &format!("{prefix}min")) || reported(p, &format!("{prefix}max")) {
+        return;
+    }
+    let mut ordered = true;
+    for ((key, lo), (_, hi)) in keys(min).into_iter().zip(keys(max)) {
+        if lo > hi {
+            ordered = false;
+            p.push(
+                &format!("{prefix}min.{key}"),
+                format!("must not exceed {prefix}max.{key} ({lo} > {hi})"),
+            );
+        }
+    }
+    if !ordered {
+        return;
+    }
+    let mut done = Vec::new();
+    for (k, g) in initial.iter().enumerate() {
+        let leg = path(k);
+        if done.contains(&leg) || reported(p, &leg) {
+            continue;
+        }
+        for (((key, lo), (_, v)), (_, hi)) in keys(min).into_iter().zip(keys(g)).zip(keys(max)) {
+            if !(lo..=hi).contains(&v) {
+                p.push(
+                    &format!("{leg}.{key}"),
+                    format!("must lie within [{prefix}min.{key}, {prefix}max.{key}] = [{lo}, {hi}], is {v}"),
+                );
+            }
+        }
+        done.push(leg);
+    }
+}
+
 impl Profile {
     /// The site the profile describes.
     pub fn site(&self) -> Site {
@@ -664,48 +590,6 @@ impl Profile {
             latitude_rad: self.site.latitude_deg.to_radians(),
             curvature_radius_m: self.site.curvature_radius_m,
             focal_ratio: self.site.focal_ratio,
-        }
-    }
-}
-
-#[derive(Default)]
-struct Checker {
-    problems: Vec<Problem>,
-}
-
-impl Checker {
-    fn push(&mut self, path: &str, message: String) {
-        self.problems.push(Problem {
-            path: path.to_string(),
-            message,
-        });
-    }
-    fn finite(&mut self, path: &str, v: f64) -> bool {
-        if v.is_finite() {
-            true
-        } else {
-            self.push(path, format!("must be a finite number, is {v}"));
-            false
-        }
-    }
-    fn positive(&mut self, path: &str, v: f64) {
-        if self.finite(path, v) && v <= 0.0 {
-            self.push(path, format!("must be positive, is {v}"));
-        }
-    }
-    fn non_negative(&mut self, path: &str, v: f64) {
-        if self.finite(path, v) && v < 0.0 {
-            self.push(path, format!("must not be negative, is {v}"));
-        }
-    }
-    fn at_least(&mut self, path: &str, v: f64, min: f64) {
-        if self.finite(path, v) && v < min {
-            self.push(path, format!("must be at least {min}, is {v}"));
-        }
-    }
-    fn range(&mut self, path: &str, v: f64, lo: f64, hi: f64) {
-        if self.finite(path, v) && !(lo..=hi).contains(&v) {
-            self.push(path, format!("must lie within [{lo}, {hi}], is {v}"));
         }
     }
 }

@@ -1,28 +1,29 @@
 //! `[network]`: the device bus (`net::bus`) for `zenoh` drivers and `feedtrack node`.
 //! Required when a driver is `zenoh`; a node reads it from its own profile.
 
-use serde::{Deserialize, Serialize};
-
 use feedtrack_control::history::HISTORY_TICKS;
 
-use super::Checker;
+use super::keys::{Checker, Keys, Rule, section};
 
-/// `[network]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NetworkSection {
-    pub key_prefix: String,
-    pub console_endpoint: String,
-    pub link_timeout_ms: f64,
-    pub ping_interval_ms: f64,
-    pub clock: String,
-    pub startup_timeout_s: f64,
-    /// Absent: true.
-    #[serde(default = "yes")]
-    pub compensate_leg_lag: bool,
-    /// Absent: [`DEFAULT_COMMAND_PLAYOUT_MS`].
-    #[serde(default = "default_playout")]
-    pub command_playout_ms: f64,
+section! {
+    /// `[network]`
+    pub struct NetworkSection {
+        /// Words joined by `/`, no wildcards.
+        pub key_prefix: String => Any,
+        pub console_endpoint: String => Any,
+        /// Below the leg commands the controller keeps.
+        pub link_timeout_ms: f64 => Positive,
+        pub ping_interval_ms: f64 => Positive,
+        /// `estimate` or `synchronized`.
+        pub clock: String => Any,
+        pub startup_timeout_s: f64 => Positive,
+        /// Absent: true.
+        #[serde(default = "yes")]
+        pub compensate_leg_lag: bool => Any,
+        /// Absent: [`DEFAULT_COMMAND_PLAYOUT_MS`]; below `link_timeout_ms`.
+        #[serde(default = "default_playout")]
+        pub command_playout_ms: f64 => NonNegative,
+    }
 }
 
 fn yes() -> bool {
@@ -78,7 +79,7 @@ impl NetworkSection {
         if let Err(e) = check_endpoint(&self.console_endpoint) {
             p.push("network.console_endpoint", e);
         }
-        p.positive("network.link_timeout_ms", self.link_timeout_ms);
+        self.check_keys("network", Rule::Any, p);
         // The controller compares a late leg reading with the commands of its tick: it
         // keeps that many, and a link silent longer is lost.
         let kept_ms = HISTORY_TICKS as f64 / rate_hz * 1e3;
@@ -92,9 +93,6 @@ impl NetworkSection {
                 ),
             );
         }
-        p.positive("network.ping_interval_ms", self.ping_interval_ms);
-        p.positive("network.startup_timeout_s", self.startup_timeout_s);
-        p.non_negative("network.command_playout_ms", self.command_playout_ms);
         if self.command_playout_ms >= self.link_timeout_ms {
             p.push(
                 "network.command_playout_ms",

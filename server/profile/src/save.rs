@@ -8,7 +8,11 @@ use std::path::Path;
 
 use toml_edit::{Array, DocumentMut, InlineTable, Item, Value};
 
-use super::{GainsSection, InitialGains, Profile};
+use super::keys::{Checker, Keys, rule_of};
+use super::{
+    GainsSection, InitialGains, PredictorSection, Problem, Profile, SimActuatorsSection,
+    SupervisorSection, gains_within_clamps,
+};
 
 /// The keys a save writes, in the profile's units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,6 +35,53 @@ pub struct GainKeys {
     /// `sim.actuators.kp`, `ki`, `kd` of legs 1–6 (written when the file has a
     /// `[sim.actuators]` table; hardware drives keep their own).
     pub executive: [[f64; 3]; 6],
+}
+
+impl GainKeys {
+    /// Every problem of these keys by the profile's own rules (each key's rule in its
+    /// section, the clamps in order, each leg's initial gains within them), named by
+    /// their profile key paths: `supervisor.initial[k].kp`, `sim.actuators.kd[k]`, …
+    /// `PUT /gains` checks with these, so a set it takes is one a save can write.
+    pub fn problems(&self) -> Vec<Problem> {
+        let mut p = Checker::default();
+        let supervisor = |key| rule_of(SupervisorSection::RULES, key);
+        let predictor = |key| rule_of(PredictorSection::RULES, key);
+        supervisor("gamma_per_s").check("supervisor.gamma_per_s", self.gamma_per_s, &mut p);
+        self.initial
+            .check_keys("supervisor.initial", supervisor("initial"), &mut p);
+        self.min
+            .check_keys("supervisor.min", supervisor("min"), &mut p);
+        self.max
+            .check_keys("supervisor.max", supervisor("max"), &mut p);
+        gains_within_clamps(
+            &self.initial,
+            &self.min,
+            &self.max,
+            |k| format!("supervisor.initial[{k}]"),
+            "supervisor.",
+            &mut p,
+        );
+        predictor("length_delta_m_s2").check(
+            "predictor.length_delta_m_s2",
+            self.length_delta_m_s2,
+            &mut p,
+        );
+        predictor("rate_delta_m_s3").check(
+            "predictor.rate_delta_m_s3",
+            self.rate_delta_m_s3,
+            &mut p,
+        );
+        for (k, gains) in self.executive.iter().enumerate() {
+            for (key, v) in ["kp", "ki", "kd"].into_iter().zip(gains) {
+                rule_of(SimActuatorsSection::RULES, key).check(
+                    &format!("sim.actuators.{key}[{k}]"),
+                    *v,
+                    &mut p,
+                );
+            }
+        }
+        p.problems
+    }
 }
 
 /// Why a save did not happen. The file is unchanged.
@@ -218,6 +269,57 @@ mod tests {
             length_delta_m_s2: p.predictor.length_delta_m_s2,
             rate_delta_m_s3: p.predictor.rate_delta_m_s3,
             executive: std::array::from_fn(|k| [a.kp[k], a.ki[k], a.kd[k]]),
+        }
+    }
+
+    /// The paths of the problems the keys have on their own, and of those the shipped
+    /// profile has once a save wrote them into it (a bad number is refused before the
+    /// file's cross-checks run, so the profile may say less, never something else).
+    fn both_ways(keys: &GainKeys) -> (Vec<String>, Vec<String>) {
+        let alone = keys.problems().into_iter().map(|x| x.path).collect();
+        let edited = edit_gains(DEFAULT_PROFILE_TOML, keys).unwrap();
+        let in_file = Profile::parse(&edited)
+            .unwrap()
+            .problems()
+            .into_iter()
+            .map(|x| x.path)
+            .collect();
+        (alone, in_file)
+    }
+
+    #[test]
+    fn live_gains_are_checked_by_the_profiles_own_rules() {
+        let good = keys_of(&Profile::default_sim());
+        assert!(good.problems().is_empty(), "{:?}", good.problems());
+        type Change = fn(&mut GainKeys);
+        let cases: [(&str, Change); 9] = [
+            ("supervisor.gamma_per_s", |k| k.gamma_per_s = -0.1),
+            ("supervisor.initial[3].ki_per_s", |k| {
+                k.initial[3].ki_per_s = -1.0
+            }),
+            ("supervisor.initial[5].kp", |k| k.initial[5].kp = 7.0),
+            ("supervisor.min.kp", |k| k.min.kp = 2.0),
+            ("supervisor.max.kd_s", |k| k.max.kd_s = f64::NAN),
+            ("predictor.length_delta_m_s2", |k| k.length_delta_m_s2 = 0.0),
+            ("predictor.rate_delta_m_s3", |k| {
+                k.rate_delta_m_s3 = f64::INFINITY
+            }),
+            ("sim.actuators.kp[2]", |k| k.executive[2][0] = 0.0),
+            ("sim.actuators.kd[0]", |k| k.executive[0][2] = -5.0),
+        ];
+        for (path, change) in cases {
+            let mut keys = good;
+            change(&mut keys);
+            let (alone, in_file) = both_ways(&keys);
+            assert_eq!(alone, [path], "alone");
+            assert!(
+                in_file.contains(&path.to_string()),
+                "{path}: the file says {in_file:?}"
+            );
+            assert!(
+                in_file.iter().all(|x| alone.contains(x)),
+                "{path}: the file says {in_file:?}"
+            );
         }
     }
 

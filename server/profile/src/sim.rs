@@ -21,130 +21,114 @@ pub struct SimSection {
     pub faults: Vec<FaultSpec>,
 }
 
-/// `[sim.calibration]`: the true machine minus the controller's model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimCalibrationSection {
-    pub cable_modulus_ratio: f64,
-    pub cable_weight_ratio: f64,
-    pub drum_radius_ratio: f64,
-    pub cable_zero_offset_mm: [f64; 6],
-    pub anchor_offset_mm: [[f64; 3]; 6],
-    pub attachment_offset_mm: [[f64; 3]; 6],
-    pub tower_lead_m: f64,
-    pub stewart_base_offset_mm: [[f64; 3]; 6],
-    pub stewart_platform_offset_mm: [[f64; 3]; 6],
+section! {
+    /// `[sim.calibration]`: the true machine minus the controller's model.
+    pub struct SimCalibrationSection {
+        pub cable_modulus_ratio: f64 => Positive,
+        pub cable_weight_ratio: f64 => Positive,
+        pub drum_radius_ratio: f64 => Positive,
+        pub cable_zero_offset_mm: [f64; 6] => Finite,
+        pub anchor_offset_mm: [[f64; 3]; 6] => Finite,
+        pub attachment_offset_mm: [[f64; 3]; 6] => Finite,
+        pub tower_lead_m: f64 => NonNegative,
+        pub stewart_base_offset_mm: [[f64; 3]; 6] => Finite,
+        pub stewart_platform_offset_mm: [[f64; 3]; 6] => Finite,
+    }
 }
 
-/// `[sim.platform]`: how the Stewart platform's mass (`cabin.platform_mass_kg`) is split:
-/// the plate and feed, and six equal actuators sharing the rest.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimPlatformSection {
-    pub plate_mass_kg: f64,
-    pub plate_centre_of_mass_z_mm: f64,
-    pub plate_radius_mm: f64,
+section! {
+    /// `[sim.platform]`: how the Stewart platform's mass (`cabin.platform_mass_kg`) is
+    /// split: the plate and feed, and six equal actuators sharing the rest.
+    pub struct SimPlatformSection {
+        /// At most `cabin.platform_mass_kg`.
+        pub plate_mass_kg: f64 => Positive,
+        pub plate_centre_of_mass_z_mm: f64 => Finite,
+        pub plate_radius_mm: f64 => NonNegative,
+    }
 }
 
-/// `[sim.actuators]`: the Stewart actuators and their drives (the stroke is
-/// `stewart.stroke_m`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimActuatorsSection {
-    pub reflected_mass_kg: f64,
-    pub viscous_friction_n_s_m: f64,
-    pub coulomb_friction_n: f64,
-    pub max_speed_mm_s: f64,
-    pub encoder_counts_per_rev: f64,
-    pub lead_mm: f64,
-    pub lead_error_um: f64,
-    pub kp: [f64; 6],
-    pub ki: [f64; 6],
-    pub kd: [f64; 6],
+section! {
+    /// `[sim.actuators]`: the Stewart actuators and their drives (the stroke is
+    /// `stewart.stroke_m`). `kp`, `ki`, `kd` are the drives' executive filters of legs
+    /// 1–6, the ones `PUT /gains` tunes as `executive[k]`.
+    pub struct SimActuatorsSection {
+        pub reflected_mass_kg: f64 => Positive,
+        pub viscous_friction_n_s_m: f64 => NonNegative,
+        pub coulomb_friction_n: f64 => NonNegative,
+        pub max_speed_mm_s: f64 => Positive,
+        pub encoder_counts_per_rev: f64 => AtLeast(1.0),
+        pub lead_mm: f64 => Positive,
+        pub lead_error_um: f64 => NonNegative,
+        pub kp: [f64; 6] => Positive,
+        pub ki: [f64; 6] => NonNegative,
+        pub kd: [f64; 6] => NonNegative,
+    }
 }
 
-/// `[sim.winches]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimWinchesSection {
-    pub drum_radius_mm: f64,
-    pub gear_ratio: f64,
-    pub encoder_lines_per_rev: f64,
-    pub quadrature: f64,
-    pub max_motor_rpm: f64,
-    pub position_gain_per_s: f64,
-    pub velocity_feed_forward: f64,
-    pub velocity_time_constant_ms: f64,
-    pub max_acceleration_m_s2: f64,
+section! {
+    /// `[sim.winches]`
+    pub struct SimWinchesSection {
+        pub drum_radius_mm: f64 => Positive,
+        pub gear_ratio: f64 => Positive,
+        pub encoder_lines_per_rev: f64 => AtLeast(1.0),
+        pub quadrature: f64 => AtLeast(1.0),
+        pub max_motor_rpm: f64 => Positive,
+        pub position_gain_per_s: f64 => Positive,
+        pub velocity_feed_forward: f64 => Within(0.0, 2.0),
+        pub velocity_time_constant_ms: f64 => Positive,
+        pub max_acceleration_m_s2: f64 => Positive,
+    }
 }
 
-/// `[sim.wind]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimWindSection {
-    pub mean_speed_m_s: f64,
-    pub direction_towards_deg: f64,
-    pub turbulence_intensity: f64,
-    pub length_scale_m: f64,
-    pub air_density_kg_m3: f64,
-    pub cabin_drag_horizontal: f64,
-    pub cabin_drag_vertical: f64,
-    pub cable_drag: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gust: Option<SimGustSection>,
+section! {
+    /// `[sim.wind]`
+    pub struct SimWindSection {
+        pub mean_speed_m_s: f64 => NonNegative,
+        pub direction_towards_deg: f64 => Within(-360.0, 360.0),
+        pub turbulence_intensity: f64 => Within(0.0, 1.0),
+        pub length_scale_m: f64 => Positive,
+        pub air_density_kg_m3: f64 => NonNegative,
+        pub cabin_drag_horizontal: f64 => NonNegative,
+        pub cabin_drag_vertical: f64 => NonNegative,
+        pub cable_drag: f64 => NonNegative,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub gust: Option<SimGustSection> => Any,
+    }
 }
 
-/// `[sim.wind.gust]`: an optional 1 − cos gust along the mean direction.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimGustSection {
-    pub start_s: f64,
-    pub duration_s: f64,
-    pub peak_m_s: f64,
+section! {
+    /// `[sim.wind.gust]`: an optional 1 − cos gust along the mean direction.
+    #[derive(Copy)]
+    pub struct SimGustSection {
+        pub start_s: f64 => Finite,
+        pub duration_s: f64 => Positive,
+        pub peak_m_s: f64 => Finite,
+    }
 }
 
-/// `[sim.tracker]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimTrackerSection {
-    pub rate_hz: f64,
-    pub latency_ms: f64,
-    pub lateral_sigma_um_per_m: f64,
-    pub range_sigma_um: f64,
-    pub angle_sigma_urad: f64,
-    pub dropout_probability: f64,
+section! {
+    /// `[sim.tracker]`
+    pub struct SimTrackerSection {
+        pub rate_hz: f64 => Positive,
+        pub latency_ms: f64 => NonNegative,
+        pub lateral_sigma_um_per_m: f64 => NonNegative,
+        pub range_sigma_um: f64 => NonNegative,
+        pub angle_sigma_urad: f64 => NonNegative,
+        pub dropout_probability: f64 => Within(0.0, 0.999),
+    }
 }
 
-/// `[sim.dynamics]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimDynamicsSection {
-    pub cable_damping_ms: f64,
-    pub max_substep_ms: f64,
+section! {
+    /// `[sim.dynamics]`
+    pub struct SimDynamicsSection {
+        pub cable_damping_ms: f64 => NonNegative,
+        pub max_substep_ms: f64 => Positive,
+    }
 }
 
 impl Profile {
     pub(super) fn sim_problems(&self, sim: &SimSection, p: &mut Checker) {
-        let c = &sim.calibration;
-        p.positive("sim.calibration.cable_modulus_ratio", c.cable_modulus_ratio);
-        p.positive("sim.calibration.cable_weight_ratio", c.cable_weight_ratio);
-        p.positive("sim.calibration.drum_radius_ratio", c.drum_radius_ratio);
-        for (k, v) in c.cable_zero_offset_mm.iter().enumerate() {
-            p.finite(&format!("sim.calibration.cable_zero_offset_mm[{k}]"), *v);
-        }
-        for (key, vs) in [
-            ("anchor_offset_mm", &c.anchor_offset_mm),
-            ("attachment_offset_mm", &c.attachment_offset_mm),
-            ("stewart_base_offset_mm", &c.stewart_base_offset_mm),
-            ("stewart_platform_offset_mm", &c.stewart_platform_offset_mm),
-        ] {
-            for (k, v) in vs.iter().enumerate() {
-                for (i, x) in v.iter().enumerate() {
-                    p.finite(&format!("sim.calibration.{key}[{k}][{i}]"), *x);
-                }
-            }
-        }
-        p.non_negative("sim.calibration.tower_lead_m", c.tower_lead_m);
+        sim.calibration.check_keys("sim.calibration", Rule::Any, p);
 
         let shell_radius_m = self.cabin.shell_radius_m;
         let h = self.cabin.centre_of_mass_height_m;
@@ -161,7 +145,7 @@ impl Profile {
         }
 
         let pl = &sim.platform;
-        p.positive("sim.platform.plate_mass_kg", pl.plate_mass_kg);
+        pl.check_keys("sim.platform", Rule::Any, p);
         let gross = self.cabin.platform_mass_kg;
         if pl.plate_mass_kg.is_finite() && gross.is_finite() && pl.plate_mass_kg > gross {
             p.push(
@@ -172,100 +156,11 @@ impl Profile {
                 ),
             );
         }
-        p.finite(
-            "sim.platform.plate_centre_of_mass_z_mm",
-            pl.plate_centre_of_mass_z_mm,
-        );
-        p.non_negative("sim.platform.plate_radius_mm", pl.plate_radius_mm);
-
-        let a = &sim.actuators;
-        p.positive("sim.actuators.reflected_mass_kg", a.reflected_mass_kg);
-        p.non_negative(
-            "sim.actuators.viscous_friction_n_s_m",
-            a.viscous_friction_n_s_m,
-        );
-        p.non_negative("sim.actuators.coulomb_friction_n", a.coulomb_friction_n);
-        p.positive("sim.actuators.max_speed_mm_s", a.max_speed_mm_s);
-        p.at_least(
-            "sim.actuators.encoder_counts_per_rev",
-            a.encoder_counts_per_rev,
-            1.0,
-        );
-        p.positive("sim.actuators.lead_mm", a.lead_mm);
-        p.non_negative("sim.actuators.lead_error_um", a.lead_error_um);
-        for k in 0..6 {
-            p.positive(&format!("sim.actuators.kp[{k}]"), a.kp[k]);
-            p.non_negative(&format!("sim.actuators.ki[{k}]"), a.ki[k]);
-            p.non_negative(&format!("sim.actuators.kd[{k}]"), a.kd[k]);
-        }
-
-        let w = &sim.winches;
-        p.positive("sim.winches.drum_radius_mm", w.drum_radius_mm);
-        p.positive("sim.winches.gear_ratio", w.gear_ratio);
-        p.at_least(
-            "sim.winches.encoder_lines_per_rev",
-            w.encoder_lines_per_rev,
-            1.0,
-        );
-        p.at_least("sim.winches.quadrature", w.quadrature, 1.0);
-        p.positive("sim.winches.max_motor_rpm", w.max_motor_rpm);
-        p.positive("sim.winches.position_gain_per_s", w.position_gain_per_s);
-        p.range(
-            "sim.winches.velocity_feed_forward",
-            w.velocity_feed_forward,
-            0.0,
-            2.0,
-        );
-        p.positive(
-            "sim.winches.velocity_time_constant_ms",
-            w.velocity_time_constant_ms,
-        );
-        p.positive("sim.winches.max_acceleration_m_s2", w.max_acceleration_m_s2);
-
-        let wi = &sim.wind;
-        p.non_negative("sim.wind.mean_speed_m_s", wi.mean_speed_m_s);
-        p.range(
-            "sim.wind.direction_towards_deg",
-            wi.direction_towards_deg,
-            -360.0,
-            360.0,
-        );
-        p.range(
-            "sim.wind.turbulence_intensity",
-            wi.turbulence_intensity,
-            0.0,
-            1.0,
-        );
-        p.positive("sim.wind.length_scale_m", wi.length_scale_m);
-        p.non_negative("sim.wind.air_density_kg_m3", wi.air_density_kg_m3);
-        p.non_negative("sim.wind.cabin_drag_horizontal", wi.cabin_drag_horizontal);
-        p.non_negative("sim.wind.cabin_drag_vertical", wi.cabin_drag_vertical);
-        p.non_negative("sim.wind.cable_drag", wi.cable_drag);
-        if let Some(g) = &wi.gust {
-            p.finite("sim.wind.gust.start_s", g.start_s);
-            p.positive("sim.wind.gust.duration_s", g.duration_s);
-            p.finite("sim.wind.gust.peak_m_s", g.peak_m_s);
-        }
-
-        let t = &sim.tracker;
-        p.positive("sim.tracker.rate_hz", t.rate_hz);
-        p.non_negative("sim.tracker.latency_ms", t.latency_ms);
-        p.non_negative(
-            "sim.tracker.lateral_sigma_um_per_m",
-            t.lateral_sigma_um_per_m,
-        );
-        p.non_negative("sim.tracker.range_sigma_um", t.range_sigma_um);
-        p.non_negative("sim.tracker.angle_sigma_urad", t.angle_sigma_urad);
-        p.range(
-            "sim.tracker.dropout_probability",
-            t.dropout_probability,
-            0.0,
-            0.999,
-        );
-
-        let d = &sim.dynamics;
-        p.non_negative("sim.dynamics.cable_damping_ms", d.cable_damping_ms);
-        p.positive("sim.dynamics.max_substep_ms", d.max_substep_ms);
+        sim.actuators.check_keys("sim.actuators", Rule::Any, p);
+        sim.winches.check_keys("sim.winches", Rule::Any, p);
+        sim.wind.check_keys("sim.wind", Rule::Any, p);
+        sim.tracker.check_keys("sim.tracker", Rule::Any, p);
+        sim.dynamics.check_keys("sim.dynamics", Rule::Any, p);
     }
 
     /// The simulated plant the profile describes: the controller's cable and Stewart

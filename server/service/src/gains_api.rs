@@ -178,76 +178,41 @@ impl GainsSettings {
         }
     }
 
-    /// Every problem with its field, in one message; `None` when there is none.
-    fn problems(&self) -> Option<String> {
-        let mut p = Vec::new();
-        let mut check = |field: String, v: f64, min: f64, strict: bool| {
-            if !v.is_finite() {
-                p.push(format!("{field}: must be a finite number, is {v}"));
-            } else if strict && v <= min {
-                p.push(format!("{field}: must be positive, is {v}"));
-            } else if !strict && v < min {
-                p.push(format!("{field}: must not be negative, is {v}"));
-            }
+    /// The profile keys these settings are saved as.
+    fn keys(&self) -> feedtrack_profile::GainKeys {
+        let section = |b: GainsBody| feedtrack_profile::GainsSection {
+            kp: b.kp,
+            ki_per_s: b.ki_per_s,
+            kd_s: b.kd_s,
         };
-        check("gamma_per_s".into(), self.gamma_per_s, 0.0, false);
-        let mut sets = vec![("min".to_string(), self.min), ("max".to_string(), self.max)];
-        sets.extend(
-            self.initial
-                .iter()
-                .enumerate()
-                .map(|(k, g)| (format!("initial[{k}]"), *g)),
-        );
-        for (name, g) in &sets {
-            check(format!("{name}.kp"), g.kp, 0.0, false);
-            check(format!("{name}.ki_per_s"), g.ki_per_s, 0.0, false);
-            check(format!("{name}.kd_s"), g.kd_s, 0.0, false);
+        feedtrack_profile::GainKeys {
+            enabled: self.enabled,
+            gamma_per_s: self.gamma_per_s,
+            initial: self.initial.map(section),
+            min: section(self.min),
+            max: section(self.max),
+            length_delta_m_s2: self.differentiator.length_delta_m_s2,
+            rate_delta_m_s3: self.differentiator.rate_delta_m_s3,
+            executive: self.executive.map(|e| [e.kp, e.ki, e.kd]),
         }
-        for (k, e) in self.executive.iter().enumerate() {
-            check(format!("executive[{k}].kp"), e.kp, 0.0, true);
-            check(format!("executive[{k}].ki"), e.ki, 0.0, false);
-            check(format!("executive[{k}].kd"), e.kd, 0.0, false);
-        }
-        let d = &self.differentiator;
-        check(
-            "differentiator.length_delta_m_s2".into(),
-            d.length_delta_m_s2,
-            0.0,
-            true,
-        );
-        check(
-            "differentiator.rate_delta_m_s3".into(),
-            d.rate_delta_m_s3,
-            0.0,
-            true,
-        );
-        if p.is_empty() {
-            let (lo, hi) = (self.min, self.max);
-            for (key, lo, hi) in [
-                ("kp", lo.kp, hi.kp),
-                ("ki_per_s", lo.ki_per_s, hi.ki_per_s),
-                ("kd_s", lo.kd_s, hi.kd_s),
-            ] {
-                if lo > hi {
-                    p.push(format!(
-                        "min.{key}: must not exceed max.{key} ({lo} > {hi})"
-                    ));
-                }
-            }
-            for (k, g) in self.initial.iter().enumerate() {
-                for (key, v, lo, hi) in [
-                    ("kp", g.kp, lo.kp, hi.kp),
-                    ("ki_per_s", g.ki_per_s, lo.ki_per_s, hi.ki_per_s),
-                    ("kd_s", g.kd_s, lo.kd_s, hi.kd_s),
-                ] {
-                    if lo <= hi && !(lo..=hi).contains(&v) {
-                        p.push(format!(
-                            "initial[{k}].{key}: must lie within [min.{key}, max.{key}] = [{lo}, {hi}], is {v}"
-                        ));
-                    }
-                }
-            }
-        }
+    }
+
+    /// Every problem by the profile's own rules for these keys, each named by its field
+    /// here and its key in the profile, in one message; `None` when there is none.
+    fn problems(&self) -> Option<String> {
+        let p: Vec<String> = self
+            .keys()
+            .problems()
+            .into_iter()
+            .map(|x| {
+                format!(
+                    "{} ({} in the profile): {}",
+                    field_of(&x.path),
+                    x.path,
+                    x.message
+                )
+            })
+            .collect();
         (!p.is_empty()).then(|| p.join("; "))
     }
 
@@ -284,22 +249,26 @@ impl GainsSettings {
 
 /// The profile keys of a gain set.
 pub(super) fn gain_keys(g: &GainSet) -> feedtrack_profile::GainKeys {
-    let s = GainsSettings::of(g);
-    let section = |b: GainsBody| feedtrack_profile::GainsSection {
-        kp: b.kp,
-        ki_per_s: b.ki_per_s,
-        kd_s: b.kd_s,
-    };
-    feedtrack_profile::GainKeys {
-        enabled: s.enabled,
-        gamma_per_s: s.gamma_per_s,
-        initial: s.initial.map(section),
-        min: section(s.min),
-        max: section(s.max),
-        length_delta_m_s2: s.differentiator.length_delta_m_s2,
-        rate_delta_m_s3: s.differentiator.rate_delta_m_s3,
-        executive: s.executive.map(|e| [e.kp, e.ki, e.kd]),
+    GainsSettings::of(g).keys()
+}
+
+/// The field of [`GainsSettings`] that a profile key of [`feedtrack_profile::GainKeys`]
+/// is: `supervisor.initial[2].kp` is `initial[2].kp`, `predictor.rate_delta_m_s3` is
+/// `differentiator.rate_delta_m_s3`, `sim.actuators.kd[4]` is `executive[4].kd`.
+fn field_of(key: &str) -> String {
+    if let Some(rest) = key.strip_prefix("supervisor.") {
+        return rest.to_string();
     }
+    if let Some(rest) = key.strip_prefix("predictor.") {
+        return format!("differentiator.{rest}");
+    }
+    if let Some((gain, leg)) = key
+        .strip_prefix("sim.actuators.")
+        .and_then(|rest| rest.split_once('['))
+    {
+        return format!("executive[{leg}.{gain}");
+    }
+    key.to_string()
 }
 
 /// The JSON of a gain set, as `PUT /gains` takes it (for events and the stream).
@@ -446,4 +415,25 @@ pub(super) fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(get_gains, put_gains))
         .routes(routes!(save_gains))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_gain_key_is_named_as_its_field() {
+        for (key, field) in [
+            ("supervisor.gamma_per_s", "gamma_per_s"),
+            ("supervisor.initial[2].kp", "initial[2].kp"),
+            ("supervisor.min.kd_s", "min.kd_s"),
+            (
+                "predictor.rate_delta_m_s3",
+                "differentiator.rate_delta_m_s3",
+            ),
+            ("sim.actuators.kd[4]", "executive[4].kd"),
+        ] {
+            assert_eq!(field_of(key), field);
+        }
+    }
 }
