@@ -1126,7 +1126,7 @@ fn markdown(report: &Value) -> String {
     for p in &phases {
         out.push_str(&format!(" {} |", p["phase"].as_str().unwrap_or("?")));
     }
-    out.push_str(" budget (DESIGN.md §7) |\n|---|");
+    out.push_str(" budget |\n|---|");
     for _ in &phases {
         out.push_str("---|");
     }

@@ -1,4 +1,4 @@
-//! One control tick (DESIGN.md §3, steps 2–8): predict the cabin, plan the feed, solve
+//! One control tick (docs/CONTROL.md, steps 2–8): predict the cabin, plan the feed, solve
 //! the Stewart platform, supervise, shape, and command the cables.
 //!
 //! [`Controller::tick`] takes what the drivers read and returns what they must write

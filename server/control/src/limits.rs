@@ -1,5 +1,5 @@
 //! Command shaping of the six leg commands to the actuators' stroke, velocity and
-//! acceleration (DESIGN.md §3, step 6).
+//! acceleration (docs/CONTROL.md, one control tick, step 6).
 //!
 //! Each tick a new target per leg comes in; the shaper returns the command for the next
 //! tick. A target the actuator can follow (within stroke, and reachable from the last

@@ -6,7 +6,7 @@
 //! `x1 ← x1 + h·x2`, `x2 ← x2 + h·fst(x1 − r, x2, δ, h0)` (Eq. 5), where [`fst`] is the
 //! time-optimal feedback of a double integrator whose acceleration is bounded by δ.
 //!
-//! Two deliberate departures from the paper, both argued in DESIGN.md §3:
+//! Two deliberate departures from the paper, both argued in docs/CONTROL.md:
 //! - the filter factor `h0` is its own parameter (h0 ≥ h). Near the signal, the
 //!   differentiator is linear with a double pole at `1 − h/h0`: with `h0 = h` it is a
 //!   two-step dead-beat difference that filters nothing, larger `h0` trades noise for lag;

@@ -1,5 +1,5 @@
 //! One telemetry sample per control tick, with the column names and units of
-//! DESIGN.md §6. Fields are SI; [`TelemetrySample::values`] converts to the column
+//! docs/TELEMETRY.md. Fields are SI; [`TelemetrySample::values`] converts to the column
 //! units (degrees, millimetres, microseconds) in one place.
 
 use crate::{Legs, Pose};

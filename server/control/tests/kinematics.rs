@@ -1,6 +1,6 @@
 //! Stewart-platform kinematics against independent references: IK∘FK = identity,
 //! the analytic Jacobian against finite differences of the inverse kinematics, the
-//! geometry's figures from DESIGN.md §1.
+//! geometry's figures from the paper's field model (the shipped profile).
 
 use feedtrack_control::Pose;
 use feedtrack_control::hexapod::{HexapodGeometry, KinematicsError, NewtonSettings};

@@ -1,4 +1,4 @@
-//! The simulated hardware of feedtrack (DESIGN.md §4).
+//! The simulated hardware of feedtrack (docs/SIMULATOR.md).
 //!
 //! A [`Plant`] is the cabin as a rigid body on six elastic, sagging cables paid out by
 //! position-mode winches, the Stewart platform's six drives under the cabin, the wind,

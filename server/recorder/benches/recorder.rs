@@ -1,5 +1,5 @@
 //! The recorder's throughput: encoding a one-second chunk, and the CSV export's
-//! decode + format per row (budget: ≥ 200 000 rows/s, DESIGN.md §7), on telemetry of
+//! decode + format per row (budget: ≥ 200 000 rows/s, docs/PERFORMANCE.md), on telemetry of
 //! the simulated paper track.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

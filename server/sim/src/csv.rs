@@ -1,4 +1,4 @@
-//! Telemetry CSV: the header of DESIGN.md §6, one row per control tick, unknown values
+//! Telemetry CSV: the header of docs/TELEMETRY.md, one row per control tick, unknown values
 //! (NaN) as empty fields, numbers in their shortest exact form so a value read back is
 //! the value written. Rows are formatted and written on a thread of their own, so the
 //! simulation does not wait for the disk.

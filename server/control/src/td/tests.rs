@@ -105,7 +105,7 @@ fn with_h0_equal_to_h_it_is_a_dead_beat_difference() {
 
 #[test]
 fn velocity_noise_matches_the_design_figures() {
-    // DESIGN.md §3: 0.01 mm of noise at 330 Hz gives ≈4.7 mm/s for h0 = h,
+    // docs/CONTROL.md: 0.01 mm of noise at 330 Hz gives ≈4.7 mm/s for h0 = h,
     // ≈0.4 mm/s for 3h and ≈0.06 mm/s for 10h.
     for &(k, lo, hi) in &[
         (1.0, 4.4e-3, 5.0e-3),
