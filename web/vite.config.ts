@@ -1,3 +1,4 @@
+/// <reference types="vitest/config" />
 import { defineConfig } from 'vite';
 
 // `npm run dev` proxies the API to a console started with `feedtrack serve`.
@@ -9,4 +10,7 @@ export default defineConfig({
       '/metrics': 'http://127.0.0.1:8080',
     },
   },
+  // `npm run test:unit`: the pure modules' tests beside them, in node (no DOM); the
+  // browser tests in tests/ are node's test runner's.
+  test: { include: ['src/**/*.test.ts'], environment: 'node' },
 });
