@@ -22,6 +22,6 @@ test('web/openapi.json is the binary\u2019s own OpenAPI document', async () => {
   assert.deepEqual(
     snapshot,
     served,
-    'web/openapi.json is stale: run `cd web && FEEDTRACK_BIN=path/to/feedtrack npm run api:update`, rebuild (`npm run build`) and fix what the new types break',
+    'web/openapi.json is stale: run `cd web && npm run api:update` (FEEDTRACK_BIN=… for a binary other than target/debug/feedtrack), then `npm run build` and fix what the new types break',
   );
 });
