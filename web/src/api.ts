@@ -121,27 +121,17 @@ export type MachineDoc = Schemas['MachineView'];
 export type WorkspaceMap = Schemas['WorkspaceMap'];
 export type SeriesBody = Schemas['SeriesBody'];
 
-/** One telemetry sample keyed by the columns of DESIGN.md §6 (null: unknown). */
+/** One telemetry sample keyed by the columns of docs/TELEMETRY.md (null: unknown). */
 export type Telemetry = Record<string, number | null>;
 
 /** `GET /profile`: the loaded hardware profile, its TOML tables by name (the document
  * gives no schema: it is whatever the profile file holds; `profileTable` reads one). */
 export type Profile = Record<string, unknown>;
 
-// The stream (`GET /stream`, a WebSocket) is not in the OpenAPI document: its messages
-// are typed here, from the REST schemas they carry (README, the API table).
-
-/** A stream event (`kind` names it; the other fields depend on the kind). */
-export interface StreamEvent {
-  kind: string;
-  tick?: number;
-  [field: string]: unknown;
-}
-
-export type StreamMessage =
-  | { type: 'hello'; next_seq: number }
-  | { type: 'status'; event_seq: number; status: Status; alarms: AlarmView[]; telemetry: Telemetry | null }
-  | { type: 'event'; seq: number; event: StreamEvent };
+/** A message of the stream (`GET /stream`, a WebSocket), tagged by `type`. */
+export type StreamMessage = Schemas['StreamMessage'];
+/** A stream event, tagged by `kind`: also what a run's event log stores as `details`. */
+export type StreamEvent = Schemas['EventBody'];
 
 export const getMachine = () => api.get('/machine');
 /** About a second on the console's first request (it computes the map then). */

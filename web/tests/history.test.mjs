@@ -1,6 +1,6 @@
 // History in Chromium against two short runs made over REST: the list shows both with
 // labels and outcomes, a run's page plots its stored telemetry and lists its events, its
-// CSV download has the DESIGN.md §6 header and one row per stored tick, and compare
+// CSV download has the docs/TELEMETRY.md header and one row per stored tick, and compare
 // overlays both runs with their metrics side by side.
 
 import { test, before, after } from 'node:test';
@@ -8,7 +8,7 @@ import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { launchBrowser, openPage, rest, screenshot, startServer } from './harness.mjs';
 
-// The telemetry columns as DESIGN.md §6 lists them.
+// The telemetry columns as docs/TELEMETRY.md lists them.
 const POSES = ['feed_des', 'feed_meas', 'feed_true', 'cabin_des', 'cabin_meas', 'cabin_pred', 'cabin_true'];
 const LEGS = [1, 2, 3, 4, 5, 6];
 const COLUMNS = [

@@ -15,8 +15,9 @@ use utoipa_axum::routes;
 
 use super::alarm_list::{AlarmView, ListError, MAX_SHELVE_S};
 use super::auth::Principal;
+use super::events::EventBody;
 use super::{ApiError, AppState};
-use feedtrack_recorder::{NewEvent, Severity};
+use feedtrack_recorder::NewEvent;
 
 /// `GET /alarms`.
 #[derive(Debug, Serialize, ToSchema)]
@@ -55,7 +56,7 @@ fn refused(e: ListError) -> ApiError {
 /// Applies `f` to the list, publishes the change and logs it in the run's event log.
 async fn change(
     state: &AppState,
-    what: &str,
+    what: &'static str,
     by: Option<&str>,
     f: impl FnOnce(&mut super::alarm_list::AlarmList) -> Result<AlarmView, ListError>,
 ) -> Result<Json<AlarmView>, ApiError> {
@@ -66,14 +67,19 @@ async fn change(
         view
     };
     if let Some(run) = state.rt.status().run_id {
+        let body = EventBody::AlarmHandled {
+            tick: state.rt.counters().ticks,
+            state: what,
+            alarm: view.id,
+            by: by.map(str::to_string),
+            shelved_until: view.shelved_until,
+        };
         let event = NewEvent {
             t_s: None,
-            kind: "alarm".into(),
-            severity: Severity::Info,
-            message: format!("{what}: {}", view.id),
-            details: serde_json::json!({"state": what, "alarm": view.id, "by": by,
-                "shelved_until": view.shelved_until, "acked_by": view.acked_by,
-                "tick": state.rt.counters().ticks}),
+            kind: body.kind().into(),
+            severity: body.severity(),
+            message: body.message(),
+            details: body.json(),
         };
         if let Err(e) = state.recorder.append_event(run as i64, event).await {
             tracing::warn!(run, "an alarm's {what} was not logged: {e}");

@@ -14,8 +14,9 @@ use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
+use super::events::{CommandResult, EventBody};
 use super::{ApiError, AppState};
-use feedtrack_recorder::{NewEvent, Severity};
+use feedtrack_recorder::NewEvent;
 use feedtrack_rt::{GainSet, Refusal, RequestError};
 
 /// One set of AIPID gains.
@@ -380,10 +381,21 @@ async fn save_gains(State(state): State<AppState>) -> Result<Json<Saved>, ApiErr
         }
     };
     if let Some(run) = state.rt.status().run_id {
-        let (severity, outcome) = match &result {
-            Ok(()) => (Severity::Info, "accepted".to_string()),
-            Err(ApiError::Conflict(m)) => (Severity::Warning, m.clone()),
-            Err(_) => (Severity::Warning, "failed".to_string()),
+        let reason = match &result {
+            Ok(()) => None,
+            Err(ApiError::Conflict(m)) => Some(m.clone()),
+            Err(_) => Some("failed".to_string()),
+        };
+        let body = EventBody::Command {
+            tick: None,
+            command: "save_gains",
+            result: if reason.is_none() {
+                CommandResult::Accepted
+            } else {
+                CommandResult::Refused
+            },
+            reason,
+            profile_file: path.as_ref().map(|p| p.display().to_string()),
         };
         let _ = state
             .recorder
@@ -391,16 +403,10 @@ async fn save_gains(State(state): State<AppState>) -> Result<Json<Saved>, ApiErr
                 run as i64,
                 NewEvent {
                     t_s: None,
-                    kind: "command".into(),
-                    severity,
-                    message: format!("save gains: {outcome}"),
-                    details: serde_json::json!({
-                        "command": "save_gains",
-                        "result": if result.is_ok() { "accepted" } else { "refused" },
-                        "reason": if result.is_ok() { None } else { Some(outcome) },
-                        "profile_file": path.as_ref().map(|p| p.display().to_string()),
-                        "gains": gains_json(&gains),
-                    }),
+                    kind: body.kind().into(),
+                    severity: body.severity(),
+                    message: body.message(),
+                    details: body.json(),
                 },
             )
             .await;

@@ -15,6 +15,7 @@ pub mod auth;
 mod control_api;
 mod deadline;
 mod error;
+mod events;
 mod faults_api;
 mod gains_api;
 mod health;
@@ -95,10 +96,15 @@ pub enum SimPark {
 }
 
 #[derive(OpenApi)]
-#[openapi(info(
-    title = "feedtrack console API",
-    description = "Operator console and real-time controller of a radio telescope's feed. Degrees and millimetres at this edge, with the unit in every field name."
-))]
+#[openapi(
+    info(
+        title = "feedtrack console API",
+        description = "Operator console and real-time controller of a radio telescope's feed. Degrees and millimetres at this edge, with the unit in every field name."
+    ),
+    // The messages of the WebSocket `GET /stream`, which no path of the document
+    // describes, and the events a run's log stores as its `details`.
+    components(schemas(stream::StreamMessage, events::EventBody))
+)]
 struct ApiDoc;
 
 /// The largest request body the API reads: its biggest, a `PUT /gains`, is about 2 kB.

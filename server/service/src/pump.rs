@@ -3,29 +3,24 @@
 //! shows: the latest sample, the recent events and the alarm list, which it feeds from
 //! the loop's events and from the conditions it polls (queue drops, recorder failures).
 
-use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
 use super::alarm_list::{AlarmList, Moment, Utc};
-use feedtrack_recorder::{NewEvent, Outcome, Recorder, Severity};
+use super::events::EventBody;
+use feedtrack_recorder::{NewEvent, Outcome, Recorder};
 use feedtrack_rt::alarms::{self as catalogue, controller_alarm};
 use feedtrack_rt::commands::{Event, ModeKind, RunOutcome};
 use feedtrack_rt::{GainSet, RtHandle, RtSample};
 use feedtrack_sim::metrics::{MetricsAccumulator, TickPoses};
-
-/// Events kept for `GET /status` and new stream clients.
-const RECENT_EVENTS: usize = 256;
 
 /// What the pump shares with the handlers.
 #[derive(Default)]
 pub struct Pumped {
     /// The newest telemetry sample.
     pub latest: Mutex<Option<RtSample>>,
-    /// The newest events, oldest first.
-    pub events: Mutex<VecDeque<Event>>,
     /// Telemetry samples taken off the queue.
     pub samples: AtomicU64,
     /// `Event::GainsChanged` seen, in the loop's order: `PUT /gains` answers once the
@@ -46,13 +41,12 @@ impl Pumped {
 /// `alarm` event per changed alarm, an `alarm_state` event when the overall state moved.
 pub(super) fn publish_alarm_changes(list: &mut AlarmList, stream: &super::stream::StreamSender) {
     let (changes, overall) = list.take_changes();
-    let state = list.overall().name();
+    let alarm_state = list.overall().name();
     for alarm in changes {
-        stream
-            .send_event(serde_json::json!({"kind": "alarm", "alarm": alarm, "alarm_state": state}));
+        stream.send_event(EventBody::Alarm { alarm, alarm_state });
     }
     if let Some(o) = overall {
-        stream.send_event(serde_json::json!({"kind": "alarm_state", "state": o.name()}));
+        stream.send_event(EventBody::AlarmState { state: o.name() });
     }
 }
 
@@ -193,12 +187,7 @@ impl Pump {
         let shared = Arc::new(Pumped::default());
         let s = shared.clone();
         let rt = rt.clone();
-        let mut log = EventLog::new(
-            recorder.clone(),
-            runtime,
-            rt.controller_config().period_s,
-            rt.initial_gains(),
-        );
+        let mut log = EventLog::new(recorder.clone(), runtime, rt.controller_config().period_s);
         let thread = std::thread::Builder::new()
             .name("telemetry-pump".into())
             .spawn(move || {
@@ -237,10 +226,11 @@ impl Pump {
                         *s.latest.lock().expect("no panic holds the lock") = Some(sample);
                         s.samples.fetch_add(n, Ordering::Relaxed);
                     }
-                    let mut recent = s.events.lock().expect("no panic holds the lock");
                     let mut alarms = s.alarms();
                     while let Ok(event) = events.pop() {
-                        stream.send_event(super::stream::event_body(&event));
+                        let before = *gains.lock().unwrap_or_else(|e| e.into_inner());
+                        let body = EventBody::of(&event, &before);
+                        stream.send_event(body.clone());
                         alarm_of_event(&mut alarms, &event);
                         // The gains in force follow the loop, a rollback included.
                         if let Event::GainsChanged { gains: g, .. }
@@ -257,16 +247,11 @@ impl Pump {
                         }
                         // Each alarm change follows the event that made it.
                         publish_alarm_changes(&mut alarms, &stream);
-                        log.record(&event, &mut metrics);
+                        log.record(&event, body, &mut metrics);
                         if matches!(event, Event::RunEnded { .. } | Event::RunStarted { .. }) {
                             previous_prediction = None;
                         }
-                        if recent.len() == RECENT_EVENTS {
-                            recent.pop_front();
-                        }
-                        recent.push_back(event);
                     }
-                    drop(recent);
                     polled.poll(&rt, &recorder, &mut alarms);
                     publish_alarm_changes(&mut alarms, &stream);
                     drop(alarms);
@@ -313,19 +298,12 @@ pub(super) struct EventLog {
     ended: Option<(u64, u64, u64)>,
     /// A run ended during this drain: closed by [`EventLog::flush`].
     closing: Option<(u64, Outcome, serde_json::Value)>,
-    /// The end of the run in `closing`: tick, severity, message, outcome.
-    pending_end: Option<(u64, Severity, String, String)>,
-    /// The gains in force, for the old values of a change.
-    gains: feedtrack_rt::GainSet,
+    /// The end of the run in `closing`, written by [`EventLog::flush`].
+    pending_end: Option<EventBody>,
 }
 
 impl EventLog {
-    pub(super) fn new(
-        recorder: Recorder,
-        runtime: tokio::runtime::Handle,
-        period_s: f64,
-        gains: feedtrack_rt::GainSet,
-    ) -> Self {
+    pub(super) fn new(recorder: Recorder, runtime: tokio::runtime::Handle, period_s: f64) -> Self {
         EventLog {
             recorder,
             runtime,
@@ -334,7 +312,6 @@ impl EventLog {
             ended: None,
             closing: None,
             pending_end: None,
-            gains,
         }
     }
 
@@ -347,59 +324,48 @@ impl EventLog {
         }
     }
 
-    fn append(
-        &self,
-        tick: u64,
-        kind: &str,
-        severity: Severity,
-        message: String,
-        details: serde_json::Value,
-    ) {
+    /// Stores `body` in the log of the run its tick belongs to, if any.
+    fn append(&self, body: EventBody) {
+        let Some(tick) = body.tick() else { return };
         let Some((run, start)) = self.run_at(tick) else {
             return;
         };
-        let mut details = details;
-        if let Some(map) = details.as_object_mut() {
-            map.insert("tick".into(), tick.into());
-        }
         let event = NewEvent {
             t_s: Some(tick.saturating_sub(start) as f64 * self.period_s),
-            kind: kind.into(),
-            severity,
-            message,
-            details,
+            kind: body.kind().into(),
+            severity: body.severity(),
+            message: body.message(),
+            details: body.json(),
         };
         if !self.recorder.append_event_blocking(run as i64, event) {
             tracing::warn!(run, "the recorder has stopped: an event of the run is lost");
         }
     }
 
-    /// Records `event`; `metrics` are the running run's, reset at its start.
-    pub(super) fn record(&mut self, event: &Event, metrics: &mut MetricsAccumulator) {
-        use serde_json::json;
+    /// Records `event`, whose body is `body`; `metrics` are the running run's, reset at
+    /// its start.
+    pub(super) fn record(
+        &mut self,
+        event: &Event,
+        body: EventBody,
+        metrics: &mut MetricsAccumulator,
+    ) {
         match *event {
             Event::RunStarted { tick, run_id } => {
                 self.flush();
                 *metrics = MetricsAccumulator::default();
                 self.run = Some((run_id, tick));
-                self.append(
-                    tick,
-                    "run",
-                    Severity::Info,
-                    "run started".into(),
-                    json!({"run_id": run_id}),
-                );
+                self.append(body);
             }
             Event::RunEnded {
                 tick,
                 run_id,
                 outcome,
             } => {
-                let (stored, message) = match outcome {
-                    RunOutcome::Completed => (Outcome::Completed, "run completed".to_string()),
-                    RunOutcome::Stopped => (Outcome::Stopped, "run stopped".to_string()),
-                    RunOutcome::EStopped => (Outcome::Stopped, "run ended by E-stop".to_string()),
-                    RunOutcome::Faulted(r) => (Outcome::Faulted, format!("run faulted: {r}")),
+                let stored = match outcome {
+                    RunOutcome::Completed => Outcome::Completed,
+                    RunOutcome::Stopped | RunOutcome::EStopped => Outcome::Stopped,
+                    RunOutcome::Faulted(_) => Outcome::Faulted,
                 };
                 let start = self.run.map_or(tick, |(_, s)| s);
                 self.run = None;
@@ -407,112 +373,16 @@ impl EventLog {
                 let summary = serde_json::to_value(metrics.metrics()).unwrap_or_default();
                 // The outcome's own event comes last among this tick's: see `flush`.
                 self.closing = Some((run_id, stored, summary));
-                let severity = if stored == Outcome::Faulted {
-                    Severity::Fault
-                } else {
-                    Severity::Info
-                };
-                self.pending_end = Some((tick, severity, message, format!("{outcome:?}")));
+                self.pending_end = Some(body);
             }
-            Event::ModeChanged { tick, from, to } => self.append(
-                tick,
-                "mode",
-                Severity::Info,
-                format!("{from} → {to}"),
-                json!({"from": from.name(), "to": to.name()}),
-            ),
-            Event::Faulted { tick, reason } => self.append(
-                tick,
-                "fault",
-                Severity::Fault,
-                reason.to_string(),
-                json!({"reason": reason.to_string()}),
-            ),
-            Event::AlarmsRaised { tick, bits } | Event::AlarmsCleared { tick, bits } => {
-                let raised = matches!(event, Event::AlarmsRaised { .. });
-                let names: Vec<&str> = (0..16)
-                    .filter(|b| bits & (1 << b) != 0)
-                    .map(|b| controller_alarm(b).id)
-                    .collect();
-                self.append(
-                    tick,
-                    "alarm",
-                    if raised { Severity::Alarm } else { Severity::Info },
-                    format!("{} {}", if raised { "raised:" } else { "cleared:" }, names.join(", ")),
-                    json!({"state": if raised { "raised" } else { "cleared" }, "bits": bits, "alarms": names}),
-                );
-            }
-            Event::GainsRolledBack { tick, rollback, .. } => {
-                let old = super::gains_api::gains_json(&self.gains);
-                let new = super::gains_api::gains_json(&rollback.gains);
-                self.gains = rollback.gains;
-                self.append(
-                    tick,
-                    "gains_rolled_back",
-                    Severity::Alarm,
-                    format!(
-                        "gains rolled back: {} of leg {} was {:.3} mm, threshold {:.3} mm",
-                        rollback.measure.name(),
-                        rollback.leg + 1,
-                        rollback.value_m * 1e3,
-                        rollback.threshold_m * 1e3
-                    ),
-                    json!({"old": old, "new": new, "measure": rollback.measure.name(),
-                        "value_mm": rollback.value_m * 1e3, "threshold_mm": rollback.threshold_m * 1e3,
-                        "leg": rollback.leg + 1, "after_s": rollback.after_s}),
-                );
-            }
-            Event::Command { tick, reply } => {
-                let name = reply.kind.name();
-                let (severity, result, reason) = match reply.result {
-                    Ok(()) => (Severity::Info, "accepted", None),
-                    Err(r) => (Severity::Warning, "refused", Some(r.to_string())),
-                };
-                let message = match &reason {
-                    None => format!("{name}: accepted"),
-                    Some(r) => format!("{name}: refused, {r}"),
-                };
-                self.append(
-                    tick,
-                    "command",
-                    severity,
-                    message,
-                    json!({"command": name, "result": result, "reason": reason}),
-                );
-            }
-            Event::GainsChanged {
-                tick,
-                gains,
-                run_id,
-            } => {
-                let old = super::gains_api::gains_json(&self.gains);
-                let new = super::gains_api::gains_json(&gains);
-                self.gains = gains;
-                self.append(
-                    tick,
-                    "gains",
-                    Severity::Info,
-                    if run_id.is_some() {
-                        "gains changed (the run's controller and the drives)".into()
-                    } else {
-                        "gains changed (the drives)".into()
-                    },
-                    json!({"old": old, "new": new}),
-                );
-            }
+            _ => self.append(body),
         }
     }
 
     /// Writes a run's end and closes the run, once the events of its last tick are in.
     pub(super) fn flush(&mut self) {
-        if let Some((tick, severity, message, outcome)) = self.pending_end.take() {
-            self.append(
-                tick,
-                "run",
-                severity,
-                message,
-                serde_json::json!({"outcome": outcome}),
-            );
+        if let Some(end) = self.pending_end.take() {
+            self.append(end);
         }
         if let Some((run, outcome, summary)) = self.closing.take() {
             let answer = self

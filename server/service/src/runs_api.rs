@@ -82,7 +82,7 @@ async fn delete_run(
     Ok(StatusCode::NO_CONTENT)
 }
 
-/// A run's telemetry, one row per control tick, the columns of DESIGN.md §6.
+/// A run's telemetry, one row per control tick, the columns of `docs/TELEMETRY.md`.
 #[utoipa::path(get, path = "/runs/{id}/telemetry.csv", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
     responses((status = OK, content_type = "text/csv"), (status = 400, description = "the id or a parameter is malformed"), (status = 404)))]
 async fn telemetry_csv(

@@ -26,7 +26,7 @@ const POINTS: std::ops::RangeInclusive<usize> = 10..=10_000;
 #[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SeriesQuery {
-    /// Telemetry columns by their CSV names (DESIGN.md §6), comma-separated, each once,
+    /// Telemetry columns by their CSV names (docs/TELEMETRY.md), comma-separated, each once,
     /// e.g. `feed_pos_err_mm,cabin_pos_err_mm`.
     pub columns: String,
     /// Most buckets to return, 10–10000 (default 2000); a run with fewer ticks gets one

@@ -18,12 +18,15 @@ use axum::extract::State;
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::response::Response;
 use futures_util::{SinkExt, StreamExt};
-use serde_json::json;
+use serde::Serialize;
 use tokio::sync::{mpsc, watch};
+use utoipa::ToSchema;
 
 use super::AppState;
+use super::alarm_list::AlarmView;
+use super::control_api::StatusBody;
+use super::events::EventBody;
 use feedtrack_control::telemetry::{COLUMNS, TelemetrySample};
-use feedtrack_rt::commands::{Event, RunOutcome};
 
 /// Events a client may fall behind by before it is disconnected: events come a few a
 /// second, in bursts of tens on mode changes; a client this far behind has stalled.
@@ -88,13 +91,11 @@ impl StreamSender {
 
     /// Sends one event (the `event` object) to every client with the next sequence
     /// number; a client whose queue is full is cut off and counted.
-    pub fn send_event(&self, event: serde_json::Value) {
+    pub fn send_event(&self, event: EventBody) {
         let mut c = self.clients();
         let seq = c.next_seq;
         c.next_seq += 1;
-        let message: Arc<str> = json!({"type": "event", "seq": seq, "event": event})
-            .to_string()
-            .into();
+        let message: Arc<str> = StreamMessage::Event { seq, event }.text().into();
         let overflowed = &self.hub.clients_overflowed;
         c.queues.retain(|q| match q.tx.try_send(message.clone()) {
             Ok(()) => true,
@@ -153,69 +154,47 @@ impl StreamSender {
     }
 }
 
-/// The JSON of one event (the `event` object of its message).
-pub fn event_body(e: &Event) -> serde_json::Value {
-    match e {
-        Event::ModeChanged { tick, from, to } => {
-            json!({"kind": "mode_changed", "tick": tick, "from": from.name(), "to": to.name()})
-        }
-        Event::Faulted { tick, reason } => {
-            json!({"kind": "faulted", "tick": tick, "reason": reason.to_string()})
-        }
-        Event::AlarmsRaised { tick, bits } => {
-            json!({"kind": "alarms_raised", "tick": tick, "bits": bits})
-        }
-        Event::AlarmsCleared { tick, bits } => {
-            json!({"kind": "alarms_cleared", "tick": tick, "bits": bits})
-        }
-        Event::Command { tick, reply } => json!({
-            "kind": "command", "tick": tick, "command": reply.kind.name(),
-            "result": match reply.result { Ok(()) => "accepted".to_string(), Err(r) => r.to_string() },
-        }),
-        Event::GainsChanged {
-            tick,
-            gains,
-            run_id,
-        } => json!({
-            "kind": "gains_changed", "tick": tick, "run_id": run_id,
-            "gains": super::gains_api::gains_json(gains),
-        }),
-        Event::RunStarted { tick, run_id } => {
-            json!({"kind": "run_started", "tick": tick, "run_id": run_id})
-        }
-        Event::RunEnded {
-            tick,
-            run_id,
-            outcome,
-        } => {
-            // The outcome's name as the runs list has it (an E-stop's own kept apart).
-            let (name, reason) = match outcome {
-                RunOutcome::Completed => ("completed", None),
-                RunOutcome::Stopped => ("stopped", None),
-                RunOutcome::EStopped => ("estopped", None),
-                RunOutcome::Faulted(r) => ("faulted", Some(r.to_string())),
-            };
-            json!({
-                "kind": "run_ended", "tick": tick, "run_id": run_id, "outcome": name, "reason": reason,
-            })
-        }
-        Event::GainsRolledBack {
-            tick,
-            rollback,
-            run_id,
-        } => json!({
-            "kind": "gains_rolled_back", "tick": tick, "run_id": run_id,
-            "measure": rollback.measure.name(),
-            "value_mm": rollback.value_m * 1e3,
-            "threshold_mm": rollback.threshold_m * 1e3,
-            "leg": rollback.leg + 1,
-            "after_s": rollback.after_s,
-            "gains": super::gains_api::gains_json(&rollback.gains),
-        }),
+/// A message of `GET /api/v1/stream`, tagged by its `type`.
+#[derive(Debug, Serialize, ToSchema)]
+#[serde(tag = "type", rename_all = "snake_case")]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "each message is built, serialised and dropped at once"
+)]
+pub enum StreamMessage {
+    /// The first message of a connection.
+    Hello {
+        /// The sequence number the connection's first event will carry.
+        next_seq: u64,
+    },
+    /// An event. Events are never dropped: a client too far behind is closed with
+    /// code 4000, to reconnect and resync from the next snapshot.
+    Event {
+        /// One more than the previous event's.
+        seq: u64,
+        event: EventBody,
+    },
+    /// A snapshot, latest-only, at the service's stream rate.
+    Status {
+        /// The last event sent before it.
+        event_seq: u64,
+        status: StatusBody,
+        /// The whole alarm list.
+        alarms: Vec<AlarmView>,
+        /// The loop's latest sample keyed by the telemetry columns (`docs/TELEMETRY.md`),
+        /// in their units, an unknown value `null`; `null` before the first sample.
+        #[schema(value_type = Option<std::collections::HashMap<String, Option<f64>>>, required = true)]
+        telemetry: Option<serde_json::Value>,
+    },
+}
+
+impl StreamMessage {
+    fn text(&self) -> String {
+        serde_json::to_string(self).expect("a stream message serialises")
     }
 }
 
-/// The latest telemetry sample as an object keyed by the columns of DESIGN.md §6, in
+/// The latest telemetry sample as an object keyed by the columns of `docs/TELEMETRY.md`, in
 /// their units; an unknown value is `null`.
 fn telemetry_object(sample: &TelemetrySample) -> serde_json::Value {
     let values = sample.values();
@@ -247,9 +226,13 @@ pub async fn publish_status(state: AppState) {
         let body = super::control_api::status_body_of(&state, &status);
         let telemetry = status.sample.as_ref().map(telemetry_object);
         let alarms = state.pumped.alarms().listed();
-        let message = json!({"type": "status", "event_seq": event_seq, "status": body,
-            "alarms": alarms, "telemetry": telemetry})
-        .to_string();
+        let message = StreamMessage::Status {
+            event_seq,
+            status: body,
+            alarms,
+            telemetry,
+        }
+        .text();
         state.stream.publish_status(message);
     }
 }
@@ -275,7 +258,10 @@ async fn client(socket: WebSocket, state: AppState) {
     } = state.stream.subscribe();
     let (mut tx, mut rx) = socket.split();
     let send = async {
-        let hello = json!({"type": "hello", "next_seq": first_seq}).to_string();
+        let hello = StreamMessage::Hello {
+            next_seq: first_seq,
+        }
+        .text();
         if tx.send(Message::Text(hello.into())).await.is_err() {
             return;
         }

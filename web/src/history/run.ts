@@ -147,7 +147,7 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
               'data-role': 'csv',
               href: `/api/v1/runs/${run.id}/telemetry.csv`,
               download: `run-${run.id}-telemetry.csv`,
-              title: 'every stored tick, the columns of DESIGN.md §6',
+              title: 'every stored tick, the columns of docs/TELEMETRY.md',
             },
             `Download CSV (${run.ticks.toLocaleString('en')} rows)`,
           ),

@@ -3,7 +3,7 @@
 import type { Status } from '../api';
 import { fmt, h, setText } from '../dom';
 
-/** DESIGN.md §7: p99 lateness of the 1 kHz loop under 100 µs. */
+/** The loop's budget (docs/PERFORMANCE.md): p99 lateness of the 1 kHz loop under 100 µs. */
 const P99_BUDGET_US = 100;
 
 export class Health {

@@ -19,7 +19,7 @@ interface Field {
   value: string;
 }
 
-/** The paper's track (DESIGN.md §1): σ = 30°, H from −8° to +8°, 5 mm/s. */
+/** The paper's track: σ = 30°, H from −8° to +8°, 5 mm/s. */
 const FIELDS: Field[] = [
   { key: 'declination_deg', label: 'declination', unit: '°', hint: '−90…90', value: '30' },
   { key: 'hour_angle_start_deg', label: 'H start', unit: '°', hint: '−180…180', value: '-8' },

@@ -13,7 +13,7 @@ export const WINDOW_S = 600;
 const MIN_SPACING_S = 1 / 40;
 const CAPACITY = Math.ceil(WINDOW_S / MIN_SPACING_S) + 16;
 
-/** The paper's specification (DESIGN.md §1): feed RMS position error and pointing error. */
+/** The paper's specification: feed RMS position error and pointing error. */
 export const SPEC_POSITION_MM = 4;
 export const SPEC_POINTING_DEG = 0.0667;
 

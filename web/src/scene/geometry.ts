@@ -135,7 +135,7 @@ export function cableCurve(m: Machine, anchor: Vec3, end: Vec3, n: number, out: 
   }
 }
 
-/** The unit vector to a source at declination σ and hour angle H (DESIGN.md §2). */
+/** The unit vector to a source at declination σ and hour angle H (docs/TELEMETRY.md, Conventions). */
 export function sourceDirection(latitude: number, declination: number, hourAngle: number): Vec3 {
   const [sf, cf] = [Math.sin(latitude), Math.cos(latitude)];
   const [ss, cs] = [Math.sin(declination), Math.cos(declination)];

@@ -146,7 +146,7 @@ function feed(m: Machine): THREE.Group {
   horn.rotation.x = -Math.PI / 2; // the cone's tip is its +Y; the horn opens downwards
   horn.position.z = -0.09;
   g.add(horn);
-  // The feed's z axis, which points at the source (DESIGN.md §2).
+  // The feed's z axis, which points at the source (docs/TELEMETRY.md, Conventions).
   g.add(
     line(
       [

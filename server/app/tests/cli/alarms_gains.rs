@@ -107,7 +107,7 @@ async fn drive_gains_that_make_the_legs_ring_are_rolled_back_within_the_window()
         .as_array()
         .unwrap()
         .iter()
-        .find(|e| e["kind"] == "alarm" && e["details"]["state"] == "acknowledged")
+        .find(|e| e["kind"] == "alarm_handled" && e["details"]["state"] == "acknowledged")
         .unwrap_or_else(|| panic!("the ack is not in the run's log: {detail}"));
     assert_eq!(acked["details"]["alarm"], "gains_rolled_back");
 }

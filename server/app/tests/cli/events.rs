@@ -54,7 +54,8 @@ async fn a_runs_commands_gain_change_and_stop_are_listed_in_order() {
     })
     .await
     .expect("a gains_changed event within 5 s");
-    assert_eq!(changed["gains"], change);
+    assert_eq!(changed["new"], change);
+    assert_eq!(changed["old"], settings_of(&before));
     assert_eq!(changed["run_id"], run_id);
 
     let (code, _) = post_json(&c, &server, "observations/stop", None).await;
@@ -78,13 +79,13 @@ async fn a_runs_commands_gain_change_and_stop_are_listed_in_order() {
     };
     let mode = |from: &'static str, to: &'static str| {
         move |e: &Value| {
-            e["kind"] == "mode" && e["details"]["from"] == from && e["details"]["to"] == to
+            e["kind"] == "mode_changed" && e["details"]["from"] == from && e["details"]["to"] == to
         }
     };
-    let started = position(&events, "run start", kind_is("run"));
+    let started = position(&events, "run start", kind_is("run_started"));
     let tracking = position(&events, "idle → tracking", mode("idle", "tracking"));
     let start = position(&events, "start command", command("start", "accepted"));
-    let gains = position(&events, "gain change", kind_is("gains"));
+    let gains = position(&events, "gain change", kind_is("gains_changed"));
     let set_gains = position(
         &events,
         "set_gains command",
@@ -102,9 +103,16 @@ async fn a_runs_commands_gain_change_and_stop_are_listed_in_order() {
         "out of order {order:?}: {events:#?}"
     );
     let last = events.last().unwrap();
-    assert_eq!(last["kind"], "run");
-    assert_eq!(last["details"]["outcome"], "Stopped");
-    assert_eq!(events.iter().filter(|e| e["kind"] == "run").count(), 2);
+    assert_eq!(last["kind"], "run_ended");
+    assert_eq!(last["details"]["outcome"], "stopped");
+    assert_eq!(last["details"]["run_id"], run_id);
+    assert_eq!(
+        events.iter().filter(|e| e["kind"] == "run_started").count(),
+        1
+    );
+    // One event, one body: the log stores what the stream sent, its kind included.
+    assert_eq!(events[gains]["details"], changed);
+    assert!(events.iter().all(|e| e["details"]["kind"] == e["kind"]));
 
     // The change's old and new values.
     let g = &events[gains]["details"];
@@ -157,8 +165,12 @@ async fn an_estop_ends_the_run_after_its_command_and_commands_while_idle_are_not
             None => e["kind"].as_str().unwrap().to_string(),
         })
         .collect();
-    assert_eq!(kinds.first().map(String::as_str), Some("run"));
-    assert_eq!(kinds.last().map(String::as_str), Some("run"), "{kinds:?}");
+    assert_eq!(kinds.first().map(String::as_str), Some("run_started"));
+    assert_eq!(
+        kinds.last().map(String::as_str),
+        Some("run_ended"),
+        "{kinds:?}"
+    );
     let estop = kinds
         .iter()
         .position(|k| k == "command:estop:accepted")
@@ -176,5 +188,5 @@ async fn an_estop_ends_the_run_after_its_command_and_commands_while_idle_are_not
         !kinds.iter().any(|k| k.starts_with("command:fault_reset")),
         "{kinds:?}"
     );
-    assert_eq!(events.last().unwrap()["details"]["outcome"], "EStopped");
+    assert_eq!(events.last().unwrap()["details"]["outcome"], "estopped");
 }
