@@ -51,7 +51,10 @@ impl GainGuardSection {
         if cutoff.is_finite() && cutoff > 0.0 && cutoff > rate_hz / 2.0 {
             p.push(
                 "gain_guard.oscillation_cutoff_hz",
-                format!("must lie within [0, {}], is {cutoff}", rate_hz / 2.0),
+                format!(
+                    "must not exceed control.rate_hz / 2 = {} Hz, is {cutoff}",
+                    rate_hz / 2.0
+                ),
             );
         }
     }

@@ -449,7 +449,6 @@ impl Profile {
             &sup.min,
             &sup.max,
             |k| sup.initial.path(k),
-            "supervisor.",
             &mut p,
         );
         self.interlock_problems(&mut p);
@@ -531,51 +530,43 @@ impl Profile {
     }
 }
 
-/// The rules between the supervisor's gains: each clamp `min` at most `max`, each leg's
-/// initial gains within them. `path(k)` names leg `k`'s gains, `prefix` the clamps'
-/// section (`supervisor.` in a profile, empty in the body of `PUT /gains`). One table
-/// for every leg (all six the same and named alike) is reported once.
+/// The rules between the supervisor's gains: each clamp `supervisor.min` at most
+/// `supervisor.max`, each leg's initial gains within them. `path(k)` names leg `k`'s
+/// gains; one table for every leg (all six named alike) is reported once. A gain with a
+/// bad number of its own (reported by its rule) is not compared.
 pub(crate) fn gains_within_clamps(
     initial: &[GainsSection; 6],
     min: &GainsSection,
     max: &GainsSection,
     path: impl Fn(usize) -> String,
-    prefix: &str,
     p: &mut Checker,
 ) {
     let keys = |g: &GainsSection| [("kp", g.kp), ("ki_per_s", g.ki_per_s), ("kd_s", g.kd_s)];
-    // A set with a bad number of its own is reported for that alone.
-    let reported = |p: &Checker, set: &str| {
-        let set = format!("{set}.");
-        p.problems.iter().any(|x| x.path.starts_with(&set))
-    };
-    if reported(p, &format!("{prefix}min")) || reported(p, &format!("{prefix}max")) {
-        return;
-    }
-    let mut ordered = true;
-    for ((key, lo), (_, hi)) in keys(min).into_iter().zip(keys(max)) {
+    let reported = |p: &Checker, key: &str| p.problems.iter().any(|x| x.path == key);
+    let mut ordered = [true; 3];
+    for (i, ((key, lo), (_, hi))) in keys(min).into_iter().zip(keys(max)).enumerate() {
+        let (lo_key, hi_key) = (
+            format!("supervisor.min.{key}"),
+            format!("supervisor.max.{key}"),
+        );
+        ordered[i] = !reported(p, &lo_key) && !reported(p, &hi_key) && lo <= hi;
         if lo > hi {
-            ordered = false;
-            p.push(
-                &format!("{prefix}min.{key}"),
-                format!("must not exceed {prefix}max.{key} ({lo} > {hi})"),
-            );
+            p.push(&lo_key, format!("must not exceed {hi_key} ({lo} > {hi})"));
         }
-    }
-    if !ordered {
-        return;
     }
     let mut done = Vec::new();
     for (k, g) in initial.iter().enumerate() {
         let leg = path(k);
-        if done.contains(&leg) || reported(p, &leg) {
+        if done.contains(&leg) {
             continue;
         }
-        for (((key, lo), (_, v)), (_, hi)) in keys(min).into_iter().zip(keys(g)).zip(keys(max)) {
-            if !(lo..=hi).contains(&v) {
+        let bounds = keys(min).into_iter().zip(keys(g)).zip(keys(max));
+        for (i, (((key, lo), (_, v)), (_, hi))) in bounds.enumerate() {
+            let at = format!("{leg}.{key}");
+            if ordered[i] && !reported(p, &at) && !(lo..=hi).contains(&v) {
                 p.push(
-                    &format!("{leg}.{key}"),
-                    format!("must lie within [{prefix}min.{key}, {prefix}max.{key}] = [{lo}, {hi}], is {v}"),
+                    &at,
+                    format!("must lie within [supervisor.min.{key}, supervisor.max.{key}] = [{lo}, {hi}], is {v}"),
                 );
             }
         }

@@ -58,7 +58,6 @@ impl GainKeys {
             &self.min,
             &self.max,
             |k| format!("supervisor.initial[{k}]"),
-            "supervisor.",
             &mut p,
         );
         predictor("length_delta_m_s2").check(

@@ -7,13 +7,6 @@ use super::*;
 /// to a configuration is compared without anyone listing it.
 fn model_differences(ours: &str, theirs: &str) -> Vec<String> {
     let (a, b): (Vec<&str>, Vec<&str>) = (ours.lines().collect(), theirs.lines().collect());
-    if a.len() != b.len() {
-        return vec![format!(
-            "the two have different shapes ({} against {} lines)",
-            a.len(),
-            b.len()
-        )];
-    }
     // The open structs, lists and tuples above the current line: each one's name and
     // how many unnamed items (list elements) it has shown.
     let mut open: Vec<(String, usize)> = Vec::new();
@@ -51,19 +44,28 @@ fn model_differences(ours: &str, theirs: &str) -> Vec<String> {
             let value = |l: &str| {
                 let l = l.trim();
                 named
-                    .map_or(l, |(n, _)| l[n.len() + 2..].trim_start())
+                    .and_then(|(n, _)| l.strip_prefix(n)?.strip_prefix(": "))
+                    .unwrap_or(l)
                     .to_string()
             };
             differences.push(format!("{}: {} against {}", path(), value(x), value(y)));
+            if a.len() != b.len() {
+                // Past a change of shape (an option set on one side only) the lines
+                // no longer pair up: the first difference is the one that names it.
+                differences.push(format!(
+                    "the two differ in shape from here ({} against {} lines)",
+                    a.len(),
+                    b.len()
+                ));
+                return differences;
+            }
         }
         if line.ends_with(['{', '[', '(']) {
-            let name = if open.is_empty() {
-                String::new()
-            } else {
-                path()
-            };
-            open.push((name.rsplit('.').next().unwrap_or("").to_string(), 0));
+            open.push((name, 0));
         }
+    }
+    if a.len() != b.len() {
+        differences.push(format!("one has {} lines, the other {}", a.len(), b.len()));
     }
     differences
 }
@@ -166,6 +168,51 @@ fn model_differences_finds_a_changed_number_a_changed_name_and_a_changed_shape()
     assert!(
         !model_differences(&format!("{:#?}", Some(1.0)), &format!("{:#?}", None::<f64>)).is_empty()
     );
+    // A leaf two lists and a struct down is named by its whole path, each name once.
+    #[derive(Debug)]
+    #[expect(dead_code, reason = "read only through Debug")]
+    struct Drives {
+        legs: [Leg; 2],
+    }
+    let drives = |kp1| Drives {
+        legs: [
+            Leg { kp1: 0.5, ..base },
+            Leg {
+                kp1,
+                offsets: [1e-5, -2.0],
+                ..base
+            },
+        ],
+    };
+    let nested = model_differences(
+        &format!("{:#?}", drives(0.7)),
+        &format!("{:#?}", drives(0.5)),
+    );
+    assert_eq!(nested, ["legs[1].kp1: 0.7, against 0.5,"]);
+    // A difference of shape is named where it starts.
+    #[derive(Debug)]
+    #[expect(dead_code, reason = "read only through Debug")]
+    struct Wind {
+        gust: Option<[f64; 2]>,
+        speed: f64,
+    }
+    let shape = model_differences(
+        &format!(
+            "{:#?}",
+            Wind {
+                gust: Some([1.0, 2.0]),
+                speed: 1.0
+            }
+        ),
+        &format!(
+            "{:#?}",
+            Wind {
+                gust: None,
+                speed: 1.0
+            }
+        ),
+    );
+    assert!(shape[0].starts_with("gust: "), "{shape:?}");
 }
 
 /// Every key of the shipped profile against the control and plant crates' own field
@@ -189,6 +236,9 @@ fn the_shipped_profile_is_the_field_model_of_the_control_and_plant_crates() {
         &format!("{:#?}", PlantConfig::fifty_metre_model()),
     ));
     assert!(differences.is_empty(), "{}", differences.join("\n"));
+    // With the conversions as written the plant comes out bit for bit, so the default
+    // runs are those of the field model exactly.
+    assert_eq!(plant, PlantConfig::fifty_metre_model());
 }
 
 #[test]

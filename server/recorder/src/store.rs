@@ -179,7 +179,8 @@ pub struct NewRun {
 pub struct NewEvent {
     /// Run time, s; `None` when the event is not tied to a tick.
     pub t_s: Option<f64>,
-    /// What kind: `command`, `alarm`, `fault`, `mode`, …
+    /// What kind (the service's `EventBody` kind): `run_started`, `mode_changed`,
+    /// `command`, `faulted`, …
     pub kind: String,
     /// How much it matters.
     pub severity: Severity,

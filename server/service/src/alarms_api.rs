@@ -73,6 +73,7 @@ async fn change(
             alarm: view.id,
             by: by.map(str::to_string),
             shelved_until: view.shelved_until,
+            acked_by: view.acked_by.clone(),
         };
         let event = NewEvent {
             t_s: None,

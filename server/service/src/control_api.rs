@@ -228,7 +228,7 @@ async fn start_observation(
             "supervisor": config.supervisor.enabled,
         }),
         profile: state.profile.name.clone(),
-        gains: super::gains_api::gains_json(&feedtrack_rt::GainSet {
+        gains: super::gain_settings::gains_json(&feedtrack_rt::GainSet {
             supervisor: config.supervisor,
             ..gains
         }),

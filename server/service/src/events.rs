@@ -1,12 +1,14 @@
 //! The service's events as one type: what the stream sends as an `event` message, what a
 //! run's event log stores (its `kind` and `details`), and what the OpenAPI document
-//! publishes as `EventBody`. Each event is written as JSON here and nowhere else.
+//! publishes as `EventBody`. Each event is written as JSON here and nowhere else. Two
+//! kinds are the service's own and only stored: `alarm_handled`, and the `command`
+//! `save_gains` (without a tick); `alarm` and `alarm_state` are only streamed.
 
 use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::alarm_list::AlarmView;
-use super::gains_api::GainsSettings;
+use super::gain_settings::GainsSettings;
 use feedtrack_recorder::Severity;
 use feedtrack_rt::GainSet;
 use feedtrack_rt::alarms::controller_alarm;
@@ -50,9 +52,12 @@ pub enum EventBody {
         result: CommandResult,
         /// Why it was refused.
         reason: Option<String>,
-        /// The profile file written (`save_gains`).
+        /// The profile file written (`save_gains` only).
         #[serde(skip_serializing_if = "Option::is_none")]
         profile_file: Option<String>,
+        /// The gains written to it (`save_gains` only).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        gains: Option<GainsSettings>,
     },
     /// The gains in force changed at one tick.
     GainsChanged {
@@ -109,6 +114,8 @@ pub enum EventBody {
         /// Until when it is shelved (UTC, RFC 3339).
         #[schema(value_type = Option<String>)]
         shelved_until: Option<super::alarm_list::Utc>,
+        /// Who acknowledged it last, when the service knows.
+        acked_by: Option<String>,
     },
 }
 
@@ -164,6 +171,7 @@ impl EventBody {
                 },
                 reason: reply.result.err().map(|r| r.to_string()),
                 profile_file: None,
+                gains: None,
             },
             Event::GainsChanged {
                 tick,

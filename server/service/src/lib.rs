@@ -17,6 +17,7 @@ mod deadline;
 mod error;
 mod events;
 mod faults_api;
+mod gain_settings;
 mod gains_api;
 mod health;
 mod machine_api;

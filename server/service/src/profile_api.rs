@@ -13,7 +13,7 @@ use feedtrack_profile::Profile;
 #[utoipa::path(get, path = "/profile", tag = "service", responses((status = OK, description = "The profile as JSON, the same keys as its TOML file")))]
 async fn profile(State(state): State<AppState>) -> Result<Json<serde_json::Value>, ApiError> {
     let gains = *state.gains.lock().expect("no panic holds the lock");
-    let keys = super::gains_api::gain_keys(&gains);
+    let keys = super::gain_settings::gain_keys(&gains);
     let in_force = toml::to_string(state.profile.as_ref())
         .map_err(|e| e.to_string())
         .and_then(|text| feedtrack_profile::edit_gains(&text, &keys))

@@ -1,6 +1,6 @@
 //! Drains the real-time loop's telemetry and event queues on a thread of its own, so
 //! the loop never finds them full while the service runs, and keeps what the API
-//! shows: the latest sample, the recent events and the alarm list, which it feeds from
+//! shows: the latest sample, the gains in force and the alarm list, which it feeds from
 //! the loop's events and from the conditions it polls (queue drops, recorder failures).
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -283,7 +283,7 @@ impl Drop for Pump {
 /// result, every gain change with its old and new values, alarms raised and cleared,
 /// faults, mode changes, and the run's start and end (which closes it). Events outside
 /// a run (commands while idle, say) are not stored: the log belongs to runs; they still
-/// reach the stream and `GET /status`'s recent events.
+/// reach the stream.
 ///
 /// Every write goes through the recorder's one channel from this thread, so the log's
 /// order is the loop's. A run's end is written after the other events of the same
