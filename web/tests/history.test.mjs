@@ -19,10 +19,10 @@ const COLUMNS = [
   ...LEGS.map((i) => `leg${i}_act_m`),
   ...LEGS.map((i) => `cable${i}_cmd_m`),
   ...['kp', 'ki', 'kd'].flatMap((k) => LEGS.map((i) => `${k}${i}`)),
-  'feed_pos_err_mm',
-  'feed_point_err_deg',
-  'cabin_pos_err_mm',
-  'cabin_point_err_deg',
+  'feed_meas_pos_err_mm',
+  'feed_meas_point_err_deg',
+  'cabin_meas_pos_err_mm',
+  'cabin_meas_point_err_deg',
   'loop_late_us',
 ];
 
@@ -155,7 +155,7 @@ test('compare overlays both runs and sets their metrics side by side', async () 
   const head = await table.locator('thead').innerText();
   for (const r of runs) assert.match(head, new RegExp(`run ${r.id} ${r.label}`));
   assert.match(head, new RegExp(`Δ vs run ${ids[0]}`));
-  const cells = await table.locator('tr[data-metric="feed_pos_err_mm.rms"] td').allInnerTexts();
+  const cells = await table.locator('tr[data-metric="feed_true_pos_err_mm.rms"] td').allInnerTexts();
   // metric name, first run, second run, difference against the first
   assert.equal(cells.length, 4, cells.join(' | '));
   assert.match(cells[1], /^\d+\.\d{4}$/);

@@ -241,22 +241,22 @@ fn markdown_table(profile: &Profile, args: &ExperimentArgs, results: &[VariantRe
         "| variant | feed RMS [mm] | feed max [mm] | Δ feed RMS | feed meas. RMS [mm] | pointing RMS [deg] | pointing max [deg] | cabin RMS [mm] | cabin max [mm] | cabin pitch max [deg] | prediction RMS [mm] | outcome |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let reference = results[0].summary.metrics.feed_pos_err_mm.rms;
+    let reference = results[0].summary.metrics.feed_true_pos_err_mm.rms;
     for r in results {
         let m: &Metrics = &r.summary.metrics;
         let _ = writeln!(
             s,
             "| {} | {:.3} | {:.3} | {} | {:.3} | {:.4} | {:.4} | {:.1} | {:.1} | {:.3} | {:.4} | {} |",
             label(r),
-            m.feed_pos_err_mm.rms,
-            m.feed_pos_err_mm.max,
-            change(m.feed_pos_err_mm.rms, reference),
+            m.feed_true_pos_err_mm.rms,
+            m.feed_true_pos_err_mm.max,
+            change(m.feed_true_pos_err_mm.rms, reference),
             m.feed_meas_pos_err_mm.rms,
-            m.feed_point_err_deg.rms,
-            m.feed_point_err_deg.max,
-            m.cabin_pos_err_mm.rms,
-            m.cabin_pos_err_mm.max,
-            m.cabin_point_err_deg.max,
+            m.feed_true_point_err_deg.rms,
+            m.feed_true_point_err_deg.max,
+            m.cabin_true_pos_err_mm.rms,
+            m.cabin_true_pos_err_mm.max,
+            m.cabin_true_point_err_deg.max,
             m.prediction_pos_err_mm.rms,
             outcome(&r.summary.outcome)
         );

@@ -172,10 +172,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         summary.ticks,
         summary.wall_s,
         report.speed_vs_real_time,
-        m.feed_pos_err_mm.rms,
-        m.feed_pos_err_mm.max,
-        m.feed_point_err_deg.rms,
-        m.cabin_pos_err_mm.rms,
+        m.feed_true_pos_err_mm.rms,
+        m.feed_true_pos_err_mm.max,
+        m.feed_true_point_err_deg.rms,
+        m.cabin_true_pos_err_mm.rms,
         args.out.display()
     );
     Ok(())

@@ -143,8 +143,8 @@ async fn an_observation_over_the_bus_is_recorded_as_with_the_built_in_simulator(
         );
     }
     assert!(metric(&run, "feed_meas_pos_err_mm", "max") < 4.0);
-    assert!(run["metrics"]["feed_pos_err_mm"]["rms"].is_null());
-    assert!(metric(&reference, "feed_pos_err_mm", "rms") > 0.0);
+    assert!(run["metrics"]["feed_true_pos_err_mm"]["rms"].is_null());
+    assert!(metric(&reference, "feed_true_pos_err_mm", "rms") > 0.0);
 
     for name in ["tracker", "actuators", "winches"] {
         let r = role(&bus, name);
@@ -260,5 +260,5 @@ async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after
     tokio::time::sleep(Duration::from_secs(7)).await;
     let st = get_value(&c, &server, "status").await;
     assert_eq!(st["mode"], "tracking", "{st}");
-    assert!(st["feed_pos_err_mm"].as_f64().unwrap() < 4.0, "{st}");
+    assert!(st["feed_meas_pos_err_mm"].as_f64().unwrap() < 4.0, "{st}");
 }

@@ -35,7 +35,7 @@ pub const COLUMNS: [&str; COLUMN_COUNT] = [
     "kp1", "kp2", "kp3", "kp4", "kp5", "kp6",
     "ki1", "ki2", "ki3", "ki4", "ki5", "ki6",
     "kd1", "kd2", "kd3", "kd4", "kd5", "kd6",
-    "feed_pos_err_mm", "feed_point_err_deg", "cabin_pos_err_mm", "cabin_point_err_deg",
+    "feed_meas_pos_err_mm", "feed_meas_point_err_deg", "cabin_meas_pos_err_mm", "cabin_meas_point_err_deg",
     "loop_late_us",
 ];
 
@@ -200,7 +200,7 @@ mod tests {
         assert_eq!(col("leg6_cmd_m"), 0.75);
         assert_eq!(col("cable3_cmd_m"), 20.0);
         assert_eq!(col("ki4"), 2.0);
-        assert!((col("feed_pos_err_mm") - 2.0).abs() < 1e-12);
+        assert!((col("feed_meas_pos_err_mm") - 2.0).abs() < 1e-12);
         assert!((col("loop_late_us") - 5.0).abs() < 1e-9);
     }
 }

@@ -12,8 +12,8 @@
 //! | `leg*_cmd_m`, `leg*_act_m` | 0.01 µm | leg encoder 0.61 µm per count |
 //! | `cable*_cmd_m` | 0.01 µm | winch encoder 2.09 µm per count |
 //! | `kp*`, `ki*`, `kd*` | 1e-6 of the gain's unit | gains are set by people to 3–4 digits |
-//! | `feed_pos_err_mm`, `cabin_pos_err_mm` | 1e-5 mm (10 nm) | derived from the positions above |
-//! | `feed_point_err_deg`, `cabin_point_err_deg` | 1e-7 deg (1.7 nrad) | tracker 50 µrad |
+//! | `feed_meas_pos_err_mm`, `cabin_meas_pos_err_mm` | 1e-5 mm (10 nm) | derived from the positions above |
+//! | `feed_meas_point_err_deg`, `cabin_meas_point_err_deg` | 1e-7 deg (1.7 nrad) | tracker 50 µrad |
 //! | `loop_late_us` | 1e-3 µs (1 ns) | the loop's clock reads in ns |
 
 use feedtrack_control::telemetry::{COLUMN_COUNT, COLUMNS};
@@ -62,8 +62,8 @@ mod tests {
         assert_eq!(step("leg3_act_m"), 1e-8);
         assert_eq!(step("cable6_cmd_m"), 1e-8);
         assert_eq!(step("kd2"), 1e-6);
-        assert_eq!(step("feed_pos_err_mm"), 1e-5);
-        assert_eq!(step("cabin_point_err_deg"), 1e-7);
+        assert_eq!(step("feed_meas_pos_err_mm"), 1e-5);
+        assert_eq!(step("cabin_meas_point_err_deg"), 1e-7);
         assert_eq!(step("loop_late_us"), 1e-3);
         assert_eq!(step("hour_angle_deg"), 1e-9);
     }

@@ -180,7 +180,7 @@ mod tests {
     #[test]
     fn column_names_resolve() {
         assert_eq!(column_index("t_s"), Some(0));
-        assert!(column_index("feed_pos_err_mm").is_some());
+        assert!(column_index("feed_meas_pos_err_mm").is_some());
         assert_eq!(column_index("feed_pos_err"), None);
     }
 }

@@ -58,13 +58,13 @@ pub struct StatusBody {
     /// Hour angle of the source now, deg (absent when idle).
     pub hour_angle_deg: Option<f64>,
     /// Feed position error (measured), mm.
-    pub feed_pos_err_mm: Option<f64>,
+    pub feed_meas_pos_err_mm: Option<f64>,
     /// Feed pointing error (measured), deg.
-    pub feed_point_err_deg: Option<f64>,
+    pub feed_meas_point_err_deg: Option<f64>,
     /// Cabin position error (measured), mm.
-    pub cabin_pos_err_mm: Option<f64>,
+    pub cabin_meas_pos_err_mm: Option<f64>,
     /// Cabin pointing error (measured), deg.
-    pub cabin_point_err_deg: Option<f64>,
+    pub cabin_meas_point_err_deg: Option<f64>,
     /// The overall alarm state rolled up from every active, unshelved alarm: ok,
     /// warning, alarm or fault (`GET /alarms` lists them).
     pub alarm_state: &'static str,
@@ -138,10 +138,10 @@ pub(super) fn status_body_of(state: &AppState, status: &feedtrack_rt::Status) ->
         run_id: status.run_id,
         fault: status.fault.map(|f| f.to_string()),
         hour_angle_deg: pick(|s| s.hour_angle_rad.to_degrees()),
-        feed_pos_err_mm: pick(|s| s.feed_pos_err_m * 1e3),
-        feed_point_err_deg: pick(|s| s.feed_point_err_rad.to_degrees()),
-        cabin_pos_err_mm: pick(|s| s.cabin_pos_err_m * 1e3),
-        cabin_point_err_deg: pick(|s| s.cabin_point_err_rad.to_degrees()),
+        feed_meas_pos_err_mm: pick(|s| s.feed_pos_err_m * 1e3),
+        feed_meas_point_err_deg: pick(|s| s.feed_point_err_rad.to_degrees()),
+        cabin_meas_pos_err_mm: pick(|s| s.cabin_pos_err_m * 1e3),
+        cabin_meas_point_err_deg: pick(|s| s.cabin_point_err_rad.to_degrees()),
         alarm_state: state.pumped.alarms().overall().name(),
         simulated: state.profile.drivers.any_sim(),
         loop_health: LoopHealth {

@@ -27,7 +27,7 @@ const POINTS: std::ops::RangeInclusive<usize> = 10..=10_000;
 #[serde(deny_unknown_fields)]
 pub struct SeriesQuery {
     /// Telemetry columns by their CSV names (docs/TELEMETRY.md), comma-separated, each once,
-    /// e.g. `feed_pos_err_mm,cabin_pos_err_mm`.
+    /// e.g. `feed_meas_pos_err_mm,cabin_meas_pos_err_mm`.
     pub columns: String,
     /// Most buckets to return, 10–10000 (default 2000); a run with fewer ticks gets one
     /// bucket per tick.

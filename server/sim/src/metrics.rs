@@ -47,22 +47,22 @@ impl Accumulator {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Metrics {
     /// True feed position error (simulator truth against the desired pose), mm.
-    pub feed_pos_err_mm: Stat,
+    pub feed_true_pos_err_mm: Stat,
     /// True feed pointing error, deg.
-    pub feed_point_err_deg: Stat,
+    pub feed_true_point_err_deg: Stat,
     /// Feed position error as the paper measured it (cabin measurement ∘ leg forward
     /// kinematics), mm.
     pub feed_meas_pos_err_mm: Stat,
     /// Feed pointing error as the paper measured it, deg.
     pub feed_meas_point_err_deg: Stat,
     /// True feed error along X, Y, Z, mm.
-    pub feed_err_xyz_mm: [Stat; 3],
+    pub feed_true_err_xyz_mm: [Stat; 3],
     /// True cabin position error, mm.
-    pub cabin_pos_err_mm: Stat,
+    pub cabin_true_pos_err_mm: Stat,
     /// True cabin pointing (pitch) error, deg.
-    pub cabin_point_err_deg: Stat,
+    pub cabin_true_point_err_deg: Stat,
     /// True cabin error along X, Y, Z, mm.
-    pub cabin_err_xyz_mm: [Stat; 3],
+    pub cabin_true_err_xyz_mm: [Stat; 3],
     /// Error of the cabin prediction made one tick earlier against the true cabin now,
     /// position of the cabin-frame origin, mm.
     pub prediction_pos_err_mm: Stat,
@@ -131,14 +131,14 @@ impl MetricsAccumulator {
     /// The metrics so far.
     pub fn metrics(&self) -> Metrics {
         Metrics {
-            feed_pos_err_mm: self.feed_pos.stat(),
-            feed_point_err_deg: self.feed_point.stat(),
+            feed_true_pos_err_mm: self.feed_pos.stat(),
+            feed_true_point_err_deg: self.feed_point.stat(),
             feed_meas_pos_err_mm: self.feed_meas_pos.stat(),
             feed_meas_point_err_deg: self.feed_meas_point.stat(),
-            feed_err_xyz_mm: self.feed_xyz.map(|a| a.stat()),
-            cabin_pos_err_mm: self.cabin_pos.stat(),
-            cabin_point_err_deg: self.cabin_point.stat(),
-            cabin_err_xyz_mm: self.cabin_xyz.map(|a| a.stat()),
+            feed_true_err_xyz_mm: self.feed_xyz.map(|a| a.stat()),
+            cabin_true_pos_err_mm: self.cabin_pos.stat(),
+            cabin_true_point_err_deg: self.cabin_point.stat(),
+            cabin_true_err_xyz_mm: self.cabin_xyz.map(|a| a.stat()),
             prediction_pos_err_mm: self.pred_pos.stat(),
             prediction_angle_err_deg: self.pred_angle.stat(),
         }

@@ -98,14 +98,14 @@ export function createComparePage(el: HTMLElement, ctx: Context): Page {
     const sync = `compare-${key}`;
     destroyers = [
       plot(plots, {
-        title: 'Feed position error (true) — min–max per point',
+        title: 'Feed position error (as measured) — min–max per point',
         yLabel: '[mm]',
         sync,
         rateHz: rateHz(ctx.profile),
-        traces: traces('feed_pos_err_mm'),
+        traces: traces('feed_meas_pos_err_mm'),
       }),
-      plot(plots, { title: 'Feed pointing error (true)', yLabel: '[°]', sync, rateHz: rateHz(ctx.profile), traces: traces('feed_point_err_deg') }),
-      plot(plots, { title: 'Cabin position error', yLabel: '[mm]', sync, rateHz: rateHz(ctx.profile), traces: traces('cabin_pos_err_mm') }),
+      plot(plots, { title: 'Feed pointing error (as measured)', yLabel: '[°]', sync, rateHz: rateHz(ctx.profile), traces: traces('feed_meas_point_err_deg') }),
+      plot(plots, { title: 'Cabin position error (as measured)', yLabel: '[mm]', sync, rateHz: rateHz(ctx.profile), traces: traces('cabin_meas_pos_err_mm') }),
     ].map((p) => p.destroy);
   };
   return {

@@ -59,14 +59,14 @@ describe('duration', () => {
 });
 
 describe('stat', () => {
-  const metrics: Metrics = { feed_pos_err_mm: { rms: 1.2, max: 3.4 }, feed_err_xyz_mm: [{ rms: 1, max: 2 }] };
+  const metrics: Metrics = { feed_true_pos_err_mm: { rms: 1.2, max: 3.4 }, feed_true_err_xyz_mm: [{ rms: 1, max: 2 }] };
   test('one channel of the summary', () => {
-    expect(stat(metrics, 'feed_pos_err_mm')).toEqual({ rms: 1.2, max: 3.4 });
+    expect(stat(metrics, 'feed_true_pos_err_mm')).toEqual({ rms: 1.2, max: 3.4 });
   });
   test('nothing for a missing channel, a per-axis list, or no metrics', () => {
-    expect(stat(metrics, 'cabin_pos_err_mm')).toBeNull();
-    expect(stat(metrics, 'feed_err_xyz_mm')).toBeNull();
-    expect(stat(null, 'feed_pos_err_mm')).toBeNull();
+    expect(stat(metrics, 'cabin_true_pos_err_mm')).toBeNull();
+    expect(stat(metrics, 'feed_true_err_xyz_mm')).toBeNull();
+    expect(stat(null, 'feed_true_pos_err_mm')).toBeNull();
   });
 });
 

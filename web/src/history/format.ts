@@ -37,7 +37,7 @@ export function stat(metrics: Metrics | null, name: keyof Metrics): Stat | null 
 }
 
 /** The paper's specification: feed RMS position error < 4 mm, pointing < 0.0667°. */
-export const SPEC = { feed_pos_err_mm: 4, feed_point_err_deg: 0.0667 };
+export const SPEC = { position_mm: 4, pointing_deg: 0.0667 };
 
 export function trackText(run: RunRecord): string {
   const p = run.parameters ?? {};

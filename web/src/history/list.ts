@@ -82,8 +82,8 @@ export function createHistoryPage(el: HTMLElement, ctx: Context): Page {
     }
     body.replaceChildren(
       ...page.runs.map((r) => {
-        const feed = stat(r.metrics, 'feed_pos_err_mm');
-        const point = stat(r.metrics, 'feed_point_err_deg');
+        const feed = stat(r.metrics, 'feed_true_pos_err_mm');
+        const point = stat(r.metrics, 'feed_true_point_err_deg');
         const p = r.parameters ?? {};
         return h(
           'tr',

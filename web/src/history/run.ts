@@ -11,17 +11,17 @@ import type { Metrics, RunDetail } from './types';
 
 const LEG_COLOURS = ['#58a6ff', '#f0883e', '#3fb950', '#d2a8ff', '#ff7b72', '#e3b341'];
 const LEGS = [1, 2, 3, 4, 5, 6];
-export const ERROR_COLUMNS = ['feed_pos_err_mm', 'cabin_pos_err_mm', 'feed_point_err_deg', 'cabin_point_err_deg'];
+export const ERROR_COLUMNS = ['feed_meas_pos_err_mm', 'cabin_meas_pos_err_mm', 'feed_meas_point_err_deg', 'cabin_meas_point_err_deg'];
 const LEG_COLUMNS = LEGS.flatMap((i) => [`leg${i}_cmd_m`, `leg${i}_act_m`]);
 
 /** Rows of the metrics table: the summary's name, what it is, its unit, digits. */
 export const METRIC_ROWS: { key: keyof Metrics; what: string; unit: string; digits: number; spec?: number }[] = [
-  { key: 'feed_pos_err_mm', what: 'feed position error (true)', unit: 'mm', digits: 4, spec: SPEC.feed_pos_err_mm },
-  { key: 'feed_meas_pos_err_mm', what: 'feed position error (as measured)', unit: 'mm', digits: 4, spec: SPEC.feed_pos_err_mm },
-  { key: 'feed_point_err_deg', what: 'feed pointing error (true)', unit: '°', digits: 5, spec: SPEC.feed_point_err_deg },
-  { key: 'feed_meas_point_err_deg', what: 'feed pointing error (as measured)', unit: '°', digits: 5, spec: SPEC.feed_point_err_deg },
-  { key: 'cabin_pos_err_mm', what: 'cabin position error', unit: 'mm', digits: 2 },
-  { key: 'cabin_point_err_deg', what: 'cabin pointing error', unit: '°', digits: 4 },
+  { key: 'feed_true_pos_err_mm', what: 'feed position error (true)', unit: 'mm', digits: 4, spec: SPEC.position_mm },
+  { key: 'feed_meas_pos_err_mm', what: 'feed position error (as measured)', unit: 'mm', digits: 4, spec: SPEC.position_mm },
+  { key: 'feed_true_point_err_deg', what: 'feed pointing error (true)', unit: '°', digits: 5, spec: SPEC.pointing_deg },
+  { key: 'feed_meas_point_err_deg', what: 'feed pointing error (as measured)', unit: '°', digits: 5, spec: SPEC.pointing_deg },
+  { key: 'cabin_true_pos_err_mm', what: 'cabin position error (true)', unit: 'mm', digits: 2 },
+  { key: 'cabin_true_point_err_deg', what: 'cabin pointing error (true)', unit: '°', digits: 4 },
   { key: 'prediction_pos_err_mm', what: 'cabin prediction error, position', unit: 'mm', digits: 4 },
   { key: 'prediction_angle_err_deg', what: 'cabin prediction error, angle', unit: '°', digits: 5 },
 ];
@@ -189,20 +189,20 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
     const home = legHome(legs);
     const made = [
       plot(plots, {
-        title: 'Position error — min–max of every tick per point',
+        title: 'Position error (as measured) — min–max of every tick per point',
         yLabel: 'feed [mm]',
         y2Label: 'cabin [mm]',
         sync,
         rateHz: rateHz(ctx.profile),
-        traces: [band('feed_pos_err_mm', 'feed', RUN_COLOURS[0]), band('cabin_pos_err_mm', 'cabin', RUN_COLOURS[1], 'y2')],
+        traces: [band('feed_meas_pos_err_mm', 'feed', RUN_COLOURS[0]), band('cabin_meas_pos_err_mm', 'cabin', RUN_COLOURS[1], 'y2')],
       }),
       plot(plots, {
-        title: 'Pointing error',
+        title: 'Pointing error (as measured)',
         yLabel: 'feed [°]',
         y2Label: 'cabin [°]',
         sync,
         rateHz: rateHz(ctx.profile),
-        traces: [band('feed_point_err_deg', 'feed', RUN_COLOURS[0]), band('cabin_point_err_deg', 'cabin', RUN_COLOURS[1], 'y2')],
+        traces: [band('feed_meas_point_err_deg', 'feed', RUN_COLOURS[0]), band('cabin_meas_point_err_deg', 'cabin', RUN_COLOURS[1], 'y2')],
       }),
       plot(plots, {
         title: `Leg commands (solid) vs actuals (dashed), from ${home.toFixed(1)} mm — bucket midpoints`,

@@ -11,14 +11,14 @@ export interface Stat {
 
 /** A finished run's summary metrics, mm and deg. */
 export interface Metrics {
-  feed_pos_err_mm?: Stat;
-  feed_point_err_deg?: Stat;
+  feed_true_pos_err_mm?: Stat;
+  feed_true_point_err_deg?: Stat;
   feed_meas_pos_err_mm?: Stat;
   feed_meas_point_err_deg?: Stat;
-  feed_err_xyz_mm?: Stat[];
-  cabin_pos_err_mm?: Stat;
-  cabin_point_err_deg?: Stat;
-  cabin_err_xyz_mm?: Stat[];
+  feed_true_err_xyz_mm?: Stat[];
+  cabin_true_pos_err_mm?: Stat;
+  cabin_true_point_err_deg?: Stat;
+  cabin_true_err_xyz_mm?: Stat[];
   prediction_pos_err_mm?: Stat;
   prediction_angle_err_deg?: Stat;
 }

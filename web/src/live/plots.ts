@@ -61,7 +61,7 @@ function positionSeries(body: 'feed' | 'cabin'): SeriesSpec[] {
       group: body,
       value: (t: Telemetry) => diffMm(t, `${body}_meas_${a}_m`, `${body}_des_${a}_m`),
     })),
-    { label: `${body} |e|`, color: colours[3], width: 2, group: body, value: (t: Telemetry) => num(t, `${body}_pos_err_mm`) },
+    { label: `${body} |e|`, color: colours[3], width: 2, group: body, value: (t: Telemetry) => num(t, `${body}_meas_pos_err_mm`) },
   ];
 }
 
@@ -93,8 +93,8 @@ function specs(): PlotSpec[] {
       digits: 4,
       groups: ['all', 'feed', 'cabin'],
       series: [
-        { label: 'feed', color: '#58a6ff', width: 2, group: 'feed', value: (t) => num(t, 'feed_point_err_deg') },
-        { label: 'cabin', color: '#8b98a7', group: 'cabin', value: (t) => num(t, 'cabin_point_err_deg') },
+        { label: 'feed', color: '#58a6ff', width: 2, group: 'feed', value: (t) => num(t, 'feed_meas_point_err_deg') },
+        { label: 'cabin', color: '#8b98a7', group: 'cabin', value: (t) => num(t, 'cabin_meas_point_err_deg') },
         { label: 'spec 0.0667°', color: SPEC_COLOUR, dash: [6, 4], constant: SPEC_POINTING_DEG },
       ],
     },

@@ -32,7 +32,8 @@ export function createScenePage(el: HTMLElement, ctx: Context): Page {
     view.update(msg.telemetry);
     const t = msg.telemetry;
     const f = (v: number | null | undefined, d: number) => (v === null || v === undefined ? '—' : v.toFixed(d));
-    readout.textContent = `cabin z ${f(t.cabin_meas_z_m, 3)} m · feed error ${f(t.feed_pos_err_mm, 3)} mm · ` + `pointing ${f(t.feed_point_err_deg, 4)}°`;
+    readout.textContent =
+      `cabin z ${f(t.cabin_meas_z_m, 3)} m · feed error ${f(t.feed_meas_pos_err_mm, 3)} mm · ` + `pointing ${f(t.feed_meas_point_err_deg, 4)}°`;
   });
   return {
     show() {

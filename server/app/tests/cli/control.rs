@@ -61,9 +61,9 @@ async fn an_observation_runs_over_rest_and_bad_requests_change_nothing() {
     assert_eq!(st["mode"], "tracking", "{st}");
     assert_eq!(st["run_id"], run_id);
     let h1 = st["hour_angle_deg"].as_f64().unwrap();
-    assert!(st["feed_pos_err_mm"].as_f64().unwrap() < 4.0, "{st}");
+    assert!(st["feed_meas_pos_err_mm"].as_f64().unwrap() < 4.0, "{st}");
     assert!(
-        st["cabin_pos_err_mm"].as_f64().unwrap() > 1.0,
+        st["cabin_meas_pos_err_mm"].as_f64().unwrap() > 1.0,
         "the cabin misses by millimetres to centimetres: {st}"
     );
 

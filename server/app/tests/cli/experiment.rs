@@ -37,11 +37,11 @@ fn the_full_system_beats_prediction_off_and_supervisor_off_on_the_paper_track() 
         assert_eq!(row["outcome"], "completed", "{key}");
         row["metrics"][m]["rms"].as_f64().unwrap()
     };
-    let full = metric("full", "feed_pos_err_mm");
-    let supervisor_off = metric("supervisor-off", "feed_pos_err_mm");
-    let prediction_off = metric("prediction-off", "feed_pos_err_mm");
-    let paper = metric("paper", "feed_pos_err_mm");
-    let finite_difference = metric("finite-difference", "feed_pos_err_mm");
+    let full = metric("full", "feed_true_pos_err_mm");
+    let supervisor_off = metric("supervisor-off", "feed_true_pos_err_mm");
+    let prediction_off = metric("prediction-off", "feed_true_pos_err_mm");
+    let paper = metric("paper", "feed_true_pos_err_mm");
+    let finite_difference = metric("finite-difference", "feed_true_pos_err_mm");
     println!(
         "feed RMS [mm]: full {full:.4}, supervisor off {supervisor_off:.4}, prediction off {prediction_off:.4}, paper {paper:.4}, finite differences {finite_difference:.4}"
     );
@@ -63,9 +63,9 @@ fn the_full_system_beats_prediction_off_and_supervisor_off_on_the_paper_track() 
     );
     // Far inside the specification (4 mm RMS, 0.0667°), as the issue aims.
     assert!(full < 1.0);
-    assert!(metric("full", "feed_point_err_deg") < 0.0667);
+    assert!(metric("full", "feed_true_point_err_deg") < 0.0667);
     // The cabin misses by centimetres, as in the paper.
-    let cabin_max = rows[0]["metrics"]["cabin_pos_err_mm"]["max"]
+    let cabin_max = rows[0]["metrics"]["cabin_true_pos_err_mm"]["max"]
         .as_f64()
         .unwrap();
     assert!(cabin_max > 20.0, "cabin max error {cabin_max} mm");

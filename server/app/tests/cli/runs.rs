@@ -58,7 +58,7 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
     let ticks = detail["ticks"].as_i64().unwrap();
     assert!(ticks > 6500, "about 7 s at 1 kHz stored: {ticks}");
     assert!(
-        detail["metrics"]["feed_pos_err_mm"]["rms"]
+        detail["metrics"]["feed_true_pos_err_mm"]["rms"]
             .as_f64()
             .unwrap()
             > 0.0,

@@ -8,7 +8,11 @@ use std::time::{Duration, Instant};
 use feedtrack_control::telemetry::COLUMNS;
 use serde_json::{Value, json};
 
-const ASKED: [&str; 3] = ["feed_pos_err_mm", "cabin_pos_err_mm", "leg1_act_m"];
+const ASKED: [&str; 3] = [
+    "feed_meas_pos_err_mm",
+    "cabin_meas_pos_err_mm",
+    "leg1_act_m",
+];
 
 async fn get(c: &reqwest::Client, s: &Server, path: &str) -> (u16, Value) {
     let r = c.get(s.url(path)).send().await.unwrap();
@@ -145,25 +149,28 @@ async fn the_series_envelope_keeps_every_ticks_extremes_and_refuses_bad_queries(
     let (status, s) = get(
         &c,
         &server,
-        &format!("runs/{run}/series?columns=feed_pos_err_mm&points=10000"),
+        &format!("runs/{run}/series?columns=feed_meas_pos_err_mm&points=10000"),
     )
     .await;
     assert_eq!(status, 200);
     assert_eq!(s["points"], ticks);
     assert_eq!(s["t_s"].as_array().unwrap().len() as u64, ticks);
     assert_eq!(
-        s["columns"]["feed_pos_err_mm"]["min"],
-        s["columns"]["feed_pos_err_mm"]["max"]
+        s["columns"]["feed_meas_pos_err_mm"]["min"],
+        s["columns"]["feed_meas_pos_err_mm"]["max"]
     );
 
     for (query, says) in [
-        ("columns=feed_pos_err_mm,no_such_column", "no_such_column"),
-        ("columns=feed_pos_err_mm,feed_pos_err_mm", "twice"),
+        (
+            "columns=feed_meas_pos_err_mm,no_such_column",
+            "no_such_column",
+        ),
+        ("columns=feed_meas_pos_err_mm,feed_meas_pos_err_mm", "twice"),
         ("columns=", "empty"),
-        ("columns=feed_pos_err_mm&points=9", "points"),
-        ("columns=feed_pos_err_mm&points=10001", "points"),
-        ("columns=feed_pos_err_mm&points=many", "points"),
-        ("columns=feed_pos_err_mm&bucket=3", "bucket"),
+        ("columns=feed_meas_pos_err_mm&points=9", "points"),
+        ("columns=feed_meas_pos_err_mm&points=10001", "points"),
+        ("columns=feed_meas_pos_err_mm&points=many", "points"),
+        ("columns=feed_meas_pos_err_mm&bucket=3", "bucket"),
         ("points=100", "columns"),
     ] {
         let (status, body) = get(&c, &server, &format!("runs/{run}/series?{query}")).await;

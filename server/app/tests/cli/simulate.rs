@@ -130,7 +130,7 @@ fn the_report_metrics_are_those_of_the_csv() {
         let e = (d("x").powi(2) + d("y").powi(2) + d("z").powi(2)).sqrt() * 1e3;
         sum_true += e * e;
         max_true = max_true.max(e);
-        sum_meas += col("feed_pos_err_mm")[i].powi(2);
+        sum_meas += col("feed_meas_pos_err_mm")[i].powi(2);
     }
     let r = report(&dir);
     let m = &r["metrics"];
@@ -138,12 +138,12 @@ fn the_report_metrics_are_those_of_the_csv() {
     let rms_meas = (sum_meas / n as f64).sqrt();
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-6);
     assert!(
-        close(rms_true, m["feed_pos_err_mm"]["rms"].as_f64().unwrap()),
+        close(rms_true, m["feed_true_pos_err_mm"]["rms"].as_f64().unwrap()),
         "{rms_true} vs {m}"
     );
     assert!(close(
         max_true,
-        m["feed_pos_err_mm"]["max"].as_f64().unwrap()
+        m["feed_true_pos_err_mm"]["max"].as_f64().unwrap()
     ));
     assert!(
         close(rms_meas, m["feed_meas_pos_err_mm"]["rms"].as_f64().unwrap()),
