@@ -50,7 +50,15 @@ test('a gain changed in the panel is applied, shown, and undone', async () => {
   await screenshot(page, 'tuning-applied');
 
   await page.click('#gains-undo');
-  await page.locator('#gains-undo[disabled]').waitFor({ timeout: 10_000 });
+  // Disabled while the PUT is under way too: done once the undo stack is empty again.
+  await page.waitForFunction(
+    () => {
+      const undo = document.querySelector('#gains-undo');
+      return undo instanceof HTMLButtonElement && undo.disabled && undo.textContent === 'Undo';
+    },
+    null,
+    { timeout: 10_000 },
+  );
   const after = await gains();
   assert.equal(after.gamma_per_s, before.gamma_per_s, 'undo puts the old γ back');
   assert.deepEqual(after, before);

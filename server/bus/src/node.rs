@@ -30,6 +30,10 @@ const EXTRAPOLATE_S: f64 = 0.02;
 /// How often a node logs its counters.
 const REPORT_EVERY: Duration = Duration::from_secs(10);
 
+/// A step this late is told at once (s): a third of the shipped profile's tracker
+/// timeout (100 ms), which a stalled node would exhaust.
+const STALL_S: f64 = 0.03;
+
 /// What a node serves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum NodeKind {
@@ -365,10 +369,22 @@ pub fn run(
             }
             Ok(())
         })?;
-    // A line now and then, for whoever watches the node's computer.
+    // A line now and then, for whoever watches the node's computer, and one at once
+    // when a step comes later than ever and by more than a console would wait for a
+    // sample: which thread stalled is then in the node's log before the console faults.
     let mut next_report = Instant::now() + REPORT_EVERY;
+    let mut worst_told_ns = (STALL_S * 1e9) as u64;
     while !plant_thread.is_finished() {
         std::thread::sleep(Duration::from_millis(100));
+        let worst_ns = report_counters.max_late_ns.load(Ordering::Relaxed);
+        if worst_ns > worst_told_ns {
+            worst_told_ns = worst_ns;
+            tracing::warn!(
+                "node: a step came {:.1} ms late, the latest yet (by step {})",
+                worst_ns as f64 * 1e-6,
+                report_counters.ticks.load(Ordering::Relaxed)
+            );
+        }
         if Instant::now() >= next_report {
             next_report += REPORT_EVERY;
             let r = |a: &AtomicU64| a.load(Ordering::Relaxed);
