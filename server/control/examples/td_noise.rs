@@ -4,37 +4,14 @@
 //! `cargo run --release -p feedtrack-control --example td_noise`
 
 use feedtrack_control::td::{SerialTd, TdParams};
-
-/// splitmix64 plus Box–Muller: seeded, repeatable Gaussian samples.
-struct Gauss(u64);
-
-impl Gauss {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-
-    fn sample(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
-
-fn std_dev(xs: &[f64]) -> f64 {
-    let mean = xs.iter().sum::<f64>() / xs.len() as f64;
-    (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64).sqrt()
-}
+use feedtrack_testkit::gauss::{SeededGaussian, std_dev};
 
 fn main() {
     let h = 1.0 / 330.0;
     let sigma = 1e-5;
     let n = 40_000;
     let skip = 2_000;
-    let mut noise = Gauss(7);
+    let mut noise = SeededGaussian::new(7);
     let samples: Vec<f64> = (0..n).map(|_| 0.737 + sigma * noise.sample()).collect();
     let fd: Vec<f64> = samples
         .windows(2)
@@ -73,7 +50,7 @@ fn main() {
         // Velocity error on a 20 mm, 0.2 Hz sway with the same noise.
         let w = std::f64::consts::TAU * 0.2;
         let mut td = SerialTd::new(first, second).unwrap();
-        let mut noise = Gauss(11);
+        let mut noise = SeededGaussian::new(11);
         let mut sq = 0.0;
         let mut count = 0;
         for i in 0..n {

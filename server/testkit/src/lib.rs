@@ -3,5 +3,7 @@
 //!
 //! - [`alloc`]: the counting global allocator behind every "allocates nothing" test
 //!   (the control tick, the plant step, the real-time loop's thread).
+//! - [`gauss`]: seeded Gaussian noise (the differentiator's tests and its noise study).
 
 pub mod alloc;
+pub mod gauss;

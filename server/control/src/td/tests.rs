@@ -1,33 +1,10 @@
 use super::*;
+use feedtrack_testkit::gauss::{SeededGaussian, std_dev};
 use std::f64::consts::TAU;
 
 const H: f64 = 1.0 / 330.0;
 const NOISE: f64 = 1e-5;
 const LEG: f64 = 0.737;
-
-/// splitmix64 plus Box–Muller: seeded Gaussian noise without a dependency.
-struct Gauss(u64);
-
-impl Gauss {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-
-    fn sample(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
-    }
-}
-
-fn std_dev(xs: &[f64]) -> f64 {
-    let mean = xs.iter().sum::<f64>() / xs.len() as f64;
-    (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64).sqrt()
-}
 
 fn rms(xs: impl Iterator<Item = f64>) -> f64 {
     let (sum, n) = xs.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
@@ -41,7 +18,7 @@ fn params(h0_steps: f64) -> TdParams {
 /// Velocity noise (m/s) of a differentiator on a constant leg with tracker noise.
 fn velocity_noise(p: TdParams, seed: u64) -> f64 {
     let mut td = Td::new(p);
-    let mut noise = Gauss(seed);
+    let mut noise = SeededGaussian::new(seed);
     let v: Vec<f64> = (0..30_000)
         .map(|_| td.update(LEG + NOISE * noise.sample()).unwrap().1)
         .skip(1_000)
@@ -50,7 +27,7 @@ fn velocity_noise(p: TdParams, seed: u64) -> f64 {
 }
 
 fn backward_difference_noise(seed: u64) -> f64 {
-    let mut noise = Gauss(seed);
+    let mut noise = SeededGaussian::new(seed);
     let r: Vec<f64> = (0..30_000).map(|_| LEG + NOISE * noise.sample()).collect();
     let v: Vec<f64> = r.windows(2).map(|w| (w[1] - w[0]) / H).collect();
     std_dev(&v)
@@ -78,7 +55,7 @@ fn fst_is_continuous_where_the_linear_zone_ends() {
 
 #[test]
 fn fst_never_exceeds_the_acceleration_bound() {
-    let mut g = Gauss(3);
+    let mut g = SeededGaussian::new(3);
     for _ in 0..10_000 {
         let (x1, x2) = (g.sample() * 0.1, g.sample());
         assert!(fst(x1, x2, 25.0, 4.0 * H).abs() <= 25.0 * (1.0 + 1e-12));
@@ -122,7 +99,7 @@ fn velocity_noise_matches_the_design_figures() {
 fn tracks_a_noisy_sway_with_bounded_lag_and_less_noise_than_a_difference() {
     let (amp, w) = (0.02, TAU * 0.1);
     let mut td = SerialTd::cabin_leg();
-    let mut g = Gauss(23);
+    let mut g = SeededGaussian::new(23);
     let n = 20_000;
     let mut r = Vec::with_capacity(n);
     let mut est = Vec::with_capacity(n);
