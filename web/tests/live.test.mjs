@@ -69,7 +69,8 @@ test('an observation started from the form tracks: hour angle, progress and erro
   const status = (await rest(server.base, 'GET', '/status')).body;
   assert.equal(status.mode, 'tracking');
   const runId = status.run_id;
-  assert.match(await page.locator('#live-run').innerText(), new RegExp(`run ${runId} · browser test`));
+  // The label comes with the run's own record, fetched once the status names the run.
+  await page.locator('#live-run', { hasText: `run ${runId} · browser test` }).waitFor({ timeout: 10_000 });
   assert.ok(await page.locator('#start-submit').isDisabled(), 'no second start while tracking');
   assert.ok(await page.locator('#stop').isEnabled());
 
