@@ -14,7 +14,9 @@ use feedtrack_rt::GainSet;
 use feedtrack_rt::alarms::controller_alarm;
 use feedtrack_rt::commands::{Event, RunOutcome};
 
-/// One event, tagged by its `kind`. `tick` is the loop's tick it happened at.
+/// One event, tagged by its `kind`. `tick` is the loop's tick it happened at. A field that
+/// may be `null` is sent all the same (so `required`), except `profile_file` and `gains`,
+/// which only a `save_gains` command has.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum EventBody {
@@ -46,11 +48,13 @@ pub enum EventBody {
     },
     /// A command reached the loop (or, with no tick, the service: `save_gains`).
     Command {
+        #[schema(required = true)]
         tick: Option<u64>,
         /// start, stop, estop, fault_reset, set_gains, save_gains, …
         command: &'static str,
         result: CommandResult,
         /// Why it was refused.
+        #[schema(required = true)]
         reason: Option<String>,
         /// The profile file written (`save_gains` only).
         #[serde(skip_serializing_if = "Option::is_none")]
@@ -63,6 +67,7 @@ pub enum EventBody {
     GainsChanged {
         tick: u64,
         /// The run whose controller took them; none: only the drives.
+        #[schema(required = true)]
         run_id: Option<u64>,
         old: GainsSettings,
         new: GainsSettings,
@@ -70,6 +75,7 @@ pub enum EventBody {
     /// The gain guard put the previous gains back.
     GainsRolledBack {
         tick: u64,
+        #[schema(required = true)]
         run_id: Option<u64>,
         /// tracking_error_rms or oscillation_rms.
         measure: &'static str,
@@ -92,6 +98,7 @@ pub enum EventBody {
         run_id: u64,
         outcome: RunEnd,
         /// A fault's reason.
+        #[schema(required = true)]
         reason: Option<String>,
     },
     /// An alarm of the list changed (the stream; `GET /alarms` has the list).
@@ -110,11 +117,13 @@ pub enum EventBody {
         /// The alarm's id.
         alarm: &'static str,
         /// Who did it, when the service knows.
+        #[schema(required = true)]
         by: Option<String>,
         /// Until when it is shelved (UTC, RFC 3339).
-        #[schema(value_type = Option<String>)]
+        #[schema(value_type = Option<String>, required = true)]
         shelved_until: Option<super::alarm_list::Utc>,
         /// Who acknowledged it last, when the service knows.
+        #[schema(required = true)]
         acked_by: Option<String>,
     },
 }
