@@ -5,9 +5,7 @@ use std::process::Command;
 
 #[test]
 fn the_full_system_beats_prediction_off_and_supervisor_off_on_the_paper_track() {
-    let dir =
-        std::env::temp_dir().join(format!("feedtrack-test-{}-experiment", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::temp_dir("experiment");
     let o = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
         .args(["experiment", "paper", "--out", dir.to_str().unwrap()])
         .output()

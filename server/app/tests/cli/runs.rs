@@ -28,8 +28,7 @@ async fn start_paper(c: &reqwest::Client, s: &Server, label: &str) -> i64 {
 
 #[tokio::test]
 async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() {
-    let dir = std::env::temp_dir().join(format!("feedtrack-test-{}-runs", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::temp_dir("runs");
     std::fs::create_dir_all(&dir).unwrap();
     let db = dir.join("runs.db");
     let server = start(&db);
@@ -149,8 +148,7 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
 
 #[tokio::test]
 async fn a_second_console_on_the_same_database_is_refused_and_the_first_ones_run_goes_on() {
-    let dir = std::env::temp_dir().join(format!("feedtrack-test-{}-writer", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::temp_dir("writer");
     std::fs::create_dir_all(&dir).unwrap();
     let db = dir.join("runs.db");
     let first = start(&db);

@@ -2,20 +2,16 @@
 //! output folder's contents, determinism, consistency of the CSV with the report, and
 //! one-line errors for bad input that leave nothing behind.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
+
+use crate::common::temp_dir;
 
 fn feedtrack(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_feedtrack"))
         .args(args)
         .output()
         .expect("the binary runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("feedtrack-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
 }
 
 /// A short piece of the paper's track: 0.2° of hour angle, about 11 s at 5 mm/s.

@@ -54,6 +54,13 @@ pub fn command_in(prefix: &[&str]) -> Command {
     }
 }
 
+/// A directory of this test process's own named `name`, removed if a run left it.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("feedtrack-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
 /// A fresh database file name of this test process's own.
 pub fn fresh_db() -> std::path::PathBuf {
     static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
