@@ -30,6 +30,7 @@
 
 mod actuators;
 mod cabin;
+pub mod cable_chain;
 mod cables;
 pub mod config;
 mod equilibrium;
