@@ -7,10 +7,14 @@
 //! end carries half a segment, which its owner takes (the anchor's half on the tower,
 //! the cabin's half as part of the force on the cabin). A segment pulls along itself
 //! with the Kelvin–Voigt tension `T = EA·ε + β·EA·dε/dt`, `ε = (l − l0)/l0`, and only
-//! while `T > 0` (a rope cannot push); its own weight and the wind's drag on it go
-//! half to each of its nodes. The drag is the cross-flow force
-//! `½ρ·Cd·D·l·|u_n|·u_n` on the wind's component `u_n` normal to the segment, relative
-//! to the segment's mean velocity.
+//! while it is stretched and `T > 0` (a rope cannot push). Across itself it is damped
+//! by `β·(EA·ε/l)` on its ends' relative velocity: with the axial part, the damping is
+//! `β` times the segment's tangent stiffness — the stiffness-proportional damping the
+//! quasi-static model applies to the whole cable (`β·K·v`), here segment by segment,
+//! so a swinging rope is damped at `ζ = β·ω/2` (1.6 % at 1 Hz for β = 5 ms). Its own
+//! weight and the wind's drag on it go half to each of its nodes. The drag is the
+//! cross-flow force `½ρ·Cd·D·l·|u_n|·u_n` on the wind's component `u_n` normal to the
+//! segment, relative to the segment's mean velocity.
 //!
 //! When a winch pays out, every segment's rest length grows by the same share (the
 //! chain keeps its nodes; the material runs through them). The axial momentum of the
@@ -27,8 +31,8 @@
 //! cycle on the cables' first transverse modes (~1 Hz) at h = 1 ms, where backward
 //! Euler would take `ω·h/2 ≈ 0.4 %` of critical. Each step linearises the nodal forces
 //! about the predicted state (the segments' tangent stiffness `EA/l0·eeᵀ + T/l·(I −
-//! eeᵀ)` and damping `β·EA/l0·eeᵀ`; the drag's small derivative is left to the
-//! right-hand side) and solves the block-tridiagonal system of 3×3 blocks by block
+//! eeᵀ)` and their damping; the drag's small derivative is left to the right-hand
+//! side) and solves the block-tridiagonal system of 3×3 blocks by block
 //! Gaussian elimination, `O(n)`. A step after a change of step length, or the first,
 //! is backward Euler.
 //!
@@ -44,7 +48,8 @@ pub struct ChainProperties {
     pub axial_stiffness_n: f64,
     /// Mass per unstretched length `μ`, kg/m.
     pub mass_per_length_kg_per_m: f64,
-    /// Kelvin–Voigt damping time `β`, s: the tension `β·EA·dε/dt` on top of `EA·ε`.
+    /// Stiffness-proportional damping time `β`, s: the tension `β·EA·dε/dt` on top of
+    /// `EA·ε`, and `β·EA·ε/l` across each segment.
     pub damping_s: f64,
     /// Gravity, m/s² (along −z).
     pub gravity_m_per_s2: f64,
@@ -124,14 +129,15 @@ impl ChainEnds {
 /// One segment's state at an evaluation.
 #[derive(Debug, Clone, Copy)]
 struct Segment {
-    /// Unit vector from its lower-numbered node to the other.
-    e: Vector3<f64>,
     /// Its tension, N (zero when slack).
     tension_n: f64,
+    /// Its pull on its lower-numbered node, N: the tension along `e` and the damping
+    /// across it (minus this on the other node).
+    pull_n: Vector3<f64>,
     /// Tangent stiffness, N/m.
     stiffness: Matrix3<f64>,
-    /// Damping along `e`, N·s/m.
-    damping: f64,
+    /// Damping, N·s/m.
+    damping: Matrix3<f64>,
     /// Drag on the whole segment, N.
     drag_n: Vector3<f64>,
 }
@@ -139,10 +145,10 @@ struct Segment {
 impl Segment {
     fn slack() -> Segment {
         Segment {
-            e: Vector3::z(),
             tension_n: 0.0,
+            pull_n: Vector3::zeros(),
             stiffness: Matrix3::zeros(),
-            damping: 0.0,
+            damping: Matrix3::zeros(),
             drag_n: Vector3::zeros(),
         }
     }
@@ -248,6 +254,7 @@ impl ChainCable {
         let mut residual = self.static_residual(wind_m_per_s);
         for _ in 0..100 {
             if residual < TOLERANCE_N {
+                self.v.fill(Vector3::zeros());
                 self.x_old.copy_from_slice(&self.x);
                 self.v.fill(Vector3::zeros());
                 self.v_old.fill(Vector3::zeros());
@@ -258,12 +265,14 @@ impl ChainCable {
             if !self.solve(0.0, 1.0, 0.0) {
                 break;
             }
-            let start = self.x.clone();
-            let step = self.rhs.clone();
+            // The start and the step in the history's buffers, which a settled chain
+            // resets anyway: settling allocates nothing.
+            self.x_old.copy_from_slice(&self.x);
+            self.v_old.copy_from_slice(&self.rhs);
             let mut scale = 1.0;
             loop {
                 for i in 1..self.segments {
-                    self.x[i] = start[i] + step[i] * scale;
+                    self.x[i] = self.x_old[i] + self.v_old[i] * scale;
                 }
                 let r = self.static_residual(wind_m_per_s);
                 if r < residual || scale < 1e-3 {
@@ -398,17 +407,22 @@ impl ChainCable {
         // nodes fly apart unchecked within the step.
         if l > l0 {
             let eet = e * e.transpose();
+            let across = Matrix3::identity() - eet;
             let tension = tension.max(0.0);
+            let elastic_n = ea * strain;
+            // Across the segment the damping is β times the geometric stiffness of its
+            // elastic tension: the swinging of the rope, and of the cabin on it, is
+            // damped as the quasi-static model's β·K·v damps it.
+            let damping = eet * (p.damping_s * ea / l0) + across * (p.damping_s * elastic_n / l);
             Segment {
-                e,
                 tension_n: tension,
-                stiffness: eet * (ea / l0) + (Matrix3::identity() - eet) * (tension / l),
-                damping: p.damping_s * ea / l0,
+                pull_n: e * tension + across * dv * (p.damping_s * elastic_n / l),
+                stiffness: eet * (ea / l0) + across * (tension / l),
+                damping,
                 drag_n,
             }
         } else {
             Segment {
-                e,
                 drag_n,
                 ..Segment::slack()
             }
@@ -420,7 +434,7 @@ impl ChainCable {
     fn nodal_force(&self, i: usize) -> Vector3<f64> {
         let below = &self.seg[i - 1];
         let above = &self.seg[i];
-        above.e * above.tension_n - below.e * below.tension_n + (above.drag_n + below.drag_n) * 0.5
+        above.pull_n - below.pull_n + (above.drag_n + below.drag_n) * 0.5
             - Vector3::z() * (self.node_mass_kg() * self.props.gravity_m_per_s2)
     }
 
@@ -431,7 +445,7 @@ impl ChainCable {
     fn solve(&mut self, mass_kg: f64, k: f64, c: f64) -> bool {
         let n = self.segments;
         for (b, s) in self.blocks.iter_mut().zip(&self.seg) {
-            *b = s.stiffness * k + s.e * s.e.transpose() * (c * s.damping);
+            *b = s.stiffness * k + s.damping * c;
         }
         // Forward elimination, with A_i,i+1 = −B_i for B_i the block of segment i:
         // D'_i = A_ii − B_{i−1}·D'_{i−1}⁻¹·B_{i−1}, r'_i = r_i + B_{i−1}·D'_{i−1}⁻¹·r'_{i−1}.
@@ -467,14 +481,14 @@ impl ChainCable {
     /// its drag and half its weight.
     pub fn force_on_cabin_n(&self) -> Vector3<f64> {
         let s = &self.seg[0];
-        s.e * s.tension_n + s.drag_n * 0.5
+        s.pull_n + s.drag_n * 0.5
             - Vector3::z() * (0.5 * self.node_mass_kg() * self.props.gravity_m_per_s2)
     }
 
     /// The force of the cable on its anchor, global, N.
     pub fn force_on_anchor_n(&self) -> Vector3<f64> {
         let s = &self.seg[self.segments - 1];
-        -s.e * s.tension_n + s.drag_n * 0.5
+        -s.pull_n + s.drag_n * 0.5
             - Vector3::z() * (0.5 * self.node_mass_kg() * self.props.gravity_m_per_s2)
     }
 
@@ -571,6 +585,20 @@ impl ChainCable {
                     .collect(),
             })
             .collect()
+    }
+
+    /// Moves the cabin end to `at_m` at once (the cabin displaced by hand) and lets the
+    /// chain settle to it at rest, in still air: each node first shifted by its share
+    /// of the end's move, then Newton's method. Allocates nothing.
+    pub fn move_cabin_end(&mut self, at_m: &Point3<f64>) -> Result<(), ChainError> {
+        let n = self.segments;
+        let moved = at_m.coords - self.x[0];
+        for i in 0..n {
+            self.x[i] += moved * ((n - i) as f64 / n as f64);
+        }
+        self.v.fill(Vector3::zeros());
+        self.rest_rate_m_per_s = 0.0;
+        self.settle(&Vector3::zeros())
     }
 
     /// Moves interior node `i` by `by_m` (m) and gives it `velocity_m_per_s`, for tests

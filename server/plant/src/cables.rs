@@ -44,6 +44,40 @@ pub(crate) struct CableState {
     pub(crate) catenaries: [Catenary; CABLES],
     /// Cables that could not be solved taut and carry nothing.
     pub(crate) slack: [bool; CABLES],
+    /// Tension at each cable's cabin end and at its anchor, N (zero when slack).
+    pub(crate) cabin_end_tension_n: [f64; CABLES],
+    pub(crate) anchor_tension_n: [f64; CABLES],
+}
+
+impl CableState {
+    /// Nothing pulling anywhere: the start of a sum.
+    pub(crate) fn empty() -> Self {
+        CableState {
+            wrench: Wrench::zeros(),
+            forces_n: [Vector3::zeros(); CABLES],
+            jacobians: [Matrix3::zeros(); CABLES],
+            points_m: [Point3::origin(); CABLES],
+            catenaries: [empty_catenary(); CABLES],
+            slack: [false; CABLES],
+            cabin_end_tension_n: [0.0; CABLES],
+            anchor_tension_n: [0.0; CABLES],
+        }
+    }
+
+    /// Adds cable `k`'s force `force_n` on its attachment `point_m` (global), with
+    /// `origin` the cabin-frame origin.
+    pub(crate) fn add(
+        &mut self,
+        k: usize,
+        origin: &Point3<f64>,
+        point_m: &Point3<f64>,
+        force_n: &Vector3<f64>,
+    ) {
+        let m = (point_m - origin).cross(force_n);
+        self.wrench += Wrench::new(force_n.x, force_n.y, force_n.z, m.x, m.y, m.z);
+        self.forces_n[k] = *force_n;
+        self.points_m[k] = *point_m;
+    }
 }
 
 impl Cables {
@@ -65,14 +99,7 @@ impl Cables {
     /// The six cables at `pose` with unstretched lengths `l0` (m).
     pub(crate) fn evaluate(&mut self, pose: &Pose, l0: &[f64; CABLES]) -> CableState {
         let origin = Point3::from(pose.translation.vector);
-        let mut state = CableState {
-            wrench: Wrench::zeros(),
-            forces_n: [Vector3::zeros(); CABLES],
-            jacobians: [Matrix3::zeros(); CABLES],
-            points_m: [Point3::origin(); CABLES],
-            catenaries: [empty_catenary(); CABLES],
-            slack: [false; CABLES],
-        };
+        let mut state = CableState::empty();
         for k in 0..CABLES {
             let p = pose * self.attachments_m[k];
             let d = self.anchors_m[k] - p;
@@ -99,11 +126,11 @@ impl Cables {
                 state.slack[k] = true;
                 continue;
             };
-            let m = (p - origin).cross(&f.force_n);
-            state.wrench += Wrench::new(f.force_n.x, f.force_n.y, f.force_n.z, m.x, m.y, m.z);
-            state.forces_n[k] = f.force_n;
+            state.add(k, &origin, &p, &f.force_n);
             state.jacobians[k] = f.jacobian_n_per_m;
             state.catenaries[k] = f.catenary;
+            state.cabin_end_tension_n[k] = f.catenary.lower_end().magnitude_n();
+            state.anchor_tension_n[k] = f.catenary.upper_end().magnitude_n();
             self.warm[k] = Some(Warm {
                 span,
                 unstretched_m: l0[k],

@@ -13,7 +13,10 @@ use thiserror::Error;
 
 mod devices;
 
-pub use devices::{ActuatorConfig, DynamicsConfig, Gust, TrackerConfig, WinchConfig, WindConfig};
+pub use devices::{
+    ActuatorConfig, DynamicsConfig, Gust, MAX_CABLE_SEGMENTS, TrackerConfig, WinchConfig,
+    WindConfig,
+};
 
 /// What can go wrong building or running the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
@@ -36,6 +39,9 @@ pub enum PlantError {
     /// The starting leg lengths have no platform pose.
     #[error("starting legs: {0}")]
     Legs(KinematicsError),
+    /// A chain cable could not be hung at the start.
+    #[error("chain cable: {0}")]
+    Chain(crate::cable_chain::ChainError),
 }
 
 /// The cabin as a rigid body, without the Stewart platform.
@@ -310,7 +316,7 @@ impl PlantConfig {
         let non_negative = |v: f64| v.is_finite() && v >= 0.0;
         let finite3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
         let c = &self.calibration;
-        let checks: [(&'static str, bool); 36] = [
+        let checks: [(&'static str, bool); 37] = [
             ("gravity_m_per_s2", positive(self.gravity_m_per_s2)),
             (
                 "model cable stiffness",
@@ -441,6 +447,11 @@ impl PlantConfig {
                 "dynamics",
                 non_negative(self.dynamics.cable_damping_s)
                     && positive(self.dynamics.max_substep_s),
+            ),
+            (
+                "cable_segments",
+                self.dynamics.cable_segments == 0
+                    || (2..=devices::MAX_CABLE_SEGMENTS).contains(&self.dynamics.cable_segments),
             ),
         ];
         match checks.iter().find(|(_, ok)| !ok) {

@@ -16,17 +16,37 @@ pub(crate) const TOLERANCE: f64 = 1.5e-3;
 /// Largest translation (m) and rotation (rad) of one Newton step.
 const MAX_STEP: f64 = 0.05;
 
+/// What acts on the cabin at rest besides its cables' catenaries and its weight: a
+/// constant force at a point of the cabin (the steady wind's drag on it), and a
+/// constant force added to each cable's pull at its attachment (what a chain cable
+/// pulls beyond its catenary).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Extra<'a> {
+    pub(crate) force_n: &'a Vector3<f64>,
+    /// Where `force_n` acts, cabin frame, m.
+    pub(crate) at_m: &'a Point3<f64>,
+    pub(crate) cable_offsets_n: &'a [Vector3<f64>; CABLES],
+}
+
 /// The net static wrench about the cabin origin: cables, weight of `mass` (cabin
-/// frame) and a constant `extra` force applied at `extra_at` (cabin frame).
+/// frame) and the `extra` forces.
 pub(crate) fn static_wrench(
     cables: &mut Cables,
     pose: &Pose,
     l0: &[f64; CABLES],
     mass: &MassProperties,
     gravity: f64,
-    extra: (&Vector3<f64>, &Point3<f64>),
+    extra: &Extra,
 ) -> (Wrench, CableState) {
-    let state = cables.evaluate(pose, l0);
+    let mut state = cables.evaluate(pose, l0);
+    let origin = Point3::from(pose.translation.vector);
+    for k in 0..CABLES {
+        let point = state.points_m[k];
+        let offset = extra.cable_offsets_n[k];
+        let moment = (point - origin).cross(&offset);
+        state.wrench += Wrench::new(offset.x, offset.y, offset.z, moment.x, moment.y, moment.z);
+    }
+    let extra = (extra.force_n, extra.at_m);
     let weight = Vector3::new(0.0, 0.0, -mass.mass_kg * gravity);
     let rc = pose.rotation * mass.centre_m.coords;
     let mg = rc.cross(&weight);
@@ -47,7 +67,7 @@ pub(crate) fn solve(
     l0: &[f64; CABLES],
     mass: &MassProperties,
     gravity: f64,
-    extra: (&Vector3<f64>, &Point3<f64>),
+    extra: &Extra,
 ) -> Result<(Pose, CableState), PlantError> {
     let mut pose = *guess;
     let mut residual = f64::INFINITY;

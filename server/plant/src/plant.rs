@@ -17,6 +17,7 @@ use nalgebra::{Matrix3, Matrix6, Point3, UnitQuaternion, Vector3, Vector6};
 
 use crate::actuators::Drives;
 use crate::cabin::{self, BodyState, Loads, MassProperties};
+use crate::cable_chain::{ChainCable, ChainEnds, ChainProperties};
 use crate::cables::{CableState, Cables};
 use crate::config::{DynamicsConfig, PlantConfig, PlantError};
 use crate::equilibrium;
@@ -33,6 +34,9 @@ const CENTRE_OF_PRESSURE_M: Point3<f64> = Point3::new(0.0, 0.0, 0.212);
 /// Forward kinematics of the true platform stops below this leg residual, m.
 const FK_TOLERANCE_M: f64 = 1e-10;
 
+/// The six cables as chains, on the heap: nodes and scratch of some tens of kB.
+type Chains = Box<[ChainCable; CABLES]>;
+
 /// The simulated machine.
 #[derive(Debug, Clone)]
 pub struct Plant {
@@ -44,6 +48,9 @@ pub struct Plant {
     requested_s: f64,
 
     cables: Cables,
+    /// The cables as lumped-mass chains when the profile asks for them; `cables` then
+    /// only gives the start and the quasi-static stiffness of `linear_modes_hz`.
+    chains: Option<Chains>,
     cable_state: CableState,
     free_unstretched_m: [f64; CABLES],
     tower_lead_m: f64,
@@ -154,19 +161,19 @@ impl Plant {
         let mut wind = Wind::new(&config.wind, Rng::new(seed, 1));
         let wind_on = config.wind.air_density_kg_per_m3 > 0.0;
         let steady_drag = wind.cabin_drag(&wind.mean(), &Vector3::zeros());
-        let (pose, cable_state) = equilibrium::solve(
+        let (pose, cable_state, chains) = settle(
+            config,
             &mut cables,
             cabin_guess,
             &free,
             &composite,
-            g,
-            (&steady_drag, &CENTRE_OF_PRESSURE_M),
+            &wind,
+            &steady_drag,
         )?;
         let ea = cables.cable.axial_stiffness_n;
         let lead = config.calibration.tower_lead_m;
-        let paid: [f64; CABLES] = std::array::from_fn(|k| {
-            free[k] + lead / (1.0 + cable_state.catenaries[k].upper_end().magnitude_n() / ea)
-        });
+        let paid: [f64; CABLES] =
+            std::array::from_fn(|k| free[k] + lead / (1.0 + cable_state.anchor_tension_n[k] / ea));
         let command: [f64; CABLES] = std::array::from_fn(|k| cable_cmd_m[k]);
         let winches = Winches::new(
             &config.winches,
@@ -191,6 +198,7 @@ impl Plant {
             ticks: 0,
             requested_s: 0.0,
             cables,
+            chains,
             cable_state,
             free_unstretched_m: free,
             tower_lead_m: lead,
@@ -266,11 +274,27 @@ impl Plant {
         self.winches.step(h, &effects);
         let paid = self.winches.paid_out_m();
         let ea = self.cables.cable.axial_stiffness_n;
+        let lead = self.tower_lead_m;
         for k in 0..CABLES {
             // The lead down the tower holds less unstretched cable as the anchor
             // tension stretches it; the tension is the last step's.
-            let tb = self.cable_state.catenaries[k].upper_end().magnitude_n();
-            self.free_unstretched_m[k] = paid[k] - self.tower_lead_m / (1.0 + tb / ea);
+            let tb = self.cable_state.anchor_tension_n[k];
+            self.free_unstretched_m[k] = match self.chains {
+                None => paid[k] - lead / (1.0 + tb / ea),
+                // A chain's anchor tension answers a change of its length within the
+                // step, stiffly (its damping adds β/h times the elastic EA/L0), and
+                // fed back a step late that would ring and grow. One Newton step on
+                // `free = paid − lead/(1 + T(free)/EA)` with `T` linear in `free`
+                // makes the exchange implicit; at rest it is the explicit balance.
+                Some(_) => {
+                    let free = self.free_unstretched_m[k];
+                    let stiffness = ea / free * (1.0 + self.dynamics.cable_damping_s / h);
+                    let stretch = 1.0 + tb / ea;
+                    let residual = free - paid[k] + lead / stretch;
+                    let slope = 1.0 + lead * stiffness / (ea * stretch * stretch);
+                    free - residual / slope
+                }
+            };
         }
         self.wind.step(h);
         for j in 0..servo_samples {
@@ -283,6 +307,7 @@ impl Plant {
 
         let before = self.body.pose;
         cabin::kick_drift(&mut self.body, h);
+        self.step_chains(h);
         let (a, alpha) = self.evaluate(self.time_s());
         cabin::kick(&mut self.body, h, a, alpha);
         self.leg_loads_n = self.platform_leg_loads();
@@ -368,10 +393,53 @@ impl Plant {
             lever.cross(&f) + q * (moved.inertia_kg_m2 * self.platform_angular_acceleration);
     }
 
+    /// Steps the chain cables by `h` to the cabin's drifted pose, the winches' new
+    /// lengths and the wind at the step's end.
+    fn step_chains(&mut self, h: f64) {
+        let Some(chains) = self.chains.as_deref_mut() else {
+            return;
+        };
+        let pose = self.body.pose;
+        let wind = if self.wind_on {
+            self.wind.velocity(self.ticks as f64 * self.servo_period_s)
+        } else {
+            Vector3::zeros()
+        };
+        for (k, chain) in chains.iter_mut().enumerate() {
+            let p = pose * self.cables.attachments_m[k];
+            let ends = ChainEnds {
+                cabin_m: p,
+                cabin_m_per_s: self.body.point_velocity(&p),
+                ..ChainEnds::still(p, self.cables.anchors_m[k])
+            };
+            chain.step(h, &ends, self.free_unstretched_m[k], &wind);
+        }
+    }
+
+    /// The chains' pulls on the cabin at `pose`.
+    fn chain_state(chains: &[ChainCable; CABLES], pose: &Pose) -> CableState {
+        let origin = Point3::from(pose.translation.vector);
+        let mut state = CableState::empty();
+        for (k, chain) in chains.iter().enumerate() {
+            let point = chain.nodes_m().next().unwrap_or(origin);
+            let force = chain.force_on_cabin_n();
+            state.add(k, &origin, &point, &force);
+            state.slack[k] = chain.is_slack();
+            state.cabin_end_tension_n[k] = force.norm();
+            state.anchor_tension_n[k] = chain.force_on_anchor_n().norm();
+        }
+        state
+    }
+
     /// Forces at the present state; returns the accelerations.
     fn evaluate(&mut self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
         let pose = self.body.pose;
-        self.cable_state = self.cables.evaluate(&pose, &self.free_unstretched_m);
+        self.cable_state = match self.chains.as_deref() {
+            Some(chains) => Self::chain_state(chains, &pose),
+            None => self.cables.evaluate(&pose, &self.free_unstretched_m),
+        };
+        // A chain's damping and drag act inside it.
+        let quasi_static = self.chains.is_none();
         let origin = Point3::from(pose.translation.vector);
         let mut wrench = self.cable_state.wrench;
         let add = |w: &mut Wrench, at: &Point3<f64>, f: &Vector3<f64>| {
@@ -382,11 +450,11 @@ impl Plant {
         let wind = self.wind.velocity(t_s);
         for k in 0..CABLES {
             let p = self.cable_state.points_m[k];
-            if beta > 0.0 && !self.cable_state.slack[k] {
+            if quasi_static && beta > 0.0 && !self.cable_state.slack[k] {
                 let damping = self.cable_state.jacobians[k] * self.body.point_velocity(&p) * beta;
                 add(&mut wrench, &p, &damping);
             }
-            if self.wind_on {
+            if quasi_static && self.wind_on {
                 let chord = self.cables.anchors_m[k] - p;
                 add(
                     &mut wrench,
@@ -483,24 +551,18 @@ impl Plant {
 
     /// Tension of each cable at the cabin end, N.
     pub fn cable_tensions_n(&self) -> Legs {
-        Legs::from_fn(|k, _| {
-            if self.cable_state.slack[k] {
-                0.0
-            } else {
-                self.cable_state.catenaries[k].lower_end().magnitude_n()
-            }
-        })
+        Legs::from_fn(|k, _| self.cable_state.cabin_end_tension_n[k])
     }
 
     /// Tension of each cable at its anchor (the winch load), N.
     pub fn anchor_tensions_n(&self) -> Legs {
-        Legs::from_fn(|k, _| {
-            if self.cable_state.slack[k] {
-                0.0
-            } else {
-                self.cable_state.catenaries[k].upper_end().magnitude_n()
-            }
-        })
+        Legs::from_fn(|k, _| self.cable_state.anchor_tension_n[k])
+    }
+
+    /// Each chain cable's nodes, global, m, from the cabin end to the anchor; `None`
+    /// when the cables are quasi-static catenaries.
+    pub fn cable_nodes_m(&self, cable: usize) -> Option<impl Iterator<Item = Point3<f64>> + '_> {
+        self.chains.as_deref().map(|c| c[cable].nodes_m())
     }
 
     /// The true unstretched length of each free span (anchor to attachment), m.
@@ -559,13 +621,20 @@ impl Plant {
         let ea = self.cables.cable.axial_stiffness_n;
         let leads: f64 = (0..CABLES)
             .map(|k| {
-                let t = self.cable_state.catenaries[k].upper_end().magnitude_n();
+                let t = self.cable_state.anchor_tension_n[k];
                 self.tower_lead_m / (1.0 + t / ea) * t * t / (2.0 * ea)
             })
             .sum();
+        let cables = match self.chains.as_deref() {
+            Some(chains) => chains
+                .iter()
+                .map(|c| c.kinetic_energy_j() + c.potential_energy_j())
+                .sum(),
+            None => self.cables.energy_j(&self.cable_state),
+        };
         cabin::kinetic_energy_j(&self.composite, &self.body)
             + self.composite.mass_kg * self.gravity * centre.z
-            + self.cables.energy_j(&self.cable_state)
+            + cables
             + leads
     }
 
@@ -575,7 +644,16 @@ impl Plant {
     pub fn linear_modes_hz(&self) -> [f64; 6] {
         let pose = self.body.pose;
         let origin = Point3::from(pose.translation.vector);
-        let mut stiffness = -crate::cables::wrench_jacobian(&self.cable_state, &origin);
+        // Chains or not, the cabin's modes are those on the cables' quasi-static
+        // stiffness: the catenaries through the same ends.
+        let quasi_static = match self.chains {
+            Some(_) => self
+                .cables
+                .clone()
+                .evaluate(&pose, &self.free_unstretched_m),
+            None => self.cable_state,
+        };
+        let mut stiffness = -crate::cables::wrench_jacobian(&quasi_static, &origin);
         let weight = Vector3::new(0.0, 0.0, -self.composite.mass_kg * self.gravity);
         let c = pose.rotation * self.composite.centre_m.coords;
         let gravity_block = crate::cables::skew(&weight) * crate::cables::skew(&c);
@@ -616,8 +694,116 @@ impl Plant {
             UnitQuaternion::from_scaled_axis(*rotation_rad) * self.body.pose.rotation;
         // The warm starts are for the old spans; a jump of millimetres is outside them.
         self.cables.forget();
+        let pose = self.body.pose;
+        if let Some(chains) = self.chains.as_deref_mut() {
+            for (k, chain) in chains.iter_mut().enumerate() {
+                // A chain that cannot settle keeps its shifted shape and swings from
+                // there; settling only fails for a jump that leaves a cable slack.
+                let _ = chain.move_cabin_end(&(pose * self.cables.attachments_m[k]));
+            }
+        }
         let t = self.time_s();
         let (a, alpha) = self.evaluate(t);
         cabin::kick(&mut self.body, 0.0, a, alpha);
     }
+}
+
+/// The cabin at rest on its true cables, from `guess`: on the quasi-static catenaries,
+/// or, when the profile asks for chains, on chains settled through the catenaries'
+/// attachment points. A chain pulls a little differently from its catenary (by its
+/// discretisation, of order 1/n², and the steady drag along it), so that difference is
+/// added to each catenary's pull and the cabin balanced again, until the chains
+/// themselves balance it.
+fn settle(
+    config: &PlantConfig,
+    cables: &mut Cables,
+    guess: &Pose,
+    free: &[f64; CABLES],
+    composite: &MassProperties,
+    wind: &Wind,
+    steady_drag: &Vector3<f64>,
+) -> Result<(Pose, CableState, Option<Chains>), PlantError> {
+    const ROUNDS: u32 = 10;
+    let g = config.gravity_m_per_s2;
+    fn extra<'a>(
+        drag: &'a Vector3<f64>,
+        offsets: &'a [Vector3<f64>; CABLES],
+    ) -> equilibrium::Extra<'a> {
+        equilibrium::Extra {
+            force_n: drag,
+            at_m: &CENTRE_OF_PRESSURE_M,
+            cable_offsets_n: offsets,
+        }
+    }
+    let mut offsets = [Vector3::zeros(); CABLES];
+    let (mut pose, mut state) = equilibrium::solve(
+        cables,
+        guess,
+        free,
+        composite,
+        g,
+        &extra(steady_drag, &offsets),
+    )?;
+    let segments = config.dynamics.cable_segments;
+    if segments == 0 {
+        return Ok((pose, state, None));
+    }
+    let w = &config.wind;
+    let props = ChainProperties {
+        axial_stiffness_n: cables.cable.axial_stiffness_n,
+        mass_per_length_kg_per_m: cables.cable.weight_per_length_n_per_m / g,
+        damping_s: config.dynamics.cable_damping_s,
+        gravity_m_per_s2: g,
+        drag_kg_per_m2: 0.5 * w.air_density_kg_per_m3 * w.cable_drag * w.cable_diameter_m,
+    };
+    let mean_wind = wind.mean();
+    let mut residual = f64::INFINITY;
+    for _ in 0..ROUNDS {
+        let mut chains = Vec::with_capacity(CABLES);
+        for k in 0..CABLES {
+            let chain = ChainCable::at_rest(
+                props,
+                segments,
+                &state.points_m[k],
+                &cables.anchors_m[k],
+                free[k],
+                &mean_wind,
+            )
+            .map_err(PlantError::Chain)?;
+            chains.push(chain);
+        }
+        let chains: Chains = chains
+            .into_boxed_slice()
+            .try_into()
+            .expect("one chain per cable");
+        let on_chains = Plant::chain_state(&chains, &pose);
+        // `state` holds the bare catenaries at `pose`: with these offsets the static
+        // wrench is the chains' own, plus the weight and the cabin's drag.
+        offsets = std::array::from_fn(|k| on_chains.forces_n[k] - state.forces_n[k]);
+        let (balance, _) = equilibrium::static_wrench(
+            cables,
+            &pose,
+            free,
+            composite,
+            g,
+            &extra(steady_drag, &offsets),
+        );
+        residual = balance.amax();
+        if residual <= equilibrium::TOLERANCE {
+            return Ok((pose, on_chains, Some(chains)));
+        }
+        (pose, _) = equilibrium::solve(
+            cables,
+            &pose,
+            free,
+            composite,
+            g,
+            &extra(steady_drag, &offsets),
+        )?;
+        state = cables.evaluate(&pose, free);
+    }
+    Err(PlantError::NoEquilibrium {
+        iterations: ROUNDS,
+        residual,
+    })
 }

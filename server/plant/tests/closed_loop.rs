@@ -143,3 +143,36 @@ fn the_cabin_misses_by_centimetres_and_the_feed_is_held_to_a_fraction_of_a_milli
     );
     assert!(e.feed_point_max_rad.to_degrees() < 0.15);
 }
+
+/// On flexible cables the cabin is coupled to the cables' own transverse modes (about
+/// 1–3 Hz, damped only by β·ω/2), and the platform's reaction on the cabin, fed back
+/// through the loop's delay, pumps energy into them: the damping that holds the loop
+/// on quasi-static catenaries is not enough. The finding, kept as a test until the
+/// loop damps the cabin itself.
+#[test]
+fn on_chain_cables_the_loop_as_it_is_needs_twice_the_damping_the_catenaries_need() {
+    let mut config = PlantConfig::fifty_metre_model();
+    let control = ControllerConfig::fifty_metre_model;
+    let catenaries = run(&config, control(), 60.0, 2.0);
+    config.dynamics.cable_segments = 16;
+    let chains = run(&config, control(), 60.0, 2.0);
+    config.dynamics.cable_damping_s *= 2.0;
+    let damped = run(&config, control(), 60.0, 2.0);
+    report("quasi-static catenaries, β = 5 ms, 60 s", &catenaries);
+    report("chains of 16 segments, β = 5 ms, 60 s", &chains);
+    report("chains of 16 segments, β = 10 ms, 60 s", &damped);
+    assert!(catenaries.faults <= 2 && catenaries.feed_rms_m < 1e-3);
+    assert!(
+        chains.faults > 1000,
+        "on chains at β = 5 ms the loop rings until it faults: {} faulted ticks",
+        chains.faults
+    );
+    assert!(damped.faults <= 2, "at β = 10 ms it holds");
+    // Within the paper's 4 mm specification, but several times the catenaries' error.
+    assert!(
+        damped.feed_rms_m < 4e-3 && damped.feed_rms_m > 2.0 * catenaries.feed_rms_m,
+        "feed RMS {} m against {} m on catenaries",
+        damped.feed_rms_m,
+        catenaries.feed_rms_m
+    );
+}

@@ -8,10 +8,10 @@ use feedtrack_testkit::alloc::{CountingAllocator, counted};
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-#[test]
-fn stepping_and_commanding_the_plant_allocates_nothing() {
+/// Steps and commands the plant for 2 s; the allocations counted.
+fn allocations_of_two_seconds(config: &PlantConfig) -> usize {
     let (_, cables, legs) = common::start();
-    let mut plant = common::plant(&PlantConfig::fifty_metre_model(), 4);
+    let mut plant = common::plant(config, 4);
     let ((), n) = counted(|| {
         for k in 0..2000 {
             let d = 1e-6 * k as f64;
@@ -22,5 +22,19 @@ fn stepping_and_commanding_the_plant_allocates_nothing() {
             std::hint::black_box(plant.leg_feedback());
         }
     });
+    n
+}
+
+#[test]
+fn stepping_and_commanding_the_plant_allocates_nothing() {
+    let n = allocations_of_two_seconds(&PlantConfig::fifty_metre_model());
     assert_eq!(n, 0, "allocations during 2000 steps");
+}
+
+#[test]
+fn on_chain_cables_too() {
+    let mut config = PlantConfig::fifty_metre_model();
+    config.dynamics.cable_segments = 16;
+    let n = allocations_of_two_seconds(&config);
+    assert_eq!(n, 0, "allocations during 2000 steps on chains");
 }

@@ -239,14 +239,23 @@ impl TrackerConfig {
 /// How the cabin integration is done and damped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DynamicsConfig {
-    /// Stiffness-proportional damping of the cables, s: each cable adds a force
-    /// `β·K·v` opposing the velocity `v` of its attachment, `K` its stiffness.
+    /// Stiffness-proportional damping of the cables, s: each quasi-static cable adds a
+    /// force `β·K·v` opposing the velocity `v` of its attachment, `K` its stiffness;
+    /// each segment of a chain cable, `β·S` on its ends' relative velocity, `S` its
+    /// tangent stiffness.
     pub cable_damping_s: f64,
     /// Largest cabin integration step, s.
     pub max_substep_s: f64,
     /// Catenary solver controls for the true cables.
     pub catenary: SolverOptions,
+    /// How each true cable is modelled: 0 for a quasi-static elastic catenary, 2 to
+    /// [`MAX_CABLE_SEGMENTS`] for a lumped-mass chain of that many segments
+    /// (`cable_chain`), whose wind drag acts per segment.
+    pub cable_segments: usize,
 }
+
+/// The most segments a chain cable may have.
+pub const MAX_CABLE_SEGMENTS: usize = 256;
 
 impl DynamicsConfig {
     /// β = 5 ms (2.4 % of critical on the cabin's lowest, 1.5 Hz sway mode, 11 % on its
@@ -260,6 +269,7 @@ impl DynamicsConfig {
                 tolerance_m: 1e-9,
                 ..SolverOptions::default()
             },
+            cable_segments: 0,
         }
     }
 }
