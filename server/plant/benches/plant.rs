@@ -1,5 +1,5 @@
 //! One 1 ms plant step on the paper's track, with the plant started in equilibrium at
-//! the track's start and the commands held.
+//! the track's start and the commands held; on quasi-static catenaries and on chains.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use feedtrack_control::Legs;
@@ -22,12 +22,25 @@ fn step(c: &mut Criterion) {
     let mut plant = Plant::new(&PlantConfig::fifty_metre_model(), 1, &cables, &legs, &start)
         .expect("the plant starts");
     let mut still = plant.clone();
+    let mut on_chains = PlantConfig::fifty_metre_model();
+    on_chains.dynamics.cable_segments = 16;
+    let mut chains =
+        Plant::new(&on_chains, 1, &cables, &legs, &start).expect("the plant starts on chains");
     c.bench_function("plant step, 1 ms, commands held", |b| {
         b.iter(|| {
             still.step(black_box(0.001));
             black_box(still.take_tracker_sample());
         })
     });
+    c.bench_function(
+        "plant step, 1 ms, commands held, cables as chains of 16",
+        |b| {
+            b.iter(|| {
+                chains.step(black_box(0.001));
+                black_box(chains.take_tracker_sample());
+            })
+        },
+    );
     // Legs swinging by ±1 mm at 0.5 Hz and winches paying out at 5 mm/s: every part
     // of the step does its full work (forward kinematics iterates, the drives move).
     let mut k = 0u64;

@@ -6,6 +6,9 @@
 //! with two heights (m above the cabin floor), the cable attachments are on those two
 //! rings of the shell instead of the model's (`CableRobotGeometry::crossed_rings`), in
 //! the controller and the plant alike — the stability column of `docs/CONTROL.md`.
+//! `CABLE_SEGMENTS=16` hangs the plant's cabin on lumped-mass chains of that many
+//! segments instead of quasi-static catenaries, `CABLE_DAMPING_MS=10` sets the cables'
+//! damping time β (`docs/SIMULATOR.md`, "Cables as chains").
 
 use feedtrack_control::Legs;
 use feedtrack_control::cable_robot::Wrench;
@@ -40,6 +43,18 @@ fn main() {
     }
     let mut plant_config = PlantConfig::fifty_metre_model();
     plant_config.model = control.cables;
+    let from_env = |name: &str| {
+        std::env::var(name).ok().map(|v| {
+            v.parse::<f64>()
+                .unwrap_or_else(|_| panic!("{name} is a number"))
+        })
+    };
+    if let Some(n) = from_env("CABLE_SEGMENTS") {
+        plant_config.dynamics.cable_segments = n as usize;
+    }
+    if let Some(ms) = from_env("CABLE_DAMPING_MS") {
+        plant_config.dynamics.cable_damping_s = ms / 1e3;
+    }
     let track = Track::paper();
     let home = Stewart::new(&control.stewart);
     let start = track.nominal_cabin_pose_at(0.0, &home.home);

@@ -32,8 +32,8 @@ use feedtrack_control::td::TdParams;
 use feedtrack_control::workspace::WorkspaceLimits;
 use feedtrack_plant::PlantConfig;
 use feedtrack_plant::config::{
-    ActuatorConfig, CabinBody, Calibration, DynamicsConfig, Gust, PlatformBody, TrackerConfig,
-    WinchConfig, WindConfig,
+    ActuatorConfig, CabinBody, Calibration, DynamicsConfig, Gust, MAX_CABLE_SEGMENTS, PlatformBody,
+    TrackerConfig, WinchConfig, WindConfig,
 };
 use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};

@@ -123,6 +123,7 @@ section! {
     pub struct SimDynamicsSection {
         pub cable_damping_ms: f64 => NonNegative,
         pub max_substep_ms: f64 => Positive,
+        pub cable_segments: u32 => Within(0.0, MAX_CABLE_SEGMENTS as f64),
     }
 }
 
@@ -161,6 +162,14 @@ impl Profile {
         sim.wind.check_keys("sim.wind", Rule::Any, p);
         sim.tracker.check_keys("sim.tracker", Rule::Any, p);
         sim.dynamics.check_keys("sim.dynamics", Rule::Any, p);
+        if sim.dynamics.cable_segments == 1 {
+            p.push(
+                "sim.dynamics.cable_segments",
+                format!(
+                    "must be 0 (quasi-static catenaries) or 2 to {MAX_CABLE_SEGMENTS} (chains of that many segments), is 1"
+                ),
+            );
+        }
     }
 
     /// The simulated plant the profile describes: the controller's cable and Stewart
@@ -283,6 +292,7 @@ impl Profile {
         let dynamics = DynamicsConfig {
             cable_damping_s: d.cable_damping_ms / 1e3,
             max_substep_s: d.max_substep_ms / 1e3,
+            cable_segments: d.cable_segments as usize,
             ..DynamicsConfig::fifty_metre_model()
         };
         let plant = PlantConfig {

@@ -277,6 +277,29 @@ fn bad_sim_keys_are_named_by_their_path() {
 }
 
 #[test]
+fn the_cable_model_is_catenaries_or_chains_of_two_segments_and_more() {
+    let with = |segments: u32| {
+        let mut p = Profile::default_sim();
+        p.sim.as_mut().unwrap().dynamics.cable_segments = segments;
+        p
+    };
+    for bad in [1, 257] {
+        let problems = with(bad).problems();
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].path, "sim.dynamics.cable_segments");
+        println!("{bad}: {}", problems[0].message);
+    }
+    for good in [0, 2, 16, 256] {
+        let p = with(good);
+        assert!(p.problems().is_empty(), "{good}: {:?}", p.problems());
+        assert_eq!(
+            p.plant_config().unwrap().dynamics.cable_segments,
+            good as usize
+        );
+    }
+}
+
+#[test]
 fn sim_faults_and_interlocks_are_checked_by_their_key_path() {
     let text = format!(
         "{DEFAULT_PROFILE_TOML}
