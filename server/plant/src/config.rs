@@ -14,8 +14,8 @@ use thiserror::Error;
 mod devices;
 
 pub use devices::{
-    ActuatorConfig, DynamicsConfig, Gust, MAX_CABLE_SEGMENTS, TrackerConfig, WinchConfig,
-    WindConfig,
+    ActuatorConfig, ComputerChainConfig, DynamicsConfig, Gust, MAX_CABLE_SEGMENTS, StageConfig,
+    TrackerConfig, WinchConfig, WindConfig,
 };
 
 /// What can go wrong building or running the plant.
@@ -246,6 +246,8 @@ pub struct PlantConfig {
     pub gravity_m_per_s2: f64,
     /// Device faults scheduled from the start (plant time).
     pub faults: crate::faults::FaultTable,
+    /// The computers between the devices and the controller.
+    pub computers: ComputerChainConfig,
 }
 
 impl PlantConfig {
@@ -265,6 +267,7 @@ impl PlantConfig {
             tracker: TrackerConfig::fifty_metre_model(),
             dynamics: DynamicsConfig::fifty_metre_model(),
             faults: crate::faults::FaultTable::default(),
+            computers: ComputerChainConfig::default(),
         }
     }
 
@@ -316,7 +319,7 @@ impl PlantConfig {
         let non_negative = |v: f64| v.is_finite() && v >= 0.0;
         let finite3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
         let c = &self.calibration;
-        let checks: [(&'static str, bool); 37] = [
+        let checks: [(&'static str, bool); 38] = [
             ("gravity_m_per_s2", positive(self.gravity_m_per_s2)),
             (
                 "model cable stiffness",
@@ -447,6 +450,14 @@ impl PlantConfig {
                 "dynamics",
                 non_negative(self.dynamics.cable_damping_s)
                     && positive(self.dynamics.max_substep_s),
+            ),
+            (
+                "computer stages",
+                self.computers.stages().iter().all(|(_, st)| {
+                    non_negative(st.period_s)
+                        && non_negative(st.delay_s)
+                        && st.delay_s <= crate::relay::MAX_STAGE_DELAY_S
+                }),
             ),
             (
                 "cable_segments",

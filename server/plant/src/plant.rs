@@ -22,6 +22,7 @@ use crate::cables::{CableState, Cables};
 use crate::config::{DynamicsConfig, PlantConfig, PlantError};
 use crate::equilibrium;
 use crate::faults::{Effects, EncoderFailure, FaultError, FaultTable, InjectedFault};
+use crate::relay::Relay;
 use crate::rng::Rng;
 use crate::tracker::Tracker;
 use crate::winch::Winches;
@@ -78,6 +79,11 @@ pub struct Plant {
     wind: Wind,
     wind_on: bool,
     tracker: Tracker,
+
+    /// The computers between the devices and the controller.
+    measurement_relay: Relay<CabinSample>,
+    leg_relay: Relay<Legs>,
+    winch_relay: Relay<[f64; CABLES]>,
 
     faults: FaultTable,
     effects: Effects,
@@ -228,6 +234,9 @@ impl Plant {
                 Rng::new(seed, 3),
                 Rng::new(seed, 4),
             ),
+            measurement_relay: Relay::new(config.computers.measurement),
+            leg_relay: Relay::new(config.computers.leg_commands),
+            winch_relay: Relay::new(config.computers.winch_commands),
             faults: config.faults,
             effects: Effects::default(),
             frozen_encoder_m: [None; 6],
@@ -242,14 +251,22 @@ impl Plant {
     /// attachment, m, as the controller's model computes them.
     pub fn command_winches(&mut self, unstretched_m: &Legs) {
         let c: [f64; CABLES] = std::array::from_fn(|k| unstretched_m[k]);
-        self.winches.command(&c, self.time_s());
+        if self.winch_relay.passes_through() {
+            self.winches.command(&c, self.time_s());
+        } else {
+            self.winch_relay.push(self.time_s(), c);
+        }
     }
 
     /// Sets the leg set-points for the drives, m: where each leg should be one command
     /// period from now. The drives derive velocity and acceleration feed-forward from
     /// successive set-points.
     pub fn command_legs(&mut self, lengths_m: &Legs) {
-        self.drives.command(lengths_m, self.time_s());
+        if self.leg_relay.passes_through() {
+            self.drives.command(lengths_m, self.time_s());
+        } else {
+            self.leg_relay.push(self.time_s(), *lengths_m);
+        }
     }
 
     /// Advances the simulation by `dt_s` (s), in whole servo samples (0.5 ms); a `dt_s`
@@ -271,6 +288,9 @@ impl Plant {
         let t0 = self.time_s();
         self.apply_faults(t0);
         let effects = self.effects;
+        if let Some((at, c)) = self.winch_relay.take(t0) {
+            self.winches.command(&c, at);
+        }
         self.winches.step(h, &effects);
         let paid = self.winches.paid_out_m();
         let ea = self.cables.cable.axial_stiffness_n;
@@ -299,6 +319,9 @@ impl Plant {
         self.wind.step(h);
         for j in 0..servo_samples {
             let t = (self.ticks + j) as f64 * self.servo_period_s;
+            if let Some((at, legs)) = self.leg_relay.take(t) {
+                self.drives.command(&legs, at);
+            }
             self.drives
                 .servo_sample(t, &self.leg_loads_n, &effects.stalled);
         }
@@ -313,6 +336,11 @@ impl Plant {
         self.leg_loads_n = self.platform_leg_loads();
         self.tracker
             .observe(t0, &before, self.time_s(), &self.body.pose, &effects);
+        if !self.measurement_relay.passes_through()
+            && let Some(sample) = self.tracker.take(self.time_s())
+        {
+            self.measurement_relay.push(self.time_s(), sample);
+        }
     }
 
     /// The faults' effects for the step starting at `t_s`; a failing encoder freezes
@@ -536,7 +564,11 @@ impl Plant {
     /// The newest tracker sample delivered by now (its `t_s` is when it was measured),
     /// or `None` if none has arrived since the last call.
     pub fn take_tracker_sample(&mut self) -> Option<CabinSample> {
-        self.tracker.take(self.time_s())
+        if self.measurement_relay.passes_through() {
+            self.tracker.take(self.time_s())
+        } else {
+            self.measurement_relay.take(self.time_s()).map(|(_, s)| s)
+        }
     }
 
     /// The true cabin pose (cabin frame → global).

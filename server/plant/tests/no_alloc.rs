@@ -38,3 +38,17 @@ fn on_chain_cables_too() {
     let n = allocations_of_two_seconds(&config);
     assert_eq!(n, 0, "allocations during 2000 steps on chains");
 }
+
+#[test]
+fn behind_the_chain_of_computers_too() {
+    let mut config = PlantConfig::fifty_metre_model();
+    let stage = feedtrack_plant::config::StageConfig {
+        period_s: 0.01,
+        delay_s: 0.005,
+    };
+    config.computers.measurement = stage;
+    config.computers.leg_commands = stage;
+    config.computers.winch_commands = stage;
+    let n = allocations_of_two_seconds(&config);
+    assert_eq!(n, 0, "allocations during 2000 steps behind the computers");
+}

@@ -16,6 +16,7 @@ pub struct SimSection {
     pub wind: SimWindSection,
     pub tracker: SimTrackerSection,
     pub dynamics: SimDynamicsSection,
+    pub computers: SimComputersSection,
     /// `[[sim.faults]]`: device faults scheduled from the start.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FaultSpec>,
@@ -127,6 +128,33 @@ section! {
     }
 }
 
+section! {
+    /// `[sim.computers]`: the stages between the simulated devices and the controller,
+    /// each a period (0: none) and a delay.
+    pub struct SimComputersSection {
+        pub measurement_period_ms: f64 => NonNegative,
+        pub measurement_delay_ms: f64 => Within(0.0, MAX_STAGE_DELAY_S * 1e3),
+        pub leg_command_period_ms: f64 => NonNegative,
+        pub leg_command_delay_ms: f64 => Within(0.0, MAX_STAGE_DELAY_S * 1e3),
+        pub winch_command_period_ms: f64 => NonNegative,
+        pub winch_command_delay_ms: f64 => Within(0.0, MAX_STAGE_DELAY_S * 1e3),
+    }
+}
+
+impl SimComputersSection {
+    fn chain(&self) -> ComputerChainConfig {
+        let stage = |period_ms: f64, delay_ms: f64| StageConfig {
+            period_s: period_ms / 1e3,
+            delay_s: delay_ms / 1e3,
+        };
+        ComputerChainConfig {
+            measurement: stage(self.measurement_period_ms, self.measurement_delay_ms),
+            leg_commands: stage(self.leg_command_period_ms, self.leg_command_delay_ms),
+            winch_commands: stage(self.winch_command_period_ms, self.winch_command_delay_ms),
+        }
+    }
+}
+
 impl Profile {
     pub(super) fn sim_problems(&self, sim: &SimSection, p: &mut Checker) {
         sim.calibration.check_keys("sim.calibration", Rule::Any, p);
@@ -162,6 +190,7 @@ impl Profile {
         sim.wind.check_keys("sim.wind", Rule::Any, p);
         sim.tracker.check_keys("sim.tracker", Rule::Any, p);
         sim.dynamics.check_keys("sim.dynamics", Rule::Any, p);
+        sim.computers.check_keys("sim.computers", Rule::Any, p);
         if sim.dynamics.cable_segments == 1 {
             p.push(
                 "sim.dynamics.cable_segments",
@@ -308,6 +337,7 @@ impl Profile {
             tracker,
             dynamics,
             faults: self.sim_fault_table()?,
+            computers: sim.computers.chain(),
         };
         plant.validate()?;
         Ok(plant)

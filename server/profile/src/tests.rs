@@ -277,6 +277,33 @@ fn bad_sim_keys_are_named_by_their_path() {
 }
 
 #[test]
+fn the_computer_stages_reach_the_plant_and_a_delay_past_their_queue_is_refused() {
+    let mut p = Profile::default_sim();
+    let c = &mut p.sim.as_mut().unwrap().computers;
+    c.leg_command_delay_ms = 3.0;
+    c.winch_command_period_ms = 50.0;
+    c.measurement_period_ms = -1.0;
+    c.measurement_delay_ms = 300.0;
+    let paths: Vec<String> = p.problems().into_iter().map(|x| x.path).collect();
+    assert_eq!(
+        paths,
+        [
+            "sim.computers.measurement_period_ms",
+            "sim.computers.measurement_delay_ms"
+        ]
+    );
+    let c = &mut p.sim.as_mut().unwrap().computers;
+    c.measurement_period_ms = 10.0;
+    c.measurement_delay_ms = 250.0;
+    assert!(p.problems().is_empty(), "{:?}", p.problems());
+    let chain = p.plant_config().unwrap().computers;
+    assert_eq!(chain.leg_commands.delay_s, 3e-3);
+    assert_eq!(chain.winch_commands.period_s, 0.05);
+    assert_eq!(chain.measurement.delay_s, 0.25);
+    assert_eq!(chain.measurement.period_s, 0.01);
+}
+
+#[test]
 fn the_cable_model_is_catenaries_or_chains_of_two_segments_and_more() {
     let with = |segments: u32| {
         let mut p = Profile::default_sim();

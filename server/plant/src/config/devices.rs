@@ -273,3 +273,42 @@ impl DynamicsConfig {
         }
     }
 }
+
+/// One stage of the chain of computers between the devices and the controller
+/// (`relay.rs`): it picks up its input at its period and hands it on its delay later.
+/// Both zero: no stage.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StageConfig {
+    /// The stage's cycle, s (0: it takes each input as it comes).
+    pub period_s: f64,
+    /// From pick-up to hand-over, s: processing and the network after it.
+    pub delay_s: f64,
+}
+
+/// The computers between the devices and the controller. The controller's own period,
+/// and the macro loop's cable command rate, are the controller's; these stages are
+/// what the paper's field model put around it (§2): a measuring computer and the LAN
+/// between the laser tracker and the controller, the micro tuning computer's hand-over
+/// to the SynqNet motion controller before the Stewart drives, and the macro tuning
+/// computer with its pulse card before the winches. All zero by default: one console
+/// that talks to its devices directly.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ComputerChainConfig {
+    /// Tracker samples, after the tracker's own latency, on their way to the controller.
+    pub measurement: StageConfig,
+    /// Leg commands on their way to the Stewart drives.
+    pub leg_commands: StageConfig,
+    /// Cable commands on their way to the winches.
+    pub winch_commands: StageConfig,
+}
+
+impl ComputerChainConfig {
+    /// The three stages with their names, for validation and reports.
+    pub fn stages(&self) -> [(&'static str, StageConfig); 3] {
+        [
+            ("measurement", self.measurement),
+            ("leg_commands", self.leg_commands),
+            ("winch_commands", self.winch_commands),
+        ]
+    }
+}
