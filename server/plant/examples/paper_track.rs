@@ -8,7 +8,10 @@
 //! the controller and the plant alike — the stability column of `docs/CONTROL.md`.
 //! `CABLE_SEGMENTS=16` hangs the plant's cabin on lumped-mass chains of that many
 //! segments instead of quasi-static catenaries, `CABLE_DAMPING_MS=10` sets the cables'
-//! damping time β (`docs/SIMULATOR.md`, "Cables as chains").
+//! damping time β (`docs/SIMULATOR.md`, "Cables as chains"), and
+//! `MEASUREMENT_DELAY_MS`, `LEG_COMMAND_DELAY_MS`, `WINCH_COMMAND_DELAY_MS` put stages of
+//! that delay between the devices and the controller ("The chain of computers");
+//! `CONTROL_RATE_HZ` sets the controller's rate.
 
 use feedtrack_control::Legs;
 use feedtrack_control::cable_robot::Wrench;
@@ -55,6 +58,19 @@ fn main() {
     if let Some(ms) = from_env("CABLE_DAMPING_MS") {
         plant_config.dynamics.cable_damping_s = ms / 1e3;
     }
+    let computers = &mut plant_config.computers;
+    for (name, stage) in [
+        ("MEASUREMENT_DELAY_MS", &mut computers.measurement),
+        ("LEG_COMMAND_DELAY_MS", &mut computers.leg_commands),
+        ("WINCH_COMMAND_DELAY_MS", &mut computers.winch_commands),
+    ] {
+        if let Some(ms) = from_env(name) {
+            stage.delay_s = ms / 1e3;
+        }
+    }
+    if let Some(hz) = from_env("CONTROL_RATE_HZ") {
+        control.period_s = 1.0 / hz;
+    }
     let track = Track::paper();
     let home = Stewart::new(&control.stewart);
     let start = track.nominal_cabin_pose_at(0.0, &home.home);
@@ -67,14 +83,15 @@ fn main() {
     let mut plant =
         Plant::new(&plant_config, seed, &cables, &legs, &start).expect("the plant starts");
     let mut controller = Controller::new(control, track, &legs).expect("controller starts");
-    let ticks = (track.duration_s() * 1000.0) as usize;
+    let dt = control.period_s;
+    let ticks = (track.duration_s() / dt) as usize;
     let (mut cabin_sq, mut feed_sq, mut n, mut faults) = (0.0, 0.0, 0usize, 0usize);
     let mut first_fault = None;
     let (mut cabin_z_max, mut tilt_max, mut feed_max, mut point_max) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let began = Instant::now();
     for _ in 0..ticks {
-        plant.step(0.001);
+        plant.step(dt);
         let t = plant.time_s();
         let out = controller.tick(&TickInput {
             t_s: t,
