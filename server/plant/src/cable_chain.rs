@@ -126,18 +126,22 @@ impl ChainEnds {
     }
 }
 
-/// One segment's state at an evaluation.
+/// One segment's state at an evaluation. Its stiffness and damping are both of the
+/// form `a·eeᵀ + b·(I − eeᵀ)`: kept as the pairs `(a, b)`, so a block of the step's
+/// matrix is one outer product.
 #[derive(Debug, Clone, Copy)]
 struct Segment {
+    /// Unit vector from its lower-numbered node to the other.
+    e: Vector3<f64>,
     /// Its tension, N (zero when slack).
     tension_n: f64,
     /// Its pull on its lower-numbered node, N: the tension along `e` and the damping
     /// across it (minus this on the other node).
     pull_n: Vector3<f64>,
-    /// Tangent stiffness, N/m.
-    stiffness: Matrix3<f64>,
-    /// Damping, N·s/m.
-    damping: Matrix3<f64>,
+    /// Tangent stiffness along and across `e`, N/m.
+    stiffness: (f64, f64),
+    /// Damping along and across `e`, N·s/m.
+    damping: (f64, f64),
     /// Drag on the whole segment, N.
     drag_n: Vector3<f64>,
 }
@@ -145,12 +149,18 @@ struct Segment {
 impl Segment {
     fn slack() -> Segment {
         Segment {
+            e: Vector3::z(),
             tension_n: 0.0,
             pull_n: Vector3::zeros(),
-            stiffness: Matrix3::zeros(),
-            damping: Matrix3::zeros(),
+            stiffness: (0.0, 0.0),
+            damping: (0.0, 0.0),
             drag_n: Vector3::zeros(),
         }
+    }
+
+    /// `a·eeᵀ + b·(I − eeᵀ)` for `(a, b)`.
+    fn along_across(&self, (a, b): (f64, f64)) -> Matrix3<f64> {
+        Matrix3::identity() * b + self.e * self.e.transpose() * (a - b)
     }
 }
 
@@ -406,23 +416,23 @@ impl ChainCable {
         // damping in the step's linearisation, or the implicit step would let its
         // nodes fly apart unchecked within the step.
         if l > l0 {
-            let eet = e * e.transpose();
-            let across = Matrix3::identity() - eet;
             let tension = tension.max(0.0);
             let elastic_n = ea * strain;
             // Across the segment the damping is β times the geometric stiffness of its
             // elastic tension: the swinging of the rope, and of the cabin on it, is
             // damped as the quasi-static model's β·K·v damps it.
-            let damping = eet * (p.damping_s * ea / l0) + across * (p.damping_s * elastic_n / l);
+            let across_damping = p.damping_s * elastic_n / l;
             Segment {
+                e,
                 tension_n: tension,
-                pull_n: e * tension + across * dv * (p.damping_s * elastic_n / l),
-                stiffness: eet * (ea / l0) + across * (tension / l),
-                damping,
+                pull_n: e * tension + (dv - e * e.dot(&dv)) * across_damping,
+                stiffness: (ea / l0, tension / l),
+                damping: (p.damping_s * ea / l0, across_damping),
                 drag_n,
             }
         } else {
             Segment {
+                e,
                 drag_n,
                 ..Segment::slack()
             }
@@ -445,7 +455,10 @@ impl ChainCable {
     fn solve(&mut self, mass_kg: f64, k: f64, c: f64) -> bool {
         let n = self.segments;
         for (b, s) in self.blocks.iter_mut().zip(&self.seg) {
-            *b = s.stiffness * k + s.damping * c;
+            *b = s.along_across((
+                s.stiffness.0 * k + s.damping.0 * c,
+                s.stiffness.1 * k + s.damping.1 * c,
+            ));
         }
         // Forward elimination, with A_i,i+1 = −B_i for B_i the block of segment i:
         // D'_i = A_ii − B_{i−1}·D'_{i−1}⁻¹·B_{i−1}, r'_i = r_i + B_{i−1}·D'_{i−1}⁻¹·r'_{i−1}.
@@ -554,7 +567,8 @@ impl ChainCable {
         let dof = 3 * (n - 1);
         let mut k = DMatrix::<f64>::zeros(dof, dof);
         for j in 0..n {
-            let s = &self.segment(j, &Vector3::zeros()).stiffness;
+            let segment = self.segment(j, &Vector3::zeros());
+            let s = &segment.along_across(segment.stiffness);
             // Segment j joins nodes j and j + 1; interior node i sits at rows 3(i − 1).
             let a = (j >= 1).then(|| 3 * (j - 1));
             let b = (j + 1 < n).then(|| 3 * j);
