@@ -387,4 +387,8 @@ pub struct ExperimentArgs {
     /// Also write each variant's telemetry.csv (about 1 GB per variant on the paper's track).
     #[arg(long)]
     pub telemetry: bool,
+    /// Variants run at once, one per thread (default: the machine's cores). Each is
+    /// seeded alike, so the results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
 }

@@ -141,25 +141,39 @@ pub fn run_paper(args: &ExperimentArgs) -> anyhow::Result<()> {
     // Refuse a bad track before touching the output folder.
     observation(&args.track).track(profile.site())?;
     let out = std::sync::Mutex::new(OutputDir::create(&args.out)?);
-    // Two variants at a time: one per core of the machines this runs on.
-    let mut results = Vec::new();
-    for pair in VARIANTS.chunks(2) {
-        let done: Vec<anyhow::Result<VariantResult>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = pair
-                .iter()
-                .map(|v| scope.spawn(|| run_variant(&profile, args, *v, &out)))
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join()
-                        .unwrap_or_else(|_| Err(anyhow::anyhow!("variant panicked")))
-                })
-                .collect()
-        });
-        for r in done {
-            results.push(r?);
+    // As many variants at a time as there are cores (or `--jobs`), each thread taking
+    // the next variant not yet started; the results keep the variants' order.
+    let jobs = args.jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        |j| j as usize,
+    );
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done: Vec<std::sync::Mutex<Option<anyhow::Result<VariantResult>>>> = VARIANTS
+        .iter()
+        .map(|_| std::sync::Mutex::new(None))
+        .collect();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.clamp(1, VARIANTS.len()) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(v) = VARIANTS.get(i) else { break };
+                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        run_variant(&profile, args, *v, &out)
+                    }))
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("variant {} panicked", v.key)));
+                    *done[i].lock().expect("a slot is written once") = Some(result);
+                }
+            });
         }
+    });
+    let mut results = Vec::new();
+    for slot in done {
+        let result = slot
+            .into_inner()
+            .expect("a slot is written once")
+            .expect("every variant ran");
+        results.push(result?);
     }
     let mut out = out.into_inner().expect("no panic while staging");
     let table = markdown_table(&profile, args, &results);

@@ -77,3 +77,36 @@ fn the_full_system_beats_prediction_off_and_supervisor_off_on_the_paper_track() 
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The variants' results on the middle degree of the track, with `--jobs`.
+fn middle_degree(jobs: &str) -> serde_json::Value {
+    let dir = crate::common::temp_dir(&format!("experiment-jobs-{jobs}"));
+    let o = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
+        .args(["experiment", "paper", "--hour-angle-start-deg", "-0.5"])
+        .args(["--hour-angle-end-deg", "0.5", "--jobs", jobs])
+        .args(["--out", dir.to_str().unwrap()])
+        .output()
+        .expect("the binary runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn the_variants_come_out_the_same_one_at_a_time_and_all_at_once() {
+    let (serial, parallel) = (middle_degree("1"), middle_degree("5"));
+    let rows = |v: &serde_json::Value| {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                (
+                    r["variant"].clone(),
+                    r["outcome"].clone(),
+                    r["metrics"].clone(),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(rows(&serial).len(), 5);
+    assert_eq!(rows(&serial), rows(&parallel));
+}
