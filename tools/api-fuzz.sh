@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
-# Fuzzes the API of the real binary with schemathesis (from PyPI) against its own OpenAPI
+# Checks the OpenAPI document the real binary serves with openapi-spec-validator (from
+# PyPI), an implementation of the OpenAPI 3.1 specification's own schema that shares no
+# code with the document's generator (utoipa) or with schemathesis, which fuzzes
+# whatever it is given. Then fuzzes the API with schemathesis (from PyPI) against that
 # document, for a bounded number of examples: no 5xx, responses as documented, schema-
 # violating requests refused, and a refused request changes nothing
 # (tools/api_fuzz_hooks.py). Then the service must still be healthy and stop cleanly.
@@ -13,10 +16,13 @@ seed=${FEEDTRACK_FUZZ_SEED:-20261214}
 target=${CARGO_TARGET_DIR:-target}
 venv=${FEEDTRACK_FUZZ_VENV:-$target/api-fuzz-venv}
 version=4.32.5
-if [ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != "schemathesis, version $version" ]; then
-    echo "api-fuzz: installing schemathesis $version into $venv"
+validator_version=0.9.0
+if [ "$("$venv/bin/schemathesis" --version 2>/dev/null)" != "schemathesis, version $version" ] \
+    || [ "$("$venv/bin/openapi-spec-validator" --version 2>/dev/null)" != "openapi-spec-validator $validator_version" ]; then
+    echo "api-fuzz: installing schemathesis $version and openapi-spec-validator $validator_version into $venv"
     python3 -m venv "$venv"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$version"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check \
+        "schemathesis==$version" "openapi-spec-validator==$validator_version"
 fi
 
 work=$(mktemp -d)
@@ -42,6 +48,13 @@ token=$(grep -o "#token=[A-Za-z0-9_]*" "$log" | head -1 | cut -d= -f2)
 [ -n "$token" ] || { echo "api-fuzz: no sign-in token printed" >&2; exit 1; }
 curl -sf -X POST -H "Authorization: Bearer $token" "$api/lease" >/dev/null \
     || { echo "api-fuzz: could not take the command lease" >&2; exit 1; }
+
+# Every problem at once, so one run names every response object to fix.
+curl -sf -H "Authorization: Bearer $token" "$api/openapi.json" >"$work/openapi.json" \
+    || { echo "api-fuzz: GET /openapi.json failed" >&2; exit 1; }
+"$venv/bin/openapi-spec-validator" --schema 3.1 --validation-errors all "$work/openapi.json" \
+    || { echo "api-fuzz: the served OpenAPI document is not valid OpenAPI 3.1" >&2; exit 1; }
+
 echo "api-fuzz: $api, $examples examples per operation, seed $seed"
 
 # Schema-valid bodies may still be refused: reachability of a track and the relations

@@ -37,7 +37,7 @@ pub struct ShelveBody {
 }
 
 /// The list and the overall state.
-#[utoipa::path(get, path = "/alarms", tag = "alarms", responses((status = OK, body = AlarmsBody)))]
+#[utoipa::path(get, path = "/alarms", tag = "alarms", responses((status = OK, description = "The overall state and every listed alarm", body = AlarmsBody)))]
 async fn list(State(state): State<AppState>) -> Json<AlarmsBody> {
     let alarms = state.pumped.alarms();
     Json(AlarmsBody {
@@ -92,7 +92,7 @@ async fn change(
 /// Acknowledges an alarm; one that has returned to normal leaves the list.
 #[utoipa::path(post, path = "/alarms/{id}/ack", tag = "alarms",
     params(("id" = String, Path, description = "the alarm's id (docs/ALARMS.md)")),
-    responses((status = OK, body = AlarmView), (status = 404, description = "no such alarm"),
+    responses((status = OK, description = "Acknowledged; the alarm as it now is", body = AlarmView), (status = 404, description = "no such alarm"),
         (status = 409, description = "nothing to acknowledge")))]
 async fn ack(
     State(state): State<AppState>,
@@ -110,7 +110,7 @@ async fn ack(
 /// comes back as its condition is. A fault cannot be shelved.
 #[utoipa::path(post, path = "/alarms/{id}/shelve", tag = "alarms", request_body = ShelveBody,
     params(("id" = String, Path, description = "the alarm's id (docs/ALARMS.md)")),
-    responses((status = OK, body = AlarmView), (status = 400, description = "malformed JSON or unknown field"),
+    responses((status = OK, description = "Shelved; the alarm as it now is", body = AlarmView), (status = 400, description = "malformed JSON or unknown field"),
         (status = 404, description = "no such alarm"), (status = 409, description = "a fault"),
         (status = 422, description = "a duration out of (0, 28800] s")))]
 async fn shelve(
@@ -136,7 +136,7 @@ async fn shelve(
 /// Ends an alarm's shelving now.
 #[utoipa::path(post, path = "/alarms/{id}/unshelve", tag = "alarms",
     params(("id" = String, Path, description = "the alarm's id (docs/ALARMS.md)")),
-    responses((status = OK, body = AlarmView), (status = 404, description = "no such alarm"),
+    responses((status = OK, description = "Unshelved; the alarm as it now is", body = AlarmView), (status = 404, description = "no such alarm"),
         (status = 409, description = "not shelved")))]
 async fn unshelve(
     State(state): State<AppState>,

@@ -96,7 +96,7 @@ fn finite(v: f64) -> Option<f64> {
 }
 
 /// The loop's mode, run, errors and health.
-#[utoipa::path(get, path = "/status", tag = "control", responses((status = OK, body = StatusBody)))]
+#[utoipa::path(get, path = "/status", tag = "control", responses((status = OK, description = "Mode, run, track and the loop's health", body = StatusBody)))]
 async fn status(State(state): State<AppState>) -> Json<StatusBody> {
     Json(status_body(&state))
 }
@@ -104,7 +104,7 @@ async fn status(State(state): State<AppState>) -> Json<StatusBody> {
 /// The device bus: each node's link (silence, messages refused as stale or
 /// reordered, restarts, clock offset and round trip) and the tracker's latencies.
 #[utoipa::path(get, path = "/bus", tag = "control", responses(
-    (status = OK, body = feedtrack_rt::bus_report::BusReport),
+    (status = OK, description = "Each device node's link and the tracker's latencies", body = feedtrack_rt::bus_report::BusReport),
     (status = NOT_FOUND, description = "The devices are not on a bus (the drivers are `sim`)", body = super::error::ErrorBody),
 ))]
 async fn bus(
@@ -187,7 +187,7 @@ async fn command(
 /// Starts an observation: the track is checked against the cable workspace and the
 /// winches before anything moves.
 #[utoipa::path(post, path = "/observations", tag = "control", request_body = StartObservation,
-    responses((status = CREATED, body = Started), (status = 400, description = "malformed JSON or unknown field"),
+    responses((status = CREATED, description = "Started; the new run's id", body = Started), (status = 400, description = "malformed JSON or unknown field"),
         (status = 409, description = "an observation is running or the loop cannot start"),
         (status = 422, description = "an unreachable or malformed track")))]
 async fn start_observation(
@@ -272,14 +272,14 @@ async fn start_observation(
 
 /// A controlled stop of the running observation.
 #[utoipa::path(post, path = "/observations/stop", tag = "control",
-    responses((status = OK), (status = 409, description = "no observation is running")))]
+    responses((status = OK, description = "A controlled stop has begun"), (status = 409, description = "no observation is running")))]
 async fn stop_observation(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
     command(&state, |rt| rt.stop()).await?;
     Ok(StatusCode::OK)
 }
 
 /// E-stop: the commands freeze at once; only a fault reset leaves it.
-#[utoipa::path(post, path = "/estop", tag = "control", responses((status = OK)))]
+#[utoipa::path(post, path = "/estop", tag = "control", responses((status = OK, description = "The loop has E-stopped: its commands are frozen")))]
 async fn estop(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
     command(&state, |rt| rt.estop()).await?;
     Ok(StatusCode::OK)
@@ -287,7 +287,7 @@ async fn estop(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
 
 /// Clears a latched fault or an E-stop once its cause is gone.
 #[utoipa::path(post, path = "/faults/reset", tag = "control",
-    responses((status = OK), (status = 409, description = "nothing to reset, or the cause persists")))]
+    responses((status = OK, description = "The fault or E-stop is cleared"), (status = 409, description = "nothing to reset, or the cause persists")))]
 async fn reset(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
     command(&state, |rt| rt.reset()).await?;
     Ok(StatusCode::OK)

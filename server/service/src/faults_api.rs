@@ -140,7 +140,7 @@ async fn send(state: &AppState, command: Command) -> Result<(), ApiError> {
 
 /// The injected faults that are active or still to come.
 #[utoipa::path(get, path = "/faults", tag = "faults",
-    responses((status = OK, body = FaultsBody)))]
+    responses((status = OK, description = "The injected faults, active and pending", body = FaultsBody)))]
 async fn list_faults(State(state): State<AppState>) -> Json<FaultsBody> {
     Json(listing(&state))
 }
@@ -148,7 +148,7 @@ async fn list_faults(State(state): State<AppState>) -> Json<FaultsBody> {
 /// Injects one fault into the simulated devices: now, or at `start_s` of the current
 /// run's track time. Nothing changes on a refusal.
 #[utoipa::path(post, path = "/faults", tag = "faults", request_body = FaultSpec,
-    responses((status = CREATED, body = FaultsBody),
+    responses((status = CREATED, description = "Injected; the table as the loop publishes it", body = FaultsBody),
         (status = 400, description = "malformed JSON or an unknown field"),
         (status = 422, description = "a parameter missing, of another kind or out of range (named)"),
         (status = 409, description = "hardware not simulated, the fault table full, or a track time without a run")))]
@@ -176,7 +176,7 @@ async fn inject_fault(
 
 /// Removes every injected fault; the devices behave again from the next tick.
 #[utoipa::path(delete, path = "/faults", tag = "faults",
-    responses((status = OK, body = FaultsBody), (status = 409, description = "hardware not simulated")))]
+    responses((status = OK, description = "Every injected fault removed; the table as the loop publishes it", body = FaultsBody), (status = 409, description = "hardware not simulated")))]
 async fn clear_faults(State(state): State<AppState>) -> Result<Json<FaultsBody>, ApiError> {
     send(&state, Command::ClearFaults).await?;
     Ok(Json(listing(&state)))

@@ -92,7 +92,7 @@ fn state_of(gains: &GainSet, state: &AppState) -> GainsState {
 }
 
 /// The settings in force and, while tracking, the six legs' adapted gains.
-#[utoipa::path(get, path = "/gains", tag = "control", responses((status = OK, body = GainsState)))]
+#[utoipa::path(get, path = "/gains", tag = "control", responses((status = OK, description = "The settings in force and the legs' adapted gains", body = GainsState)))]
 async fn get_gains(State(state): State<AppState>) -> Json<GainsState> {
     let gains = *state.gains.lock().expect("no panic holds the lock");
     Json(state_of(&gains, &state))
@@ -104,7 +104,7 @@ async fn get_gains(State(state): State<AppState>) -> Json<GainsState> {
 /// new limits), the new initial gains are what the leakage pulls towards. The next
 /// observations start from these settings. A refused request changes nothing.
 #[utoipa::path(put, path = "/gains", tag = "control", request_body = GainsSettings,
-    responses((status = OK, body = GainsState),
+    responses((status = OK, description = "Applied at a tick boundary; the settings now in force", body = GainsState),
         (status = 400, description = "malformed JSON (NaN included), an unknown or missing field, not six legs"),
         (status = 409, description = "the loop is shutting down"),
         (status = 422, description = "a value out of range, with the field: negative, not positive, min above max, initial outside the clamps")))]
@@ -153,7 +153,7 @@ async fn put_gains(
 /// `sim.actuators.kp`, `ki`, `kd` — with the file's comments and layout kept. The result
 /// is checked with the profile loader before it replaces the file (atomically).
 #[utoipa::path(post, path = "/gains/save", tag = "control",
-    responses((status = OK, body = Saved),
+    responses((status = OK, description = "Written into the profile file", body = Saved),
         (status = 409, description = "no profile file to write (the built-in profile), or it cannot be written")))]
 async fn save_gains(State(state): State<AppState>) -> Result<Json<Saved>, ApiError> {
     let gains = *state.gains.lock().expect("no panic holds the lock");

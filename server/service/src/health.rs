@@ -25,7 +25,7 @@ pub struct Health {
 }
 
 /// Liveness and what the service runs on.
-#[utoipa::path(get, path = "/health", tag = "service", responses((status = OK, body = Health)))]
+#[utoipa::path(get, path = "/health", tag = "service", responses((status = OK, description = "The service answers, and on what it runs", body = Health)))]
 async fn health(State(state): State<AppState>) -> Json<Health> {
     Json(Health {
         status: "ok",

@@ -16,7 +16,7 @@ use feedtrack_profile::workspace_map::{Grid, WorkspaceMap, compute};
 /// The resolved machine: every joint and attachment position, the pairing, the home
 /// leg, the limits and the layout's margins over its task space — what
 /// `feedtrack profile show --json` prints.
-#[utoipa::path(get, path = "/machine", tag = "service", responses((status = OK, body = MachineView)))]
+#[utoipa::path(get, path = "/machine", tag = "service", responses((status = OK, description = "The machine's geometry, as the control core uses it", body = MachineView)))]
 async fn machine(State(state): State<AppState>) -> Result<Json<MachineView>, ApiError> {
     let profile = state.profile.clone();
     let view = tokio::task::spawn_blocking(move || {
@@ -31,7 +31,7 @@ async fn machine(State(state): State<AppState>) -> Result<Json<MachineView>, Api
 
 /// The workspace map of the profile in force on the default grid (1° rings, 5° apart),
 /// as `feedtrack workspace` writes it into `workspace.json`.
-#[utoipa::path(get, path = "/workspace", tag = "service", responses((status = OK, body = WorkspaceMap)))]
+#[utoipa::path(get, path = "/workspace", tag = "service", responses((status = OK, description = "The focal surface mapped against every workspace limit", body = WorkspaceMap)))]
 async fn workspace(State(state): State<AppState>) -> Result<Json<Arc<WorkspaceMap>>, ApiError> {
     let profile = state.profile.clone();
     let map = state

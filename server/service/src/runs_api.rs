@@ -39,7 +39,7 @@ fn store_error(e: StoreError) -> ApiError {
 
 /// The stored runs, newest first.
 #[utoipa::path(get, path = "/runs", tag = "runs", params(Paging),
-    responses((status = OK, description = "A page of runs: `runs`, `total`, `offset`, `limit`"), (status = 400)))]
+    responses((status = OK, description = "A page of runs: `runs`, `total`, `offset`, `limit`"), (status = 400, description = "malformed paging or an unknown parameter")))]
 async fn list_runs(
     State(state): State<AppState>,
     paging: Result<Query<Paging>, axum::extract::rejection::QueryRejection>,
@@ -63,7 +63,7 @@ async fn list_runs(
 
 /// One run with its metrics and events.
 #[utoipa::path(get, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
-    responses((status = OK, description = "The run, its metrics and events"), (status = 400, description = "the id or a parameter is malformed"), (status = 404)))]
+    responses((status = OK, description = "The run, its metrics and events"), (status = 400, description = "the id or a parameter is malformed"), (status = 404, description = "no such run")))]
 async fn get_run(
     State(state): State<AppState>,
     RunId(id): RunId,
@@ -73,7 +73,7 @@ async fn get_run(
 
 /// Deletes a finished run with its telemetry and events.
 #[utoipa::path(delete, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
-    responses((status = NO_CONTENT), (status = 400, description = "the id or a parameter is malformed"), (status = 404), (status = 409, description = "the run is still being recorded")))]
+    responses((status = NO_CONTENT, description = "Deleted with its telemetry and events"), (status = 400, description = "the id or a parameter is malformed"), (status = 404, description = "no such run"), (status = 409, description = "the run is still being recorded")))]
 async fn delete_run(
     State(state): State<AppState>,
     RunId(id): RunId,
@@ -84,7 +84,7 @@ async fn delete_run(
 
 /// A run's telemetry, one row per control tick, the columns of `docs/TELEMETRY.md`.
 #[utoipa::path(get, path = "/runs/{id}/telemetry.csv", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
-    responses((status = OK, content_type = "text/csv"), (status = 400, description = "the id or a parameter is malformed"), (status = 404)))]
+    responses((status = OK, description = "The run's telemetry, one row per control tick (docs/TELEMETRY.md)", content_type = "text/csv"), (status = 400, description = "the id or a parameter is malformed"), (status = 404, description = "no such run")))]
 async fn telemetry_csv(
     State(state): State<AppState>,
     RunId(id): RunId,

@@ -87,9 +87,9 @@ fn parse_columns(list: &str) -> Result<Vec<(String, usize)>, ApiError> {
 /// asked column's minimum and maximum per bucket.
 #[utoipa::path(get, path = "/runs/{id}/series", tag = "runs",
     params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)"), SeriesQuery),
-    responses((status = OK, body = SeriesBody),
+    responses((status = OK, description = "Per-point min–max envelopes of the columns asked for", body = SeriesBody),
         (status = 400, description = "a malformed id, an unknown or repeated column, points outside 10–10000, an unknown parameter"),
-        (status = 404)))]
+        (status = 404, description = "no such run")))]
 async fn series(
     State(state): State<AppState>,
     RunId(id): RunId,

@@ -44,7 +44,7 @@ pub struct Session {
 }
 
 /// Who is signed in, what the role allows, and who holds the lease.
-#[utoipa::path(get, path = "/session", tag = "auth", responses((status = OK, body = Session), (status = 401)))]
+#[utoipa::path(get, path = "/session", tag = "auth", responses((status = OK, description = "Who the token is, its role and the lease", body = Session), (status = 401, description = "no bearer token, or an unknown or revoked one")))]
 async fn session(
     State(state): State<AppState>,
     Extension(p): Extension<Principal>,
@@ -66,7 +66,7 @@ async fn session(
 }
 
 /// Who holds the command lease.
-#[utoipa::path(get, path = "/lease", tag = "auth", responses((status = OK, body = LeaseView)))]
+#[utoipa::path(get, path = "/lease", tag = "auth", responses((status = OK, description = "Who holds the command lease, and who asked for it", body = LeaseView)))]
 async fn get_lease(State(state): State<AppState>) -> Json<LeaseView> {
     Json(state.auth.lease.view())
 }
@@ -88,7 +88,7 @@ fn lease_error(e: LeaseError) -> ApiError {
 /// asks that console for a hand-over and answers 409 with its name. An admin may
 /// `force` it.
 #[utoipa::path(post, path = "/lease", tag = "auth", request_body(content = Option<Acquire>, description = "optional"),
-    responses((status = OK, body = LeaseView), (status = 403, description = "force without the admin role"),
+    responses((status = OK, description = "The caller holds the lease", body = LeaseView), (status = 403, description = "force without the admin role"),
         (status = 409, description = "held by another console: a hand-over is requested")))]
 async fn acquire(
     State(state): State<AppState>,
@@ -122,7 +122,7 @@ async fn acquire(
 
 /// Releases the lease the caller holds.
 #[utoipa::path(delete, path = "/lease", tag = "auth",
-    responses((status = OK, body = LeaseView), (status = 409, description = "the caller does not hold it")))]
+    responses((status = OK, description = "Released; nobody holds the lease", body = LeaseView), (status = 409, description = "the caller does not hold it")))]
 async fn release(
     State(state): State<AppState>,
     Extension(p): Extension<Principal>,
@@ -137,7 +137,7 @@ async fn release(
 
 /// The holder hands the lease to the console that asked for it.
 #[utoipa::path(post, path = "/lease/grant", tag = "auth",
-    responses((status = OK, body = LeaseView), (status = 409, description = "not the holder, or nobody asked")))]
+    responses((status = OK, description = "Handed over to the console that asked", body = LeaseView), (status = 409, description = "not the holder, or nobody asked")))]
 async fn grant(
     State(state): State<AppState>,
     Extension(p): Extension<Principal>,
@@ -163,7 +163,7 @@ pub struct AuditPaging {
 
 /// The audit log, newest first (admins only).
 #[utoipa::path(get, path = "/audit", tag = "auth", params(AuditPaging),
-    responses((status = OK, body = AuditPage), (status = 400), (status = 403)))]
+    responses((status = OK, description = "A page of audit rows, newest first", body = AuditPage), (status = 400, description = "malformed paging"), (status = 403, description = "the token's role is below admin")))]
 async fn audit(
     State(state): State<AppState>,
     paging: Result<Query<AuditPaging>, QueryRejection>,
