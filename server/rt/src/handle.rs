@@ -363,11 +363,19 @@ impl RtHandle {
     }
 
     /// Ticks whose lateness was at most each of `bounds_ns` (cumulative, as a
-    /// Prometheus histogram counts), and the count of all ticks, as last published.
-    pub fn lateness_cumulative<const N: usize>(&self, bounds_ns: [u64; N]) -> ([u64; N], u64) {
+    /// Prometheus histogram counts), and the count of all ticks, as last published; with
+    /// the percentiles of the same histogram, so an export's summary and buckets agree.
+    pub fn lateness_cumulative<const N: usize>(
+        &self,
+        bounds_ns: [u64; N],
+    ) -> (LatenessSummary, [u64; N], u64) {
         let mut reader = lock(&self.lateness);
         let h = reader.histogram();
-        (bounds_ns.map(|b| h.count_between(0, b)), h.len())
+        (
+            super::lateness::summarise(h),
+            bounds_ns.map(|b| h.count_between(0, b)),
+            h.len(),
+        )
     }
 
     /// What the loop's thread obtained of the real-time policy.

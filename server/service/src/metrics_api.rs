@@ -27,7 +27,10 @@ fn metric(out: &mut String, name: &str, kind: &str, help: &str, value: f64) {
 /// The service's metrics.
 pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
     let c = state.rt.counters();
-    let l = state.rt.lateness();
+    // The summary and the buckets from one histogram, so a scrape's quantiles and
+    // bucket counts describe the same ticks.
+    let bounds_s = LATENESS_BUCKETS_S.map(|b| (b * 1e9).round() as u64);
+    let (l, counts, total) = state.rt.lateness_cumulative(bounds_s);
     let r = state.recorder.stats();
     let runs = state
         .store
@@ -68,8 +71,6 @@ pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse 
     }
     let _ = writeln!(out, "feedtrack_loop_lateness_seconds_count {}", l.ticks);
     // The same ticks as buckets, so a scraper can take rates and windows.
-    let bounds_s = LATENESS_BUCKETS_S.map(|b| (b * 1e9).round() as u64);
-    let (counts, total) = state.rt.lateness_cumulative(bounds_s);
     let _ = writeln!(
         out,
         "# HELP feedtrack_loop_lateness_histogram_seconds Lateness of the tick start against its deadline.\n# TYPE feedtrack_loop_lateness_histogram_seconds histogram"

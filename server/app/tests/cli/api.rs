@@ -120,21 +120,67 @@ async fn metrics_are_in_the_prometheus_text_format() {
     assert!(value("feedtrack_loop_ticks_total") > 100.0, "the loop runs");
     assert_eq!(value("feedtrack_telemetry_dropped_total"), 0.0);
     assert_eq!(value("feedtrack_mode"), 0.0, "idle");
-    assert!(value("feedtrack_loop_lateness_seconds{quantile=\"0.5\"}") >= 0.0);
     assert_eq!(value("feedtrack_runs"), 0.0);
     // The histogram's buckets are cumulative and end at the count of all ticks.
-    let buckets: Vec<f64> = text
+    let buckets: Vec<(f64, f64)> = text
         .lines()
-        .filter(|l| l.starts_with("feedtrack_loop_lateness_histogram_seconds_bucket"))
-        .map(|l| l.rsplit(' ').next().unwrap().parse().unwrap())
+        .filter_map(|l| l.strip_prefix("feedtrack_loop_lateness_histogram_seconds_bucket{le=\""))
+        .map(|l| {
+            let (le, count) = l.split_once("\"} ").unwrap();
+            (le.parse().unwrap(), count.parse().unwrap())
+        })
         .collect();
     assert_eq!(buckets.len(), 13, "12 bounds and +Inf");
-    assert!(buckets.windows(2).all(|w| w[0] <= w[1]), "{buckets:?}");
-    assert_eq!(
-        *buckets.last().unwrap(),
-        value("feedtrack_loop_lateness_histogram_seconds_count")
+    assert!(buckets.windows(2).all(|w| w[0].1 <= w[1].1), "{buckets:?}");
+    let total = value("feedtrack_loop_lateness_histogram_seconds_count");
+    assert_eq!(buckets.last().unwrap().1, total);
+    assert!(total > 0.0);
+    // The summary's quantiles are ordered, and each one agrees with the histogram of the
+    // same ticks (to its 0.1 % precision, and 1 % of the ticks): a bucket bound 1 % above
+    // a quantile holds at least its share of the ticks, one 1 % below it at most that
+    // share. A quantile in the wrong unit, or from another histogram, fails here.
+    let quantiles: Vec<(f64, f64)> = ["0.5", "0.99", "0.999", "1"]
+        .iter()
+        .map(|q| {
+            let v = value(&format!(
+                "feedtrack_loop_lateness_seconds{{quantile=\"{q}\"}}"
+            ));
+            (q.parse().unwrap(), v)
+        })
+        .collect();
+    eprintln!("loop lateness quantiles (q, s): {quantiles:?}; buckets (le, count): {buckets:?}");
+    assert!(
+        quantiles.windows(2).all(|w| w[0].1 <= w[1].1),
+        "{quantiles:?}"
     );
-    assert!(value("feedtrack_loop_lateness_histogram_seconds_count") > 0.0);
+    assert_eq!(value("feedtrack_loop_lateness_seconds_count"), total);
+    for &(q, v) in &quantiles[..3] {
+        for &(le, count) in &buckets[..12] {
+            let share = count / total;
+            if le >= v * 1.01 {
+                assert!(
+                    share >= q - 0.01,
+                    "p{q} = {v} s, yet {share} of ticks ≤ {le} s"
+                );
+            }
+            if le <= v * 0.99 {
+                assert!(
+                    share <= q + 0.01,
+                    "p{q} = {v} s, yet {share} of ticks ≤ {le} s"
+                );
+            }
+        }
+    }
+    // The maximum: no tick beyond it, so every bound above it holds them all.
+    let max = quantiles[3].1;
+    for &(le, count) in &buckets[..12] {
+        if le >= max * 1.01 {
+            assert!(
+                count == total,
+                "max {max} s, yet {count} of {total} ticks ≤ {le} s"
+            );
+        }
+    }
     for line in text.lines().filter(|l| !l.starts_with('#')) {
         let v = line.rsplit(' ').next().unwrap();
         assert!(v.parse::<f64>().is_ok(), "not a number: {line}");
