@@ -45,12 +45,54 @@ async fn call(
 async fn state_of(s: &Server) -> Value {
     let c = s.client();
     let status = get_value(&c, s, "status").await;
+    let alarms: Vec<Value> = get_value(&c, s, "alarms").await["alarms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| json!([a["id"], a["acked_at"], a["shelved_until"]]))
+        .collect();
     json!({
         "mode": status["mode"], "run_id": status["run_id"],
         "gains": settings_of(&get_value(&c, s, "gains").await),
         "runs": get_value(&c, s, "runs").await["total"],
         "lease": get_value(&c, s, "lease").await["holder"],
+        "alarms": alarms,
+        "faults": get_value(&c, s, "faults").await["faults"],
     })
+}
+
+/// The role each mutating operation of the OpenAPI document needs, by `METHOD /path` as
+/// the document writes it. The test takes the operations from the document the binary
+/// serves, so an operation added there and missing here fails it until it is listed.
+fn role_needed(operation: &str) -> Option<&'static str> {
+    Some(match operation {
+        "POST /estop" => "viewer",
+        "POST /observations"
+        | "POST /observations/stop"
+        | "POST /faults/reset"
+        | "PUT /gains"
+        | "POST /lease"
+        | "DELETE /lease"
+        | "POST /lease/grant"
+        | "POST /alarms/{id}/ack"
+        | "POST /alarms/{id}/shelve"
+        | "POST /alarms/{id}/unshelve" => "operator",
+        "POST /gains/save" | "POST /faults" | "DELETE /faults" | "DELETE /runs/{id}" => "admin",
+        _ => return None,
+    })
+}
+
+/// The mutating operations of the served document, as `(METHOD, /path)`.
+fn mutating_operations(doc: &Value) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for (path, item) in doc["paths"].as_object().expect("paths") {
+        for method in ["post", "put", "patch", "delete"] {
+            if item.get(method).is_some() {
+                out.push((method.to_ascii_uppercase(), path.clone()));
+            }
+        }
+    }
+    out
 }
 
 #[tokio::test]
@@ -76,37 +118,59 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
 
     let mut gains = settings_of(&get_value(&server.client(), &server, "gains").await);
     gains["executive"][0]["kp"] = json!(55.0);
-    let observation = paper_observation();
-    let run_path = format!("runs/{run}");
-    let cases: Vec<(&str, &str, Option<&Value>, &str, &str)> = vec![
-        (
-            "POST",
-            "observations",
-            Some(&observation),
-            "operator",
-            &viewer,
-        ),
-        ("POST", "observations/stop", None, "operator", &viewer),
-        ("POST", "faults/reset", None, "operator", &viewer),
-        ("PUT", "gains", Some(&gains), "operator", &viewer),
-        ("POST", "lease", None, "operator", &viewer),
-        ("DELETE", "lease", None, "operator", &viewer),
-        ("POST", "lease/grant", None, "operator", &viewer),
-        ("POST", "gains/save", None, "admin", &operator),
-        ("DELETE", &run_path, None, "admin", &operator),
-        // Fault injection, whatever its sub-path: admin only.
-        (
-            "POST",
-            "faults/tracker-dropout",
-            Some(&observation),
-            "admin",
-            &operator,
-        ),
-        // An endpoint nobody listed is an operator command by default.
-        ("POST", "some/new/endpoint", None, "operator", &viewer),
-    ];
+    // Bodies the endpoints would take, so a refusal is the guard's and not the parser's.
+    let body_for = |method: &str, path: &str| -> Option<Value> {
+        match (method, path) {
+            ("POST", "/observations") => Some(paper_observation()),
+            ("PUT", "/gains") => Some(gains.clone()),
+            ("POST", "/faults") => Some(json!({"kind": "tracker_dropout", "duration_s": 1.0})),
+            ("POST", "/alarms/{id}/shelve") => Some(json!({"duration_s": 600})),
+            _ => None,
+        }
+    };
+    let doc = get_value(&server.client(), &server, "openapi.json").await;
+    let operations = mutating_operations(&doc);
+    let unlisted: Vec<String> = operations
+        .iter()
+        .map(|(m, p)| format!("{m} {p}"))
+        .filter(|op| role_needed(op).is_none())
+        .collect();
+    assert!(
+        unlisted.is_empty(),
+        "mutating operations of the document with no role in this test: {unlisted:?}"
+    );
+    let mut cases: Vec<(String, String, Option<Value>, &str)> = operations
+        .iter()
+        .map(|(method, path)| {
+            let concrete = path
+                .replace("/runs/{id}", &format!("/runs/{run}"))
+                .replace("/alarms/{id}", "/alarms/leg_limited");
+            assert!(
+                !concrete.contains('{'),
+                "no value for the parameter of {path}"
+            );
+            (
+                method.clone(),
+                concrete.trim_start_matches('/').to_string(),
+                body_for(method, path),
+                role_needed(&format!("{method} {path}")).unwrap(),
+            )
+        })
+        .collect();
+    eprintln!("{} mutating operations in the document", cases.len());
+    assert!(cases.len() >= 15, "{cases:?}");
+    // Beyond the document: fault injection under any sub-path is the admins', and an
+    // endpoint nobody listed is an operator command by default.
+    cases.push((
+        "POST".into(),
+        "faults/tracker-dropout".into(),
+        Some(paper_observation()),
+        "admin",
+    ));
+    cases.push(("POST".into(), "some/new/endpoint".into(), None, "operator"));
     let before = state_of(&server).await;
-    for (method, path, body, needed, below) in cases {
+    for (method, path, body, needed) in &cases {
+        let (method, path, body) = (method.as_str(), path.as_str(), body.as_ref());
         let (code, challenge, answer) = call(&server, None, method, path, body).await;
         assert_eq!(code, 401, "{method} {path} without a token: {answer}");
         assert!(
@@ -115,13 +179,21 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
         );
         let (code, _, answer) = call(&server, Some("ft_not-a-token"), method, path, body).await;
         assert_eq!(code, 401, "{method} {path} with an unknown token: {answer}");
-        let (code, _, answer) = call(&server, Some(below), method, path, body).await;
-        assert_eq!(code, 403, "{method} {path} below {needed}: {answer}");
-        let reason = answer["error"].as_str().unwrap();
-        assert!(
-            reason.contains(&format!("needs the {needed} role")),
-            "{reason}"
-        );
+        let below = match *needed {
+            "viewer" => None,
+            "operator" => Some(&viewer),
+            "admin" => Some(&operator),
+            other => panic!("no role {other}"),
+        };
+        if let Some(below) = below {
+            let (code, _, answer) = call(&server, Some(below), method, path, body).await;
+            assert_eq!(code, 403, "{method} {path} below {needed}: {answer}");
+            let reason = answer["error"].as_str().unwrap();
+            assert!(
+                reason.contains(&format!("needs the {needed} role")),
+                "{reason}"
+            );
+        }
         assert_eq!(
             state_of(&server).await,
             before,
