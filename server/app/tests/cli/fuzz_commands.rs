@@ -4,7 +4,7 @@
 
 use crate::common::{Server, get_value, settings_of};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
 use serde_json::{Map, Value, json};
 use std::time::Duration;
 
@@ -192,6 +192,9 @@ fn same(a: &Value, b: &Value) -> bool {
     }
 }
 
+/// The seed of both runners.
+const SEED: u64 = 20_261_218;
+
 fn check(ok: bool, what: String) -> Result<(), TestCaseError> {
     if ok {
         Ok(())
@@ -208,6 +211,9 @@ fn random_observation_bodies_are_refused_cleanly_or_taken_as_sent() {
     let mut runner = TestRunner::new(Config {
         cases: 300,
         failure_persistence: None,
+        // Fixed, so the counts below are the same on every run: only a few percent of
+        // these bodies are accepted, and a random seed would now and then draw none.
+        rng_seed: RngSeed::Fixed(SEED),
         ..Config::default()
     });
     let accepted = std::cell::Cell::new(0);
@@ -270,6 +276,13 @@ fn random_observation_bodies_are_refused_cleanly_or_taken_as_sent() {
         })
         .unwrap();
     eprintln!("{} of 300 observation bodies accepted", accepted.get());
+    // Both answers were judged: a service that refused every body (or took every one)
+    // would pass the checks above vacuously.
+    assert!(
+        (1..300).contains(&accepted.get()),
+        "{} of 300 accepted",
+        accepted.get()
+    );
 }
 
 #[test]
@@ -290,6 +303,9 @@ fn random_gain_settings_are_refused_without_effect_or_taken_as_sent() {
     let mut runner = TestRunner::new(Config {
         cases: 300,
         failure_persistence: None,
+        // Fixed, so the counts below are the same on every run: only a few percent of
+        // these bodies are accepted, and a random seed would now and then draw none.
+        rng_seed: RngSeed::Fixed(SEED),
         ..Config::default()
     });
     let accepted = std::cell::Cell::new(0);
@@ -328,4 +344,9 @@ fn random_gain_settings_are_refused_without_effect_or_taken_as_sent() {
         })
         .unwrap();
     eprintln!("{} of 300 gain settings accepted", accepted.get());
+    assert!(
+        (1..300).contains(&accepted.get()),
+        "{} of 300 accepted",
+        accepted.get()
+    );
 }
