@@ -34,7 +34,13 @@ async fn a_tracker_dropout_during_an_observation_faults_and_resets_only_once_it_
     tokio::time::sleep(Duration::from_millis(1500)).await;
     let (code, body) = post_json(&c, &server, "faults/reset", None).await;
     assert_eq!(code, 409, "{body}");
-    assert!(injected.elapsed() < Duration::from_secs(4));
+    // The refusal came while the drop-out lasted: the loop still lists it as active.
+    let listed = get_value(&c, &server, "faults").await;
+    assert_eq!(listed["faults"][0]["state"], "active", "{listed}");
+    eprintln!(
+        "reset refused {:?} into the 4 s drop-out",
+        injected.elapsed()
+    );
     assert!(
         body["error"]
             .as_str()
@@ -43,11 +49,21 @@ async fn a_tracker_dropout_during_an_observation_faults_and_resets_only_once_it_
         "{body}"
     );
     assert_eq!(get_value(&c, &server, "status").await["mode"], "fault");
-    // Once the drop-out is over the tracker is fresh again and the reset goes through.
-    let over = Duration::from_secs(4) + Duration::from_millis(300);
-    tokio::time::sleep(over.saturating_sub(injected.elapsed())).await;
-    let listed = get_value(&c, &server, "faults").await;
-    assert_eq!(listed["faults"], json!([]), "{listed}");
+    // Once the drop-out is over (the loop lists no fault) the tracker is fresh again and
+    // the reset goes through.
+    let mut polls = 0;
+    loop {
+        let listed = get_value(&c, &server, "faults").await;
+        if listed["faults"] == json!([]) {
+            break;
+        }
+        assert_eq!(listed["faults"][0]["state"], "active", "{listed}");
+        polls += 1;
+        assert!(polls < 200, "the 4 s drop-out still listed: {listed}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    // The tracker's next samples arrive within a few of its periods.
+    tokio::time::sleep(Duration::from_millis(300)).await;
     let (code, body) = post_json(&c, &server, "faults/reset", None).await;
     assert_eq!(code, 200, "{body}");
     assert_eq!(get_value(&c, &server, "status").await["mode"], "idle");
