@@ -2,7 +2,8 @@
 #   docker build -t feedtrack .
 #   docker run -p 8080:8080 -v feedtrack-data:/data --cap-add SYS_NICE feedtrack
 # SYS_NICE lets the real-time loop take SCHED_FIFO; without it the loop runs with normal
-# scheduling and says so in its log.
+# scheduling and says so in its log. Reached by another name than localhost (a host
+# name, an address), add --allowed-host NAME to the command (docs/DEPLOYMENT.md).
 
 FROM node:20-bookworm-slim AS web
 WORKDIR /web

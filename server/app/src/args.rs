@@ -176,6 +176,12 @@ pub struct ServeArgs {
     /// Bearer-token authentication; `off` is refused unless --listen is a loopback address.
     #[arg(long, value_enum, default_value_t = Switch::On)]
     pub auth: Switch,
+    /// A host name (or address) the console is reached by, besides localhost, 127.0.0.1,
+    /// [::1] and the host of --listen; repeatable. A request with any other `Host` is
+    /// refused (421), so a web page cannot reach the console by a name of its own (DNS
+    /// rebinding).
+    #[arg(long = "allowed-host", value_name = "NAME", value_parser = feedtrack_service::host::parse_name)]
+    pub allowed_hosts: Vec<String>,
     /// A TLS-terminating reverse proxy is in front (README: "Behind a TLS proxy"):
     /// silences the warning for a non-loopback --listen.
     #[arg(long)]

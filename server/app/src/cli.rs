@@ -89,6 +89,7 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             web_dir,
             request_timeout: std::time::Duration::from_secs_f64(args.request_timeout_s),
             auth: args.auth == Switch::On,
+            allowed_hosts: args.allowed_hosts.clone(),
             tls_proxy: args.tls_proxy,
             lease_timeout: std::time::Duration::from_secs_f64(args.lease_timeout_s),
             bus: args.bus.clone(),

@@ -23,6 +23,8 @@ pub enum ApiError {
     Forbidden(String),
     /// 404: no such resource.
     NotFound(String),
+    /// 421: the request names a host the console does not answer under (`Host`).
+    Misdirected(String),
     /// 413: the body is larger than [`super::MAX_BODY_BYTES`].
     TooLarge(String),
     /// 408: the request was not complete within its deadline.
@@ -41,6 +43,7 @@ impl IntoResponse for ApiError {
             ApiError::BadRequest(m) => (StatusCode::BAD_REQUEST, m),
             ApiError::Forbidden(m) => (StatusCode::FORBIDDEN, m),
             ApiError::NotFound(m) => (StatusCode::NOT_FOUND, m),
+            ApiError::Misdirected(m) => (StatusCode::MISDIRECTED_REQUEST, m),
             ApiError::TooLarge(m) => (StatusCode::PAYLOAD_TOO_LARGE, m),
             ApiError::Timeout(m) => (StatusCode::REQUEST_TIMEOUT, m),
             ApiError::Conflict(m) => (StatusCode::CONFLICT, m),

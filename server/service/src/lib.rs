@@ -20,6 +20,7 @@ mod faults_api;
 mod gain_settings;
 mod gains_api;
 mod health;
+pub mod host;
 mod machine_api;
 mod metrics_api;
 mod origin;
@@ -217,6 +218,10 @@ fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
                 "408",
                 "the request did not arrive within its deadline (`--request-timeout-s`)",
             );
+            add(
+                "421",
+                "the request's `Host` is not a name the console answers under (`--allowed-host`)",
+            );
             if open {
                 continue;
             }
@@ -258,6 +263,9 @@ pub struct ServeOptions {
     pub request_timeout: std::time::Duration,
     /// Whether bearer tokens are checked; `false` only on a loopback address.
     pub auth: bool,
+    /// Host names the console answers under besides `localhost`, `127.0.0.1`, `[::1]`
+    /// and the host of `listen` (each as [`host::parse_name`] gives it).
+    pub allowed_hosts: Vec<String>,
     /// A TLS-terminating reverse proxy is in front: no warning for a non-loopback bind.
     pub tls_proxy: bool,
     /// How long the command lease lasts without a request from its holder.
@@ -301,6 +309,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         ref web_dir,
         request_timeout,
         auth: auth_enabled,
+        ref allowed_hosts,
         tls_proxy,
         lease_timeout,
         ref bus,
@@ -399,7 +408,15 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
             "the dashboard is not built (`make web`); / says so, the API works"
         );
     }
-    axum::serve(listener, app(state).merge(dashboard.router()))
+    // Outermost, over the dashboard too: a foreign `Host` is refused before the guard.
+    let allowed = Arc::new(host::AllowedHosts::new(listen, allowed_hosts));
+    let router = app(state)
+        .merge(dashboard.router())
+        .layer(axum::middleware::from_fn_with_state(
+            allowed,
+            host::allowed_hosts_only,
+        ));
+    axum::serve(listener, router)
         .with_graceful_shutdown(shutdown)
         .await
         .context("the HTTP server stopped")?;

@@ -4,7 +4,9 @@
 //! from in `Origin`. A request with an `Origin` other than the console's own address
 //! (its `Host`) is answered 403 before it reaches a handler. Scripts and tools send no
 //! `Origin` and are unaffected; reads are refused too, so a foreign page cannot read
-//! the stream either (the CORS headers that would allow it are never sent).
+//! the stream either (the CORS headers that would allow it are never sent). Both headers
+//! carry the attacker's name when the page's name resolves to the console (DNS
+//! rebinding); [`super::host`] refuses such a `Host` before this check runs.
 
 use axum::extract::Request;
 use axum::http::header;

@@ -16,6 +16,7 @@ mod experiment;
 mod faults;
 mod fuzz_commands;
 mod gains;
+mod hosts;
 mod runs;
 mod series;
 mod simulate;
