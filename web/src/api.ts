@@ -113,6 +113,19 @@ export const api = {
 /** `GET /status` and the `status` part of every stream snapshot. */
 export type Status = Schemas['StatusBody'];
 export type Health = Schemas['Health'];
+
+/** `GET /health`. Its 503 (the loop stalled, the recorder failing) carries the same body,
+ * and the page must come up then above all, with the E-stop and the alarms. */
+export async function fetchHealth(): Promise<Health> {
+  let response: Response;
+  try {
+    response = await fetch('/api/v1/health');
+  } catch (e) {
+    throw new ApiError(0, `the console does not answer (${(e as Error).message})`);
+  }
+  if (response.status !== 200 && response.status !== 503) throw new ApiError(response.status, await response.text());
+  return (await response.json()) as Health;
+}
 export type Session = Schemas['Session'];
 export type AlarmView = Schemas['AlarmView'];
 /** `GET /machine`: the machine as the control core resolved it from the profile. */

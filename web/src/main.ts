@@ -3,7 +3,7 @@
 // route by hash (#/live, #/scene, #/history, #/runs/ID, #/compare/ID,ID,…).
 
 import './style.css';
-import { api, ApiError, getMachine } from './api';
+import { api, ApiError, fetchHealth, getMachine } from './api';
 import type { Context, Page } from './context';
 import { createLivePage } from './live';
 import { createHistoryPage, createRunPage, createComparePage } from './history';
@@ -25,7 +25,8 @@ async function boot(): Promise<void> {
   document.getElementById('toast')!.addEventListener('click', (e) => ((e.currentTarget as HTMLElement).hidden = true));
   takeTokenFromUrl();
   armEstop(toast);
-  const health = await api.get('/health');
+  const health = await fetchHealth();
+  if (health.status !== 'ok') toast(`The console is unhealthy: ${health.problems.join('; ')}`, 'error');
   document.getElementById('sim-banner')!.hidden = !health.simulated;
   try {
     setSession(await api.get('/session'));

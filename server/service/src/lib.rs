@@ -84,6 +84,8 @@ pub struct AppState {
     pub auth: Arc<auth::Auth>,
     /// The profile's workspace map, computed on its first request.
     pub workspace: Arc<tokio::sync::OnceCell<Arc<feedtrack_profile::workspace_map::WorkspaceMap>>>,
+    /// When the loop last ticked and the recorder last stored, for `/health`.
+    pub health_watch: Arc<health::Watch>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -384,8 +386,10 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         request_timeout,
         auth,
         workspace: Arc::default(),
+        health_watch: health::new_watch(),
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
+    let health_watch = tokio::spawn(health::watch(state.clone()));
     let state_for_shutdown = state.clone();
     let listener = tokio::net::TcpListener::bind(listen)
         .await
@@ -421,6 +425,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         .await
         .context("the HTTP server stopped")?;
     publisher.abort();
+    health_watch.abort();
     // A controlled stop of the machine, then the loop's thread ends.
     let report = tokio::task::spawn_blocking(move || rt.shutdown()).await?;
     drop(pump);

@@ -216,6 +216,12 @@ async fn a_full_database_raises_a_critical_alarm_while_the_loop_tracks_on() {
     // Room for the schema and a run's first chunks, not for seconds of telemetry.
     let server = Server::start(&["--sim-park", "paper-start", "--db-max-bytes", "262144"]);
     let c = server.client();
+    let (code, health) = health_of(&server).await;
+    assert_eq!(code, 200, "{health}");
+    assert_eq!(health["status"], "ok", "{health}");
+    assert_eq!(health["loop"]["ticking"], true, "{health}");
+    assert_eq!(health["recorder"]["writing"], true, "{health}");
+    assert_eq!(health["problems"], json!([]), "{health}");
     let (code, run) = post_json(
         &c,
         &server,
@@ -241,6 +247,27 @@ async fn a_full_database_raises_a_critical_alarm_while_the_loop_tracks_on() {
     let status = get_value(&c, &server, "status").await;
     assert_eq!(status["alarm_state"], "alarm");
     assert_eq!(status["mode"], "tracking", "the loop goes on: {status}");
+    // The health check sees it too, for a load balancer or Docker: 503 naming the
+    // recorder, the loop still ticking.
+    let (code, health) = health_of(&server).await;
+    assert_eq!(code, 503, "{health}");
+    assert_eq!(health["status"], "unhealthy", "{health}");
+    assert_eq!(health["recorder"]["writing"], false, "{health}");
+    assert_eq!(health["loop"]["ticking"], true, "{health}");
+    assert!(
+        health["problems"][0]
+            .as_str()
+            .unwrap()
+            .contains("recorder_write_failed"),
+        "{health}"
+    );
+    assert!(
+        health["recorder"]["last_error"]
+            .as_str()
+            .unwrap()
+            .contains("full"),
+        "{health}"
+    );
     // Shelving a critical alarm is allowed; the overall state then no longer shows it.
     let (code, _) = post_json(
         &c,
@@ -256,4 +283,13 @@ async fn a_full_database_raises_a_critical_alarm_while_the_loop_tracks_on() {
         "shelved"
     );
     assert_ne!(l["state"], "alarm", "{l}");
+    // Shelving quiets the alarm, not the fault: the health check still says so.
+    let (code, health) = health_of(&server).await;
+    assert_eq!(code, 503, "{health}");
+}
+
+/// `GET /health` without a token, as a load balancer asks: its status and body.
+async fn health_of(s: &Server) -> (u16, Value) {
+    let r = reqwest::get(s.url("health")).await.unwrap();
+    (r.status().as_u16(), r.json().await.unwrap())
 }
