@@ -14,8 +14,8 @@ use thiserror::Error;
 mod devices;
 
 pub use devices::{
-    ActuatorConfig, ComputerChainConfig, DynamicsConfig, Gust, MAX_CABLE_SEGMENTS, StageConfig,
-    TrackerConfig, WinchConfig, WindConfig,
+    ActuatorConfig, ComputerChainConfig, DynamicsConfig, Gust, MAX_CABLE_SEGMENTS,
+    MAX_STAGE_DELAY_S, StageConfig, TrackerConfig, WinchConfig, WindConfig,
 };
 
 /// What can go wrong building or running the plant.
@@ -456,7 +456,7 @@ impl PlantConfig {
                 self.computers.stages().iter().all(|(_, st)| {
                     non_negative(st.period_s)
                         && non_negative(st.delay_s)
-                        && st.delay_s <= crate::relay::MAX_STAGE_DELAY_S
+                        && st.delay_s <= MAX_STAGE_DELAY_S
                 }),
             ),
             (

@@ -45,4 +45,3 @@ mod wind;
 pub use config::{PlantConfig, PlantError};
 pub use faults::{EncoderFailure, FaultError, FaultKind, FaultTable, InjectedFault};
 pub use plant::Plant;
-pub use relay::MAX_STAGE_DELAY_S;

@@ -10,11 +10,9 @@
 
 use crate::config::StageConfig;
 
-/// Entries a stage holds: a delay of a quarter of a second at 1 kHz, twice over.
+/// Entries a stage holds: its longest delay,
+/// [`MAX_STAGE_DELAY_S`](crate::config::MAX_STAGE_DELAY_S), at 1 kHz twice over.
 pub(crate) const CAPACITY: usize = 512;
-
-/// The longest delay a stage may have, s: what [`CAPACITY`] holds at 1 kHz.
-pub const MAX_STAGE_DELAY_S: f64 = 0.25;
 
 /// A stage holding values of type `T`.
 #[derive(Debug, Clone)]

@@ -30,11 +30,12 @@ use feedtrack_control::predictor::{KalmanPredictorConfig, PaperPredictorConfig, 
 use feedtrack_control::stewart::{Stewart, StewartConfig};
 use feedtrack_control::td::TdParams;
 use feedtrack_control::workspace::WorkspaceLimits;
+use feedtrack_plant::PlantConfig;
 use feedtrack_plant::config::{
     ActuatorConfig, CabinBody, Calibration, ComputerChainConfig, DynamicsConfig, Gust,
-    MAX_CABLE_SEGMENTS, PlatformBody, StageConfig, TrackerConfig, WinchConfig, WindConfig,
+    MAX_CABLE_SEGMENTS, MAX_STAGE_DELAY_S, PlatformBody, StageConfig, TrackerConfig, WinchConfig,
+    WindConfig,
 };
-use feedtrack_plant::{MAX_STAGE_DELAY_S, PlantConfig};
 use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 

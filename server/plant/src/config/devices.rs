@@ -274,6 +274,10 @@ impl DynamicsConfig {
     }
 }
 
+/// The longest delay a stage of the chain of computers may have, s: its queue holds a
+/// quarter of a second of values given at 1 kHz, twice over.
+pub const MAX_STAGE_DELAY_S: f64 = 0.25;
+
 /// One stage of the chain of computers between the devices and the controller
 /// (`relay.rs`): it picks up its input at its period and hands it on its delay later.
 /// Both zero: no stage.
