@@ -39,15 +39,7 @@ fn run(config: &PlantConfig, control: ControllerConfig, seconds: f64, settle_s: 
     for _ in 0..ticks {
         plant.step(0.001);
         let t = plant.time_s();
-        let out = controller.tick(&TickInput {
-            t_s: t,
-            cabin: plant.take_tracker_sample(),
-            legs: plant.leg_feedback(),
-            feed_true: plant.feed_true(),
-            cabin_true: unknown_pose(),
-            cable_tensions_n: Some(plant.cable_tensions_n()),
-            legs_lag_ticks: 0,
-        });
+        let out = controller.tick(&common::tick_input(&mut plant));
         if out.fault.is_some() {
             // Before the first tracker sample arrives (2 ms of latency) there is
             // nothing to control with; the drives hold.

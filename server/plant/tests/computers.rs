@@ -167,15 +167,7 @@ fn a_jump_of_the_cabin_reaches_the_controllers_prediction_after_the_tracker_and_
             let mut predictions = [None; 2];
             for (i, (plant, controller)) in [&mut a, &mut b].into_iter().enumerate() {
                 plant.step(MS);
-                let out = controller.tick(&TickInput {
-                    t_s: plant.time_s(),
-                    cabin: plant.take_tracker_sample(),
-                    legs: plant.leg_feedback(),
-                    feed_true: plant.feed_true(),
-                    cabin_true: unknown_pose(),
-                    cable_tensions_n: Some(plant.cable_tensions_n()),
-                    legs_lag_ticks: 0,
-                });
+                let out = controller.tick(&common::tick_input(plant));
                 if out.fault.is_none() {
                     plant.command_legs(&out.leg_cmd);
                     plant.command_winches(&out.cable_cmd);

@@ -4,8 +4,9 @@
 #![allow(dead_code)]
 
 use feedtrack_control::cable_robot::Wrench;
-use feedtrack_control::controller::ControllerConfig;
+use feedtrack_control::controller::{ControllerConfig, TickInput};
 use feedtrack_control::stewart::Stewart;
+use feedtrack_control::telemetry::unknown_pose;
 use feedtrack_control::trajectory::Track;
 use feedtrack_control::{Legs, Pose};
 use feedtrack_plant::{Plant, PlantConfig};
@@ -28,4 +29,19 @@ pub fn start() -> (Pose, Legs, Legs) {
 pub fn plant(config: &PlantConfig, seed: u64) -> Plant {
     let (pose, cables, legs) = start();
     Plant::new(config, seed, &cables, &legs, &pose).expect("the plant starts")
+}
+
+/// What the controller is given at a tick from `plant` as it stands: the newest tracker
+/// sample, the encoders, the cable tensions, and the true feed for its telemetry (the
+/// true cabin is left unknown, as a console has it).
+pub fn tick_input(plant: &mut Plant) -> TickInput {
+    TickInput {
+        t_s: plant.time_s(),
+        cabin: plant.take_tracker_sample(),
+        legs: plant.leg_feedback(),
+        feed_true: plant.feed_true(),
+        cabin_true: unknown_pose(),
+        cable_tensions_n: Some(plant.cable_tensions_n()),
+        legs_lag_ticks: 0,
+    }
 }
