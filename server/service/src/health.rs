@@ -65,7 +65,7 @@ pub(super) async fn watch(state: AppState) {
 
 /// The real-time loop, as `/health` judges it.
 #[derive(Debug, Serialize, ToSchema)]
-pub struct LoopHealth {
+pub struct LoopCheck {
     /// Whether its thread runs and it ticked within the last second.
     pub ticking: bool,
     /// Ticks so far.
@@ -79,7 +79,7 @@ pub struct LoopHealth {
 
 /// The recorder, as `/health` judges it.
 #[derive(Debug, Serialize, ToSchema)]
-pub struct RecorderHealth {
+pub struct RecorderCheck {
     /// Whether it stores what it is given: no write failure or lost sample alarm
     /// active, and during a run something stored within the last 10 s.
     pub writing: bool,
@@ -110,9 +110,9 @@ pub struct Health {
     /// The real-time loop.
     #[serde(rename = "loop")]
     #[schema(rename = "loop")]
-    pub rt: LoopHealth,
+    pub rt: LoopCheck,
     /// The recorder.
-    pub recorder: RecorderHealth,
+    pub recorder: RecorderCheck,
 }
 
 /// Liveness, what the service runs on, and whether the loop and the recorder work.
@@ -171,13 +171,13 @@ async fn health(State(state): State<AppState>) -> (StatusCode, Json<Health>) {
         profile: state.profile.name.clone(),
         simulated: state.profile.drivers.any_sim(),
         uptime_s: state.started.elapsed().as_secs_f64(),
-        rt: LoopHealth {
+        rt: LoopCheck {
             ticking,
             ticks: c.ticks,
             since_tick_s,
             mode: c.mode.name(),
         },
-        recorder: RecorderHealth {
+        recorder: RecorderCheck {
             writing: failing.is_empty() && !stalled,
             ticks_written: r.ticks_written,
             since_write_s,
