@@ -4,9 +4,8 @@
 
 mod common;
 
-use feedtrack_control::controller::{Controller, ControllerConfig, TickInput};
+use feedtrack_control::controller::{Controller, ControllerConfig};
 use feedtrack_control::frames::axis_angle_between;
-use feedtrack_control::telemetry::unknown_pose;
 use feedtrack_control::trajectory::Track;
 use feedtrack_plant::{Plant, PlantConfig};
 

@@ -6,8 +6,7 @@
 mod common;
 
 use feedtrack_control::Legs;
-use feedtrack_control::controller::{Controller, ControllerConfig, TickInput};
-use feedtrack_control::telemetry::unknown_pose;
+use feedtrack_control::controller::{Controller, ControllerConfig};
 use feedtrack_control::trajectory::Track;
 use feedtrack_plant::config::{StageConfig, WindConfig};
 use feedtrack_plant::{Plant, PlantConfig};
