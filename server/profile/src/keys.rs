@@ -51,13 +51,6 @@ impl Keys for f64 {
     }
 }
 
-/// A count: its rule applies to its value as a number.
-impl Keys for u32 {
-    fn check_keys(&self, path: &str, rule: Rule, p: &mut Checker) {
-        rule.check(path, f64::from(*self), p);
-    }
-}
-
 impl<T: Keys, const N: usize> Keys for [T; N] {
     fn check_keys(&self, path: &str, rule: Rule, p: &mut Checker) {
         for (i, x) in self.iter().enumerate() {

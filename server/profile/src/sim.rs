@@ -124,7 +124,7 @@ section! {
     pub struct SimDynamicsSection {
         pub cable_damping_ms: f64 => NonNegative,
         pub max_substep_ms: f64 => Positive,
-        pub cable_segments: u32 => Within(0.0, MAX_CABLE_SEGMENTS as f64),
+        pub cable_segments: f64 => Within(0.0, MAX_CABLE_SEGMENTS as f64),
     }
 }
 
@@ -191,11 +191,17 @@ impl Profile {
         sim.tracker.check_keys("sim.tracker", Rule::Any, p);
         sim.dynamics.check_keys("sim.dynamics", Rule::Any, p);
         sim.computers.check_keys("sim.computers", Rule::Any, p);
-        if sim.dynamics.cable_segments == 1 {
+        // A count, written as a number like every key of the profile (so that a profile
+        // read back from `GET /profile` with its numbers as floats still parses).
+        let n = sim.dynamics.cable_segments;
+        if n.is_finite()
+            && (0.0..=MAX_CABLE_SEGMENTS as f64).contains(&n)
+            && (n.fract() != 0.0 || n == 1.0)
+        {
             p.push(
                 "sim.dynamics.cable_segments",
                 format!(
-                    "must be 0 (quasi-static catenaries) or 2 to {MAX_CABLE_SEGMENTS} (chains of that many segments), is 1"
+                    "must be 0 (quasi-static catenaries) or a whole number from 2 to {MAX_CABLE_SEGMENTS} (chains of that many segments), is {n}"
                 ),
             );
         }

@@ -305,25 +305,29 @@ fn the_computer_stages_reach_the_plant_and_a_delay_past_their_queue_is_refused()
 
 #[test]
 fn the_cable_model_is_catenaries_or_chains_of_two_segments_and_more() {
-    let with = |segments: u32| {
+    let with = |segments: f64| {
         let mut p = Profile::default_sim();
         p.sim.as_mut().unwrap().dynamics.cable_segments = segments;
         p
     };
-    for bad in [1, 257] {
+    for bad in [1.0, 257.0, 16.5] {
         let problems = with(bad).problems();
         assert_eq!(problems.len(), 1, "{problems:?}");
         assert_eq!(problems[0].path, "sim.dynamics.cable_segments");
         println!("{bad}: {}", problems[0].message);
     }
     for good in [0, 2, 16, 256] {
-        let p = with(good);
+        let p = with(f64::from(good));
         assert!(p.problems().is_empty(), "{good}: {:?}", p.problems());
         assert_eq!(
             p.plant_config().unwrap().dynamics.cable_segments,
             good as usize
         );
     }
+    // Written as an integer or as a float (as `GET /profile` gives it), it parses alike.
+    let text = DEFAULT_PROFILE_TOML.replace("cable_segments = 0 ", "cable_segments = 16.0 ");
+    let p = Profile::parse(&text).unwrap();
+    assert_eq!(p.plant_config().unwrap().dynamics.cable_segments, 16);
 }
 
 #[test]
