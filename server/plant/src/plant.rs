@@ -809,8 +809,8 @@ fn settle(
             .try_into()
             .expect("one chain per cable");
         let on_chains = Plant::chain_state(&chains, &pose);
-        // `state` holds the bare catenaries at `pose`: with these offsets the static
-        // wrench is the chains' own, plus the weight and the cabin's drag.
+        // `state`'s forces are the bare catenaries' at `pose`: with these offsets the
+        // static wrench is the chains' own, plus the weight and the cabin's drag.
         offsets = std::array::from_fn(|k| on_chains.forces_n[k] - state.forces_n[k]);
         let (balance, _) = equilibrium::static_wrench(
             cables,
@@ -824,7 +824,9 @@ fn settle(
         if residual <= equilibrium::TOLERANCE {
             return Ok((pose, on_chains, Some(chains)));
         }
-        (pose, _) = equilibrium::solve(
+        // The solve's state has the offsets in its wrench only: its forces are the bare
+        // catenaries' at the new pose, as the next round wants them.
+        (pose, state) = equilibrium::solve(
             cables,
             &pose,
             free,
@@ -832,7 +834,6 @@ fn settle(
             g,
             &extra(steady_drag, &offsets),
         )?;
-        state = cables.evaluate(&pose, free);
     }
     Err(PlantError::NoEquilibrium {
         iterations: ROUNDS,
