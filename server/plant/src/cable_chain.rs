@@ -345,15 +345,11 @@ impl ChainCable {
             self.x[i] = xh + vh * gamma;
             self.v[i] = vh;
         }
-        for (i, (p, u)) in [
-            (0, (ends.cabin_m, ends.cabin_m_per_s)),
-            (n, (ends.anchor_m, ends.anchor_m_per_s)),
-        ] {
-            self.x_old[i] = self.x[i];
-            self.v_old[i] = self.v[i];
-            self.x[i] = p.coords;
-            self.v[i] = u;
-        }
+        // The ends are their owners': no history of theirs is kept.
+        self.x[0] = ends.cabin_m.coords;
+        self.v[0] = ends.cabin_m_per_s;
+        self.x[n] = ends.anchor_m.coords;
+        self.v[n] = ends.anchor_m_per_s;
         self.evaluate_segments(wind_m_per_s);
         let m = self.node_mass_kg();
         for i in 1..n {
@@ -508,11 +504,6 @@ impl ChainCable {
     /// Whether the cable pulls with nothing at the cabin end.
     pub fn is_slack(&self) -> bool {
         self.seg[0].tension_n <= 0.0
-    }
-
-    /// Segment count.
-    pub fn segments(&self) -> usize {
-        self.segments
     }
 
     /// Node positions, global, m: 0 the cabin end, `segments()` the anchor.
