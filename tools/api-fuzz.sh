@@ -2,7 +2,8 @@
 # Checks the OpenAPI document the real binary serves with openapi-spec-validator (from
 # PyPI), an implementation of the OpenAPI 3.1 specification's own schema that shares no
 # code with the document's generator (utoipa) or with schemathesis, which fuzzes
-# whatever it is given. Then fuzzes the API with schemathesis (from PyPI) against that
+# whatever it is given. Then validates real answers (a recorded run, the profile) against
+# their schemas in it (tools/api_responses.py). Then fuzzes the API with schemathesis (from PyPI) against that
 # document, for a bounded number of examples: no 5xx, responses as documented, schema-
 # violating requests refused, and a refused request changes nothing
 # (tools/api_fuzz_hooks.py). Then the service must still be healthy and stop cleanly.
@@ -54,6 +55,11 @@ curl -sf -H "Authorization: Bearer $token" "$api/openapi.json" >"$work/openapi.j
     || { echo "api-fuzz: GET /openapi.json failed" >&2; exit 1; }
 "$venv/bin/openapi-spec-validator" --schema 3.1 --validation-errors all "$work/openapi.json" \
     || { echo "api-fuzz: the served OpenAPI document is not valid OpenAPI 3.1" >&2; exit 1; }
+
+# Real answers against their schemas: a recorded run (which fuzzing meets only as an empty
+# list) and the profile (tools/api_responses.py).
+"$venv/bin/python" tools/api_responses.py "$api" "$token" \
+    || { echo "api-fuzz: an answer does not match its schema in the document" >&2; exit 1; }
 
 echo "api-fuzz: $api, $examples examples per operation, seed $seed"
 

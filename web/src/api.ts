@@ -4,7 +4,6 @@
 // it as it is.
 
 import type { components, paths } from './api-schema';
-import type { RunDetail, RunsPage } from './history/types';
 import { token } from './session';
 
 /** The document's named schemas: `Schemas['StatusBody']` is `GET /status`'s answer. */
@@ -69,22 +68,13 @@ type Params<O> = (Is<PathParams<O>> extends true ? { path: PathParams<O> } : { p
 /** The parameters argument, required when the path has placeholders or a query it needs. */
 type ParamsArg<O> = Is<PathParams<O> | RequiredQuery<O>> extends true ? [params: Params<O>] : [params?: Params<O>];
 
-/** Paths whose GET succeeds with a JSON body the document does not describe. */
-type UndocumentedGets = { [P in PathsWith<'get'>]: Reply<Op<P, 'get'>> extends undefined ? P : never }[PathsWith<'get'>];
-
-/** The answers of GETs the document leaves out, typed by hand until it describes them. */
-interface HandTyped {
-  '/runs': RunsPage;
-  '/runs/{id}': RunDetail;
-  '/profile': Profile;
-}
-/** What a GET answers: the document's type, else the hand-written one. */
-type GetReply<P extends PathsWith<'get'>> = P extends UndocumentedGets ? (P extends keyof HandTyped ? HandTyped[P] : undefined) : Reply<Op<P, 'get'>>;
-// A path the document has come to describe must leave HandTyped: this fails to compile,
-// naming it, until it does.
-type DocumentedNow = Exclude<keyof HandTyped, UndocumentedGets>;
-const handTypesStillNeeded: [DocumentedNow] extends [never] ? true : DocumentedNow = true;
-void handTypesStillNeeded;
+/** Paths whose GET succeeds without a JSON body the document describes. */
+type NonJsonGets = { [P in PathsWith<'get'>]: Reply<Op<P, 'get'>> extends undefined ? P : never }[PathsWith<'get'>];
+// Every GET but the file downloads answers JSON the document describes: a path whose
+// answer loses its schema fails to compile here, naming it.
+type Undescribed = Exclude<NonJsonGets, `${string}.csv`>;
+const everyJsonGetDescribed: [Undescribed] extends [never] ? true : Undescribed = true;
+void everyJsonGetDescribed;
 
 function url(path: string, params?: { path?: unknown; query?: unknown }): string {
   let out = path.replace(/\{(\w+)\}/g, (_, name: string) => {
@@ -101,7 +91,7 @@ function url(path: string, params?: { path?: unknown; query?: unknown }): string
 // document says what each path answers, and the snapshot test keeps the document the
 // binary's.
 export const api = {
-  get: <P extends PathsWith<'get'>>(path: P, ...[params]: ParamsArg<Op<P, 'get'>>) => call('GET', url(path, params)) as Promise<GetReply<P>>,
+  get: <P extends PathsWith<'get'>>(path: P, ...[params]: ParamsArg<Op<P, 'get'>>) => call('GET', url(path, params)) as Promise<Reply<Op<P, 'get'>>>,
   post: <P extends PathsWith<'post'>>(path: P, body?: Body<Op<P, 'post'>>, ...[params]: ParamsArg<Op<P, 'post'>>) =>
     call('POST', url(path, params), body ?? {}) as Promise<Reply<Op<P, 'post'>>>,
   put: <P extends PathsWith<'put'>>(path: P, body: Body<Op<P, 'put'>>, ...[params]: ParamsArg<Op<P, 'put'>>) =>
@@ -137,9 +127,18 @@ export type SeriesBody = Schemas['SeriesBody'];
 /** One telemetry sample keyed by the columns of docs/TELEMETRY.md (null: unknown). */
 export type Telemetry = Record<string, number | null>;
 
-/** `GET /profile`: the loaded hardware profile, its TOML tables by name (the document
- * gives no schema: it is whatever the profile file holds; `profileTable` reads one). */
-export type Profile = Record<string, unknown>;
+/** `GET /profile`: the loaded hardware profile, its TOML tables by name. */
+export type Profile = Schemas['Profile'];
+
+/** `GET /runs`, `GET /runs/{id}`: the stored runs, their summaries and events. */
+export type RunsPage = Schemas['RunsPage'];
+export type RunRecord = Schemas['RunRecord'];
+export type RunDetail = Schemas['RunDetail'];
+export type RunParameters = Schemas['RunParameters'];
+export type Metrics = Schemas['Metrics'];
+export type Stat = Schemas['Stat'];
+/** Every tuned value: `PUT /gains`'s body, and what a run stores of the gains at its start. */
+export type GainsSettings = Schemas['GainsSettings'];
 
 /** A message of the stream (`GET /stream`, a WebSocket), tagged by `type`. */
 export type StreamMessage = Schemas['StreamMessage'];

@@ -124,6 +124,10 @@ test('a run page plots its stored telemetry, lists its events and downloads its 
   assert.match(events, /run started/);
   assert.match(events, /run completed/);
   assert.match(await page.locator('table.metrics').innerText(), /feed position error \(true\)/);
+  // The gains stored with the run, six legs alike in the shipped profile: said once.
+  const params = await page.locator('table.params').innerText();
+  assert.match(params, /AIPID γ, initial gains\s+γ [\d.]+ \/s · kp [\d.]+ · ki [\d.]+ \/s · kd [\d.]+ s/);
+  assert.doesNotMatch(params, /undefined|leg 1:/);
   await screenshot(page, 'history-run');
 
   const link = page.locator('[data-role="csv"]');

@@ -65,7 +65,7 @@ pub use sim::*;
 pub const DEFAULT_PROFILE_TOML: &str = include_str!("../../profiles/sim-50m.toml");
 
 /// A hardware profile as written in its file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Profile {
     /// Short name, shown in reports and the dashboard.
@@ -250,7 +250,7 @@ section! {
 }
 
 /// `supervisor.initial`: one gains table for all six legs, or an array of six.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(
     untagged,
     expecting = "one gains table { kp, ki_per_s, kd_s } for every leg, or an array of six"
@@ -301,7 +301,7 @@ section! {
 }
 
 /// `[drivers]`: which implementation serves each device role.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DriversSection {
     pub tracker: DriverSection,
@@ -310,7 +310,7 @@ pub struct DriversSection {
 }
 
 /// One driver.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DriverSection {
     /// `sim`: the built-in simulator; `zenoh`: a device node on the bus of

@@ -6,7 +6,7 @@ use super::*;
 /// (`[cables]`, `[stewart]`); `calibration` holds the only differences between them and
 /// the simulated machine. Masses and the shell come from `[cabin]`, the rope's diameter
 /// from `[cables]`, the tracker's station from `[tracker]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimSection {
     pub calibration: SimCalibrationSection,

@@ -10,6 +10,8 @@ use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
 use sqlx::{FromRow, Row as _};
+use utoipa::ToSchema;
+use utoipa::openapi::{Ref, RefOr, Schema};
 
 use super::codec::{self, CodecError, Row};
 
@@ -87,7 +89,7 @@ impl From<sqlx::Error> for StoreError {
 }
 
 /// How a run ended, or that it has not.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// Being recorded.
@@ -127,7 +129,7 @@ impl Outcome {
 }
 
 /// How much an event matters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Severity {
     /// A record (an operator command, a mode change).
@@ -190,26 +192,47 @@ pub struct NewEvent {
     pub details: serde_json::Value,
 }
 
+// A run's parameters, gains and event details are JSON the service writes; the recorder
+// stores them as they come. Their schemas are the service's, which its OpenAPI document
+// registers under these names (a name it does not register is a dangling reference,
+// which the document's validator in `make api-fuzz` refuses).
+fn run_parameters_schema() -> RefOr<Schema> {
+    RefOr::Ref(Ref::from_schema_name("RunParameters"))
+}
+
+fn run_gains_schema() -> RefOr<Schema> {
+    RefOr::Ref(Ref::from_schema_name("GainsSettings"))
+}
+
+fn event_details_schema() -> RefOr<Schema> {
+    RefOr::Ref(Ref::from_schema_name("EventBody"))
+}
+
 /// A stored run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RunRecord {
     /// The id.
+    #[schema(value_type = i64)]
     pub id: RunId,
     /// The operator's label.
     pub label: String,
     /// The observation as requested.
+    #[schema(schema_with = run_parameters_schema)]
     pub parameters: serde_json::Value,
     /// The hardware profile's name.
     pub profile: String,
     /// The gains at the start.
+    #[schema(schema_with = run_gains_schema)]
     pub gains: serde_json::Value,
     /// Start, Unix epoch ms.
     pub started_at_ms: i64,
-    /// End, Unix epoch ms; `None` while running.
+    /// End, Unix epoch ms; `null` while running.
+    #[schema(required = true)]
     pub ended_at_ms: Option<i64>,
     /// How it ended.
     pub outcome: Outcome,
-    /// Summary metrics, once finished.
+    /// Summary metrics, once finished (`null` while running and after a crash).
+    #[schema(value_type = Option<feedtrack_sim::metrics::Metrics>, required = true)]
     pub metrics: Option<serde_json::Value>,
     /// Ticks stored.
     pub ticks: i64,
@@ -218,11 +241,12 @@ pub struct RunRecord {
 }
 
 /// A stored event.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct EventRecord {
     /// The event's id (increasing in the order recorded).
     pub id: i64,
-    /// Run time, s.
+    /// Run time, s; `null` when the event is not tied to a tick.
+    #[schema(required = true)]
     pub t_s: Option<f64>,
     /// Wall clock, Unix epoch ms.
     pub at_ms: i64,
@@ -232,12 +256,13 @@ pub struct EventRecord {
     pub severity: Severity,
     /// One line.
     pub message: String,
-    /// Anything else.
+    /// The event whole, as the stream sent it.
+    #[schema(schema_with = event_details_schema)]
     pub details: serde_json::Value,
 }
 
 /// A run with its events.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RunDetail {
     /// The run.
     #[serde(flatten)]
@@ -247,7 +272,7 @@ pub struct RunDetail {
 }
 
 /// One page of the runs list, newest first.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RunsPage {
     /// The runs on this page.
     pub runs: Vec<RunRecord>,

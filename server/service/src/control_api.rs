@@ -39,6 +39,25 @@ pub struct StartObservation {
     pub label: Option<String>,
 }
 
+/// What a run stores of its observation (`parameters` of `GET /runs/{id}`): the track as
+/// requested, and the predictor and supervisor resolved against the profile.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct RunParameters {
+    /// Source declination, deg.
+    pub declination_deg: f64,
+    /// Hour angle at the start, deg.
+    pub hour_angle_start_deg: f64,
+    /// Hour angle at the end, deg.
+    pub hour_angle_end_deg: f64,
+    /// Feed speed along the focal surface, mm/s; `null`: the sidereal rate.
+    #[schema(required = true)]
+    pub feed_speed_mm_s: Option<f64>,
+    /// The predictor that ran: kalman, paper, finite-difference or none.
+    pub predictor: &'static str,
+    /// Whether the AIPID supervisor ran.
+    pub supervisor: bool,
+}
+
 /// `201` answer of `POST /observations`.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Started {
@@ -219,14 +238,15 @@ async fn start_observation(
     }
     let new_run = NewRun {
         label: req.label.clone().unwrap_or_default(),
-        parameters: serde_json::json!({
-            "declination_deg": req.declination_deg,
-            "hour_angle_start_deg": req.hour_angle_start_deg,
-            "hour_angle_end_deg": req.hour_angle_end_deg,
-            "feed_speed_mm_s": req.feed_speed_mm_s,
-            "predictor": config.predictor.name(),
-            "supervisor": config.supervisor.enabled,
-        }),
+        parameters: serde_json::to_value(RunParameters {
+            declination_deg: req.declination_deg,
+            hour_angle_start_deg: req.hour_angle_start_deg,
+            hour_angle_end_deg: req.hour_angle_end_deg,
+            feed_speed_mm_s: req.feed_speed_mm_s,
+            predictor: config.predictor.name(),
+            supervisor: config.supervisor.enabled,
+        })
+        .map_err(|e| ApiError::Internal(e.into()))?,
         profile: state.profile.name.clone(),
         gains: super::gain_settings::gains_json(&feedtrack_rt::GainSet {
             supervisor: config.supervisor,

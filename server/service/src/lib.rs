@@ -107,7 +107,7 @@ pub enum SimPark {
     ),
     // The messages of the WebSocket `GET /stream`, which no path of the document
     // describes, and the events a run's log stores as its `details`.
-    components(schemas(stream::StreamMessage, events::EventBody))
+    components(schemas(stream::StreamMessage, events::EventBody, control_api::RunParameters))
 )]
 struct ApiDoc;
 

@@ -39,7 +39,7 @@ fn store_error(e: StoreError) -> ApiError {
 
 /// The stored runs, newest first.
 #[utoipa::path(get, path = "/runs", tag = "runs", params(Paging),
-    responses((status = OK, description = "A page of runs: `runs`, `total`, `offset`, `limit`"), (status = 400, description = "malformed paging or an unknown parameter")))]
+    responses((status = OK, description = "A page of runs, newest first", body = RunsPage), (status = 400, description = "malformed paging or an unknown parameter")))]
 async fn list_runs(
     State(state): State<AppState>,
     paging: Result<Query<Paging>, axum::extract::rejection::QueryRejection>,
@@ -63,7 +63,7 @@ async fn list_runs(
 
 /// One run with its metrics and events.
 #[utoipa::path(get, path = "/runs/{id}", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
-    responses((status = OK, description = "The run, its metrics and events"), (status = 400, description = "the id or a parameter is malformed"), (status = 404, description = "no such run")))]
+    responses((status = OK, description = "The run, its metrics and events", body = RunDetail), (status = 400, description = "the id or a parameter is malformed"), (status = 404, description = "no such run")))]
 async fn get_run(
     State(state): State<AppState>,
     RunId(id): RunId,

@@ -4,13 +4,17 @@
 use feedtrack_control::Pose;
 use feedtrack_control::frames::axis_angle_between;
 use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
-/// RMS and maximum of one error channel.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+/// RMS and maximum of one error channel. A channel without one finite sample has NaN
+/// for both, which JSON carries as `null`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 pub struct Stat {
     /// Root mean square.
+    #[schema(value_type = Option<f64>, required = true)]
     pub rms: f64,
     /// Largest absolute value.
+    #[schema(value_type = Option<f64>, required = true)]
     pub max: f64,
 }
 
@@ -44,7 +48,7 @@ impl Accumulator {
 }
 
 /// Summary metrics of a run. Millimetres and degrees, as in the report.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 pub struct Metrics {
     /// True feed position error (simulator truth against the desired pose), mm.
     pub feed_true_pos_err_mm: Stat,

@@ -2,14 +2,13 @@
 // start) and their metrics side by side, with each run's difference from the first —
 // the way the paper sets the system with supervision against the one without.
 
-import { api, ApiError, type SeriesBody } from '../api';
+import { api, ApiError, type RunDetail, type SeriesBody } from '../api';
 import type { Context, Page } from '../context';
 import { h } from '../dom';
-import { duration, rateHz, fixed, stat, trackText } from './format';
+import { duration, fixed, stat, trackText } from './format';
 import { outcomePill } from './outcome';
 import { fetchSeries, plot, RUN_COLOURS, type Trace } from './plots';
 import { ERROR_COLUMNS, METRIC_ROWS } from './run';
-import type { RunDetail } from './types';
 
 function delta(v: number | null | undefined, first: number | null | undefined, digits: number): HTMLElement {
   if (v === null || v === undefined || first === null || first === undefined || !Number.isFinite(v) || !Number.isFinite(first))
@@ -101,11 +100,23 @@ export function createComparePage(el: HTMLElement, ctx: Context): Page {
         title: 'Feed position error (as measured) — min–max per point',
         yLabel: '[mm]',
         sync,
-        rateHz: rateHz(ctx.profile),
+        rateHz: ctx.profile.control.rate_hz,
         traces: traces('feed_meas_pos_err_mm'),
       }),
-      plot(plots, { title: 'Feed pointing error (as measured)', yLabel: '[°]', sync, rateHz: rateHz(ctx.profile), traces: traces('feed_meas_point_err_deg') }),
-      plot(plots, { title: 'Cabin position error (as measured)', yLabel: '[mm]', sync, rateHz: rateHz(ctx.profile), traces: traces('cabin_meas_pos_err_mm') }),
+      plot(plots, {
+        title: 'Feed pointing error (as measured)',
+        yLabel: '[°]',
+        sync,
+        rateHz: ctx.profile.control.rate_hz,
+        traces: traces('feed_meas_point_err_deg'),
+      }),
+      plot(plots, {
+        title: 'Cabin position error (as measured)',
+        yLabel: '[mm]',
+        sync,
+        rateHz: ctx.profile.control.rate_hz,
+        traces: traces('cabin_meas_pos_err_mm'),
+      }),
     ].map((p) => p.destroy);
   };
   return {

@@ -1,21 +1,6 @@
 import { describe, expect, test } from 'vitest';
-import { duration, fixed, rateHz, startTime, stat, trackText } from './format';
-import type { Metrics, RunRecord } from './types';
-
-const run = (over: Partial<RunRecord>): RunRecord => ({
-  id: 1,
-  label: '',
-  parameters: {},
-  profile: 'sim-50m',
-  gains: {},
-  started_at_ms: 0,
-  ended_at_ms: null,
-  outcome: 'completed',
-  metrics: null,
-  ticks: 0,
-  telemetry_bytes: 0,
-  ...over,
-});
+import { duration, fixed, initialGainsText, startTime, stat, trackText } from './format';
+import type { Metrics } from '../api';
 
 describe('fixed', () => {
   test('zero is a number, not unknown', () => {
@@ -34,32 +19,22 @@ describe('startTime', () => {
   });
 });
 
-describe('rateHz', () => {
-  test("the profile's control rate", () => {
-    expect(rateHz({ control: { rate_hz: 500 } })).toBe(500);
-  });
-  test('1 kHz when the profile has none, or none that is a positive number', () => {
-    for (const p of [{}, { control: {} }, { control: { rate_hz: 0 } }, { control: { rate_hz: -5 } }, { control: { rate_hz: '500' } }, { control: 7 }]) {
-      expect(rateHz(p), JSON.stringify(p)).toBe(1000);
-    }
-  });
-});
-
 describe('duration', () => {
   const profile = { control: { rate_hz: 1000 } };
   test('stored ticks over the control rate', () => {
-    expect(duration(run({ ticks: 1500 }), profile)).toBe('1.5 s');
-    expect(duration(run({ ticks: 1500 }), { control: { rate_hz: 500 } })).toBe('3.0 s');
+    expect(duration({ ticks: 1500 }, profile)).toBe('1.5 s');
+    expect(duration({ ticks: 1500 }, { control: { rate_hz: 500 } })).toBe('3.0 s');
   });
   test('minutes from a minute on, the seconds zero-padded', () => {
-    expect(duration(run({ ticks: 60_000 }), profile)).toBe('1 min 00 s');
-    expect(duration(run({ ticks: 125_000 }), profile)).toBe('2 min 05 s');
-    expect(duration(run({ ticks: 3_599_000 }), profile)).toBe('59 min 59 s');
+    expect(duration({ ticks: 60_000 }, profile)).toBe('1 min 00 s');
+    expect(duration({ ticks: 125_000 }, profile)).toBe('2 min 05 s');
+    expect(duration({ ticks: 3_599_000 }, profile)).toBe('59 min 59 s');
   });
 });
 
 describe('stat', () => {
-  const metrics: Metrics = { feed_true_pos_err_mm: { rms: 1.2, max: 3.4 }, feed_true_err_xyz_mm: [{ rms: 1, max: 2 }] };
+  // A run recorded by an older console may lack channels.
+  const metrics: Partial<Metrics> = { feed_true_pos_err_mm: { rms: 1.2, max: 3.4 }, feed_true_err_xyz_mm: [{ rms: 1, max: 2 }] };
   test('one channel of the summary', () => {
     expect(stat(metrics, 'feed_true_pos_err_mm')).toEqual({ rms: 1.2, max: 3.4 });
   });
@@ -73,10 +48,22 @@ describe('stat', () => {
 describe('trackText', () => {
   test('declination, hour-angle range and feed speed', () => {
     const p = { declination_deg: 30, hour_angle_start_deg: -8, hour_angle_end_deg: 8, feed_speed_mm_s: 5 };
-    expect(trackText(run({ parameters: p }))).toBe('σ 30.0°, H -8.00° → 8.00°, 5 mm/s');
+    expect(trackText({ parameters: p })).toBe('σ 30.0°, H -8.00° → 8.00°, 5 mm/s');
   });
   test('no feed speed is the sidereal rate, whether null or absent', () => {
-    expect(trackText(run({ parameters: { feed_speed_mm_s: null } }))).toMatch(/, sidereal$/);
-    expect(trackText(run({ parameters: {} }))).toBe('σ —°, H —° → —°, sidereal');
+    expect(trackText({ parameters: { feed_speed_mm_s: null } })).toMatch(/, sidereal$/);
+    expect(trackText({ parameters: {} })).toBe('σ —°, H —° → —°, sidereal');
+  });
+});
+
+describe('initialGainsText', () => {
+  const k = { kp: 0.5, ki_per_s: 2, kd_s: 0.01 };
+  test('six equal legs are said once', () => {
+    expect(initialGainsText([k, k, k, k, k, k])).toBe('kp 0.5 · ki 2 /s · kd 0.01 s');
+  });
+  test('legs that differ are said leg by leg', () => {
+    const text = initialGainsText([k, k, { ...k, kp: 0.7 }, k, k, k]);
+    expect(text).toContain('leg 3: kp 0.7 · ki 2 /s · kd 0.01 s');
+    expect(text.split('; ')).toHaveLength(6);
   });
 });

@@ -1,12 +1,11 @@
 // #/history: the stored runs, newest first, a page at a time, with their key metrics;
 // tick runs and "compare" overlays them.
 
-import { api, ApiError } from '../api';
+import { api, ApiError, type RunsPage } from '../api';
 import type { Context, Page } from '../context';
 import { h } from '../dom';
 import { duration, fixed, startTime, stat, trackText } from './format';
 import { outcomePill } from './outcome';
-import type { RunsPage } from './types';
 
 const PAGE = 20;
 

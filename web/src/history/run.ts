@@ -1,13 +1,12 @@
 // #/runs/ID: one stored run — its parameters, metrics, events, CSV download, and its
 // stored telemetry plotted from the decimated series (never from the CSV).
 
-import { api, ApiError, type SeriesBody } from '../api';
+import { api, ApiError, type GainsSettings, type Metrics, type RunDetail, type RunParameters, type SeriesBody } from '../api';
 import type { Context, Page } from '../context';
 import { h } from '../dom';
-import { duration, rateHz, fixed, SPEC, startTime, stat, trackText } from './format';
+import { duration, fixed, initialGainsText, SPEC, startTime, stat, trackText } from './format';
 import { outcomePill } from './outcome';
 import { fetchSeries, plot, RUN_COLOURS, type Trace } from './plots';
-import type { Metrics, RunDetail } from './types';
 
 const LEG_COLOURS = ['#58a6ff', '#f0883e', '#3fb950', '#d2a8ff', '#ff7b72', '#e3b341'];
 const LEGS = [1, 2, 3, 4, 5, 6];
@@ -57,16 +56,14 @@ function metricsTable(run: RunDetail): HTMLElement {
 }
 
 function parametersTable(run: RunDetail, ctx: Context): HTMLElement {
-  const p = run.parameters ?? {};
-  const g = run.gains as { gamma_per_s?: number; initial?: { kp?: number; ki_per_s?: number; kd_s?: number } };
+  // A run recorded by an older console may lack a field.
+  const p: Partial<RunParameters> = run.parameters;
+  const g: Partial<GainsSettings> = run.gains;
   const rows: [string, string][] = [
     ['track', trackText(run)],
     ['predictor', String(p.predictor ?? '—')],
     ['supervisor', p.supervisor === undefined ? '—' : p.supervisor ? 'on (AIPID)' : 'off (plan fed forward)'],
-    [
-      'AIPID γ, initial gains',
-      g?.initial ? `γ ${fixed(g.gamma_per_s, 3)} /s · kp ${g.initial.kp} · ki ${g.initial.ki_per_s} /s · kd ${g.initial.kd_s} s` : '—',
-    ],
+    ['AIPID γ, initial gains', Array.isArray(g.initial) ? `γ ${fixed(g.gamma_per_s, 3)} /s · ${initialGainsText(g.initial)}` : '—'],
     ['profile', run.profile],
     ['started', startTime(run.started_at_ms)],
     ['ended', run.ended_at_ms === null ? '—' : startTime(run.ended_at_ms)],
@@ -193,7 +190,7 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
         yLabel: 'feed [mm]',
         y2Label: 'cabin [mm]',
         sync,
-        rateHz: rateHz(ctx.profile),
+        rateHz: ctx.profile.control.rate_hz,
         traces: [band('feed_meas_pos_err_mm', 'feed', RUN_COLOURS[0]), band('cabin_meas_pos_err_mm', 'cabin', RUN_COLOURS[1], 'y2')],
       }),
       plot(plots, {
@@ -201,14 +198,14 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
         yLabel: 'feed [°]',
         y2Label: 'cabin [°]',
         sync,
-        rateHz: rateHz(ctx.profile),
+        rateHz: ctx.profile.control.rate_hz,
         traces: [band('feed_meas_point_err_deg', 'feed', RUN_COLOURS[0]), band('cabin_meas_point_err_deg', 'cabin', RUN_COLOURS[1], 'y2')],
       }),
       plot(plots, {
         title: `Leg commands (solid) vs actuals (dashed), from ${home.toFixed(1)} mm — bucket midpoints`,
         yLabel: 'leg length − reference [mm]',
         sync,
-        rateHz: rateHz(ctx.profile),
+        rateHz: ctx.profile.control.rate_hz,
         height: 260,
         traces: LEGS.flatMap((i): Trace[] => [
           { label: `leg ${i} cmd`, colour: LEG_COLOURS[i - 1], series: legs, column: `leg${i}_cmd_m`, mode: 'mid', factor: 1000, offset: home },

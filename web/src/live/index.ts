@@ -2,9 +2,8 @@
 // Stream messages fill the panels' state as they arrive; the DOM and the charts are
 // brought up to date at most once per animation frame.
 
-import type { Profile, Status, Telemetry } from '../api';
+import type { Status, Telemetry } from '../api';
 import type { Context, Page } from '../context';
-import { profileTable } from '../profile';
 import { createScene, type SceneView } from '../scene';
 import { Alarms } from './alarms';
 import { Commands } from './commands';
@@ -15,22 +14,13 @@ import { Plots } from './plots';
 import { Progress } from './progress';
 import { Tuning } from './tuning';
 
-/** The profile's predictor, wherever its table keeps it. */
-function profilePredictor(p: Profile): string | undefined {
-  for (const name of Object.keys(p)) {
-    const predictor = profileTable(p, name).predictor;
-    if (typeof predictor === 'string') return predictor;
-  }
-  return undefined;
-}
-
 export function createLivePage(el: HTMLElement, ctx: Context): Page {
   const progress = new Progress();
   const commands = new Commands(ctx.notify);
   const health = new Health();
   const alarms = new Alarms(ctx.notify);
   const plots = new Plots();
-  const form = new ObserveForm((id, track) => progress.remember(id, track), ctx.notify, profilePredictor(ctx.profile));
+  const form = new ObserveForm((id, track) => progress.remember(id, track), ctx.notify, ctx.profile.control.predictor);
   const tuning = new Tuning(ctx.notify);
   const sceneBox = h('div', { class: 'scene-box' });
   const scenePanel = h('div', { class: 'panel scene', id: 'scene' }, sceneBox);

@@ -1,6 +1,6 @@
 import { describe, expect, test } from 'vitest';
 import type { MachineDoc } from '../api';
-import { apply, cableCurve, declinationOf, feedPosition, machine, poseOf, sourceDirection, type Pose, type Vec3 } from './geometry';
+import { apply, cableCurve, declinationOf, feedPosition, machine, poseOf, sourceDirection, type Pose, type SceneProfile, type Vec3 } from './geometry';
 
 const DEG = Math.PI / 180;
 const near = (actual: readonly number[], expected: readonly number[], digits = 9) => {
@@ -41,9 +41,16 @@ function doc(): MachineDoc {
   };
 }
 
+/** The 50 m model's site, rope and masses. */
+const fifty: SceneProfile = {
+  site: { curvature_radius_m: 35.35, focal_ratio: 0.533, latitude_deg: 25 },
+  cables: { linear_density_kg_m: 0.14 },
+  cabin: { mass_kg: 120, platform_mass_kg: 37.3 },
+};
+
 describe('machine', () => {
   test('the site from the profile, the joints and cables from GET /machine', () => {
-    const m = machine({ site: { curvature_radius_m: 40, focal_ratio: 0.5, latitude_deg: 30 } }, doc());
+    const m = machine({ ...fifty, site: { curvature_radius_m: 40, focal_ratio: 0.5, latitude_deg: 30 } }, doc());
     expect(m.curvatureRadius).toBe(40);
     expect(m.focalRadius).toBe(20);
     expect(m.latitude).toBeCloseTo(30 * DEG, 12);
@@ -54,14 +61,13 @@ describe('machine', () => {
     expect(m.cabinRadius).toBe(1.2);
     expect(m.minClearanceMm).toBe(10);
   });
-  test("the 50 m model's values where the profile has none", () => {
-    const m = machine({}, doc());
-    expect(m.curvatureRadius).toBe(35.35);
-    expect(m.focalRadius).toBeCloseTo(0.533 * 35.35, 12);
-    expect(m.suspendedWeight).toBeCloseTo((120 + 37.3) * 9.81, 9);
+  test('the weights from the profile: the rope per metre, the cabin with its platform', () => {
+    const m = machine({ ...fifty, cables: { linear_density_kg_m: 0.2 }, cabin: { mass_kg: 100, platform_mass_kg: 40 } }, doc());
+    expect(m.cableWeight).toBeCloseTo(0.2 * 9.81, 12);
+    expect(m.suspendedWeight).toBeCloseTo(140 * 9.81, 9);
   });
   test('attachments on one ring at two phases make one ring, not six', () => {
-    expect(machine({}, doc()).attachmentRings).toHaveLength(1);
+    expect(machine(fifty, doc()).attachmentRings).toHaveLength(1);
   });
 });
 
@@ -95,7 +101,7 @@ describe('apply (a body-frame point into the global frame)', () => {
 });
 
 describe('sources and the focal surface', () => {
-  const m = machine({ site: { latitude_deg: 25 } }, doc());
+  const m = machine(fifty, doc());
   test('a source at the latitude on the meridian is at the zenith', () => {
     near(sourceDirection(m.latitude, m.latitude, 0), [0, 0, 1]);
   });
@@ -129,7 +135,7 @@ describe('sources and the focal surface', () => {
 });
 
 describe('cableCurve', () => {
-  const m = machine({}, doc());
+  const m = machine(fifty, doc());
   const anchor: Vec3 = [30, 0, 20];
   const end: Vec3 = [1, 0, 10];
   const n = 21;

@@ -4,7 +4,6 @@
 // sag is drawn from come from the profile, which `/machine` does not repeat.
 
 import type { MachineDoc, Profile, Telemetry } from '../api';
-import { profileTable } from '../profile';
 
 export type Vec3 = [number, number, number];
 /** Unit quaternion (w, x, y, z). */
@@ -16,10 +15,6 @@ export interface Pose {
 
 const DEG = Math.PI / 180;
 const G = 9.81;
-
-function num(v: unknown, fallback: number): number {
-  return typeof v === 'number' && Number.isFinite(v) ? v : fallback;
-}
 
 export interface Machine {
   curvatureRadius: number;
@@ -59,11 +54,16 @@ function rings(points: Vec3[]): { radius: number; height: number }[] {
   return out;
 }
 
-export function machine(profile: Profile, doc: MachineDoc): Machine {
-  const site = profileTable(profile, 'site');
-  const cables = profileTable(profile, 'cables');
-  const cabin = profileTable(profile, 'cabin');
-  const rc = num(site.curvature_radius_m, 35.35);
+/** What of the profile the scene reads; the rest comes from `GET /machine`. */
+export interface SceneProfile {
+  site: Pick<Profile['site'], 'curvature_radius_m' | 'focal_ratio' | 'latitude_deg'>;
+  cables: Pick<Profile['cables'], 'linear_density_kg_m'>;
+  cabin: Pick<Profile['cabin'], 'mass_kg' | 'platform_mass_kg'>;
+}
+
+export function machine(profile: SceneProfile, doc: MachineDoc): Machine {
+  const { site, cables, cabin } = profile;
+  const rc = site.curvature_radius_m;
   const anchors = doc.cables.anchors_m.map(vec);
   const attachments = doc.cables.attachments_m.map(vec);
   const platform = doc.stewart.platform_joints_m.map(vec);
@@ -71,8 +71,8 @@ export function machine(profile: Profile, doc: MachineDoc): Machine {
   const aperture = Math.max(...anchors.map((a) => Math.hypot(a[0], a[1])));
   return {
     curvatureRadius: rc,
-    focalRadius: num(site.focal_ratio, 0.533) * rc,
-    latitude: num(site.latitude_deg, 25) * DEG,
+    focalRadius: site.focal_ratio * rc,
+    latitude: site.latitude_deg * DEG,
     aperture,
     rimHeight: rc - Math.sqrt(Math.max(rc * rc - aperture * aperture, 0)),
     anchors,
@@ -84,8 +84,8 @@ export function machine(profile: Profile, doc: MachineDoc): Machine {
     cabinRadius: doc.cabin.shell_radius_m,
     legDiameterMm: doc.stewart.leg_diameter_mm,
     minClearanceMm: doc.stewart.min_clearance_mm,
-    cableWeight: num(cables.linear_density_kg_m, 0.14) * G,
-    suspendedWeight: (num(cabin.mass_kg, 120) + num(cabin.platform_mass_kg, 37.3)) * G,
+    cableWeight: cables.linear_density_kg_m * G,
+    suspendedWeight: (cabin.mass_kg + cabin.platform_mass_kg) * G,
   };
 }
 
