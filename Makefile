@@ -9,6 +9,7 @@ test:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets --locked -- -D warnings
 	tools/check-layers.py --self-test
+	tools/check-md-refs.py --self-test
 	cargo test --workspace --locked
 	$(MAKE) doctest
 	$(MAKE) api-fuzz
