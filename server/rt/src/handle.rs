@@ -41,9 +41,18 @@ pub enum RequestError {
     /// The command queue is full.
     #[error("the command queue is full")]
     QueueFull,
-    /// No reply came in time (the command may still be handled).
-    #[error("no reply within {0:?}")]
+    /// The loop did not take the command within the time: it was withdrawn from the
+    /// queue and will never act.
+    #[error("the loop did not take the command within {0:?}; it was withdrawn and did nothing")]
+    Withdrawn(Duration),
+    /// The loop took the command but its reply was lost (the reply queue was full): it
+    /// may have acted.
+    #[error("the loop took the command but its reply was lost; it may have acted")]
     Timeout(Duration),
+    /// An E-stop was asked for and the loop has not confirmed it: it acts on the next
+    /// tick it runs.
+    #[error("E-stop asked for; the loop has not confirmed it within {0:?}")]
+    EStopUnconfirmed(Duration),
     /// The loop has ended.
     #[error("the real-time loop has ended")]
     LoopEnded,
@@ -250,6 +259,10 @@ impl RtHandle {
         client.next_id += 1;
         // Replies to requests that timed out earlier are stale now.
         while client.replies.pop().is_ok() {}
+        // Before the push: the loop takes the request only while this names it.
+        self.counters
+            .in_flight
+            .store(id, std::sync::atomic::Ordering::Release);
         if client.commands.push(Request { id, command }).is_err() {
             return Err(
                 if self
@@ -274,10 +287,76 @@ impl RtHandle {
                 return Err(RequestError::LoopEnded);
             }
             if started.elapsed() > timeout {
+                return self.withdraw(&mut client, id, timeout);
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+
+    /// Gives up on request `id`: withdrawn if the loop has not taken it, else its reply,
+    /// which the loop pushes in the tick it takes it.
+    fn withdraw(
+        &self,
+        client: &mut Client,
+        id: u64,
+        timeout: Duration,
+    ) -> Result<(), RequestError> {
+        use std::sync::atomic::Ordering;
+        let withdrawn = self.counters.in_flight.compare_exchange(
+            id,
+            id | super::runner::WITHDRAWN,
+            Ordering::AcqRel,
+            Ordering::Acquire,
+        );
+        if withdrawn.is_ok() {
+            return Err(RequestError::Withdrawn(timeout));
+        }
+        // Taken: the reply is on its way within the tick, unless the reply queue was full.
+        let taken_at = Instant::now();
+        loop {
+            while let Ok(reply) = client.replies.pop() {
+                if reply.id == id {
+                    return reply.result.map_err(RequestError::Refused);
+                }
+            }
+            if self.is_finished() || taken_at.elapsed() > timeout {
                 return Err(RequestError::Timeout(timeout));
             }
             std::thread::sleep(Duration::from_micros(200));
         }
+    }
+
+    /// Asks the loop to E-stop without a lock or the command queue: an atomic count the
+    /// loop reads at the start of every tick. Returns the request's number, for
+    /// [`RtHandle::estop_done`].
+    pub fn request_estop(&self) -> u64 {
+        self.counters
+            .estop_requests
+            .fetch_add(1, std::sync::atomic::Ordering::AcqRel)
+            + 1
+    }
+
+    /// Whether the loop has acted on E-stop request `number` (its status, published,
+    /// shows the E-stop).
+    pub fn estop_done(&self, number: u64) -> bool {
+        self.counters
+            .estops_done
+            .load(std::sync::atomic::Ordering::Acquire)
+            >= number
+    }
+
+    /// Whether the loop's thread is running (an atomic; no lock).
+    pub fn is_running(&self) -> bool {
+        self.counters
+            .running
+            .load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Queued commands the loop dropped because their sender had withdrawn them.
+    pub fn commands_withdrawn(&self) -> u64 {
+        self.counters
+            .commands_withdrawn
+            .load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// [`RtHandle::request_with_timeout`] with [`DEFAULT_REPLY_TIMEOUT`].
@@ -314,9 +393,21 @@ impl RtHandle {
     pub fn stop(&self) -> Result<(), RequestError> {
         self.request(Command::Stop)
     }
-    /// Freezes every command.
+    /// Freezes every command: [`RtHandle::request_estop`], then waits (sleeping, no
+    /// lock) up to [`DEFAULT_REPLY_TIMEOUT`] for the loop to confirm it.
     pub fn estop(&self) -> Result<(), RequestError> {
-        self.request(Command::EStop)
+        let number = self.request_estop();
+        let started = Instant::now();
+        while !self.estop_done(number) {
+            if !self.is_running() && self.is_finished() {
+                return Err(RequestError::LoopEnded);
+            }
+            if started.elapsed() > DEFAULT_REPLY_TIMEOUT {
+                return Err(RequestError::EStopUnconfirmed(DEFAULT_REPLY_TIMEOUT));
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        Ok(())
     }
     /// Leaves a fault (when its cause is gone) or an E-stop.
     pub fn reset(&self) -> Result<(), RequestError> {

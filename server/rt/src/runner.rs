@@ -122,7 +122,25 @@ pub struct Counters {
     pub run_id: AtomicU64,
     /// Whether the loop is running.
     pub running: AtomicBool,
+    /// E-stops asked for ([`crate::RtHandle::request_estop`]): the loop E-stops at the
+    /// start of the first tick that sees this count move. An atomic and not the command
+    /// queue, so asking takes no lock and cannot queue behind a command in flight.
+    pub estop_requests: AtomicU64,
+    /// The `estop_requests` count the loop has acted on, stored after the tick's status
+    /// is published: whoever sees it reach their request sees the mode it produced.
+    pub estops_done: AtomicU64,
+    /// The id of the queued request its sender waits for, with [`TAKEN`] set by the loop
+    /// when it takes it or [`WITHDRAWN`] by the sender when it gives up first: exactly one
+    /// of the two wins, so a command is either acted on and answered, or never acted on.
+    pub in_flight: AtomicU64,
+    /// Queued commands the loop dropped unacted because their sender had withdrawn them.
+    pub commands_withdrawn: AtomicU64,
 }
+
+/// Set in [`Counters::in_flight`] by the loop when it takes the request.
+pub const TAKEN: u64 = 1 << 63;
+/// Set in [`Counters::in_flight`] by the sender when it withdraws the request.
+pub const WITHDRAWN: u64 = 1 << 62;
 
 /// A plain copy of [`Counters`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -252,6 +270,8 @@ pub(super) fn run(
         links.start_clock(crate::wall_clock::unix_ns() + period_ns);
     }
     let mut max_compute_ns = 0u64;
+    // From zero: an E-stop asked for before the first tick is acted on in it.
+    let mut estops_seen = 0u64;
     loop {
         let worst_before = ticker.max_late_ns();
         let Tick {
@@ -275,10 +295,39 @@ pub(super) fn run(
             dropped: &counters.events_dropped,
         };
 
+        // An E-stop first, ahead of anything queued: it needs no reply queue, so it
+        // never waits for one.
+        let estops_wanted = counters.estop_requests.load(Ordering::Acquire);
+        let estop_now = estops_wanted != estops_seen;
+        if estop_now {
+            estops_seen = estops_wanted;
+            let result = machine.command(Command::EStop, k, now_s, &mut sink);
+            let reply = Reply {
+                id: 0,
+                kind: super::commands::CommandKind::EStop,
+                result,
+            };
+            sink.emit(Event::Command { tick: k, reply });
+        }
+
         for _ in 0..config.max_commands_per_tick {
             let Ok(request) = ends.commands.pop() else {
                 break;
             };
+            // A request its sender withdrew (it stopped waiting) is dropped unacted.
+            if counters
+                .in_flight
+                .compare_exchange(
+                    request.id,
+                    request.id | TAKEN,
+                    Ordering::AcqRel,
+                    Ordering::Acquire,
+                )
+                .is_err()
+            {
+                counters.commands_withdrawn.fetch_add(1, Ordering::Relaxed);
+                continue;
+            }
             let kind = request.command.kind();
             let executive = match &request.command {
                 super::commands::Command::SetGains(g) => Some(g.executive),
@@ -381,6 +430,9 @@ pub(super) fn run(
             .run_id
             .store(run_id.unwrap_or(u64::MAX), Ordering::Relaxed);
         counters.ticks.store(k + 1, Ordering::Relaxed);
+        if estop_now {
+            counters.estops_done.store(estops_wanted, Ordering::Release);
+        }
         if k.is_multiple_of(config.lateness_publish_ticks.max(1)) {
             ends.lateness.publish();
         }

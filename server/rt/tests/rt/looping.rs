@@ -295,3 +295,42 @@ fn a_profile_naming_an_unknown_driver_kind_is_refused() {
         "{err:#}"
     );
 }
+
+#[test]
+fn a_command_withdrawn_before_the_loop_takes_it_never_acts() {
+    use feedtrack_rt::Command;
+    let track = short_track(0.1);
+    let rt = spawn(&track, test_config(), SimOptions::default());
+    let (mut withdrawn, mut taken) = (0, 0);
+    for _ in 0..40 {
+        // No time to wait: the sender gives up at once, mostly before the loop's tick.
+        let result = rt.request_with_timeout(Command::EStop, Duration::ZERO);
+        // Long enough for a command still in the queue to be taken by a tick.
+        std::thread::sleep(Duration::from_millis(20));
+        let mode = rt.status().mode;
+        match result {
+            Err(RequestError::Withdrawn(_)) => {
+                withdrawn += 1;
+                assert_eq!(mode, ModeKind::Idle, "a withdrawn E-stop acted");
+            }
+            Ok(()) => {
+                taken += 1;
+                assert_eq!(mode, ModeKind::EStopped);
+                rt.reset().unwrap();
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    eprintln!(
+        "{withdrawn} withdrawn, {taken} taken; dropped by the loop: {}",
+        rt.commands_withdrawn()
+    );
+    assert!(
+        withdrawn > 0,
+        "nothing was withdrawn: the check is not exercised"
+    );
+    assert_eq!(rt.commands_withdrawn(), withdrawn);
+    // The lock-free E-stop after all of that.
+    rt.estop().unwrap();
+    assert_eq!(rt.status().mode, ModeKind::EStopped);
+}
