@@ -27,8 +27,10 @@ fi
 
 work=$(mktemp -d)
 log="$work/serve.log"
+# schemathesis also sends requests without the token (its auth checks), faster than the
+# default rate limit on those lets through: each must meet the guard's 401, not a 429.
 "$target/debug/feedtrack" serve --listen 127.0.0.1:0 --db "$work/fuzz.db" --sim-park paper-start \
-    >"$log" 2>"$work/serve.err" &
+    --unauthenticated-burst 10000 >"$log" 2>"$work/serve.err" &
 pid=$!
 trap 'kill "$pid" 2>/dev/null || true; rm -rf "$work"' EXIT
 for _ in $(seq 100); do

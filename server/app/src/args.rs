@@ -189,6 +189,28 @@ pub struct ServeArgs {
     /// Seconds the command lease lasts without a request from its holder.
     #[arg(long, default_value_t = 120.0, value_parser = parse_lease_timeout)]
     pub lease_timeout_s: f64,
+    /// Requests without a valid token (none, unknown, revoked) let through per second,
+    /// shared by all such callers (0–1000); past it they are answered 429, counted in
+    /// /metrics and summarised in one audit row per 10 s instead of one row each.
+    #[arg(long, default_value_t = feedtrack_service::auth::limit::DEFAULT_PER_S, value_parser = parse_unauthenticated_rate)]
+    pub unauthenticated_per_s: f64,
+    /// How many requests without a valid token may come at once before the rate applies
+    /// (1–10000).
+    #[arg(long, default_value_t = feedtrack_service::auth::limit::DEFAULT_BURST, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub unauthenticated_burst: u32,
+    /// Days the audit log keeps a row (0: for ever); older rows are deleted at start and
+    /// every hour.
+    #[arg(long, default_value_t = 365)]
+    pub audit_keep_days: u32,
+}
+
+fn parse_unauthenticated_rate(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if (0.0..=1000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside 0–1000 a second"))
+    }
 }
 
 fn parse_request_timeout(s: &str) -> Result<f64, String> {

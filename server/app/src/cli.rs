@@ -92,6 +92,10 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             allowed_hosts: args.allowed_hosts.clone(),
             tls_proxy: args.tls_proxy,
             lease_timeout: std::time::Duration::from_secs_f64(args.lease_timeout_s),
+            unauthenticated_per_s: args.unauthenticated_per_s,
+            unauthenticated_burst: args.unauthenticated_burst,
+            audit_keep: (args.audit_keep_days > 0)
+                .then(|| std::time::Duration::from_secs(u64::from(args.audit_keep_days) * 86_400)),
             bus: args.bus.clone(),
             spawn_loop: feedtrack_bus::spawn_loop,
         },
@@ -194,6 +198,10 @@ fn token(action: TokenAction) -> anyhow::Result<()> {
             TokenAction::Revoke { name, db } => {
                 let tokens = Tokens::new(open_db(&db).await?);
                 tokens.revoke(&name).await?;
+                // A console running on this database reloads its tokens from it every
+                // RELOAD_INTERVAL: by the time this returns, it refuses the token and has
+                // closed its streams.
+                tokio::time::sleep(2 * feedtrack_service::auth::tokens::RELOAD_INTERVAL).await;
                 println!("token {name:?} revoked");
             }
         }

@@ -168,6 +168,18 @@ fn refused(e: RequestError) -> ApiError {
             | Refusal::LegsMoved { .. }),
         ) => ApiError::Conflict(r.to_string()),
         RequestError::Refused(r) => ApiError::Unprocessable(r.to_string()),
+        other => loop_unavailable(other),
+    }
+}
+
+/// A command the loop did not answer: withdrawn unacted, or the loop gone, are a 503
+/// saying so; a reply lost after the loop took it (its outcome unknown) a 500.
+pub(super) fn loop_unavailable(e: RequestError) -> ApiError {
+    match e {
+        RequestError::Withdrawn(_)
+        | RequestError::LoopEnded
+        | RequestError::QueueFull
+        | RequestError::EStopUnconfirmed(_) => ApiError::Unavailable(e.to_string()),
         other => ApiError::Internal(anyhow::anyhow!("{other}")),
     }
 }
@@ -278,10 +290,26 @@ async fn stop_observation(State(state): State<AppState>) -> Result<StatusCode, A
     Ok(StatusCode::OK)
 }
 
-/// E-stop: the commands freeze at once; only a fault reset leaves it.
-#[utoipa::path(post, path = "/estop", tag = "control", responses((status = OK, description = "The loop has E-stopped: its commands are frozen")))]
+/// E-stop: the commands freeze at once; only a fault reset leaves it. It reaches the
+/// loop through an atomic, not the command queue: no lock, no queue behind a command in
+/// flight, no database (its token comes from memory, its audit row is queued).
+#[utoipa::path(post, path = "/estop", tag = "control", responses((status = OK, description = "The loop has E-stopped: its commands are frozen"),
+    (status = 503, description = "the loop has not confirmed the E-stop within 2 s (it acts on the next tick it runs), or it has ended", body = super::error::ErrorBody)))]
 async fn estop(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
-    command(&state, |rt| rt.estop()).await?;
+    let rt = &state.rt;
+    let number = rt.request_estop();
+    let asked = std::time::Instant::now();
+    while !rt.estop_done(number) {
+        if !rt.is_running() {
+            return Err(loop_unavailable(RequestError::LoopEnded));
+        }
+        if asked.elapsed() > feedtrack_rt::handle::DEFAULT_REPLY_TIMEOUT {
+            return Err(loop_unavailable(RequestError::EStopUnconfirmed(
+                feedtrack_rt::handle::DEFAULT_REPLY_TIMEOUT,
+            )));
+        }
+        tokio::time::sleep(std::time::Duration::from_micros(250)).await;
+    }
     Ok(StatusCode::OK)
 }
 

@@ -33,6 +33,8 @@ pub enum ApiError {
     Conflict(String),
     /// 422: well-formed but not acceptable (an unreachable track, NaN).
     Unprocessable(String),
+    /// 503: the loop did not take the command (withdrawn, nothing done) or has ended.
+    Unavailable(String),
     /// 500: something failed inside; the message is logged, not sent.
     Internal(anyhow::Error),
 }
@@ -48,6 +50,7 @@ impl IntoResponse for ApiError {
             ApiError::Timeout(m) => (StatusCode::REQUEST_TIMEOUT, m),
             ApiError::Conflict(m) => (StatusCode::CONFLICT, m),
             ApiError::Unprocessable(m) => (StatusCode::UNPROCESSABLE_ENTITY, m),
+            ApiError::Unavailable(m) => (StatusCode::SERVICE_UNAVAILABLE, m),
             ApiError::Internal(e) => {
                 tracing::error!("internal error: {e:#}");
                 (

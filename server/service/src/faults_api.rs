@@ -123,7 +123,7 @@ fn refused(e: RequestError) -> ApiError {
             r @ (Refusal::NotSimulated | Refusal::NoRunClock | Refusal::Fault(_)),
         ) => ApiError::Conflict(r.to_string()),
         RequestError::Refused(r) => ApiError::Unprocessable(r.to_string()),
-        other => ApiError::Internal(anyhow::anyhow!("{other}")),
+        other => super::control_api::loop_unavailable(other),
     }
 }
 

@@ -141,7 +141,7 @@ async fn put_gains(
                 ApiError::Unprocessable(format!("gains: {e}"))
             }
             RequestError::Refused(r) => ApiError::Conflict(r.to_string()),
-            other => ApiError::Internal(anyhow::anyhow!("{other}")),
+            other => super::control_api::loop_unavailable(other),
         })?;
     Ok(Json(state_of(&gains, &state)))
 }

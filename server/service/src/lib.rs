@@ -195,8 +195,8 @@ fn add_bearer_scheme(doc: &mut utoipa::openapi::OpenApi) {
 }
 
 /// Adds to every operation the answers the layers around the handlers give: the guard's
-/// 401 and 403 (and, for a command, its 409 for the lease), the deadline's 408 and the
-/// body limit's 413. A handler's own description of a status is kept.
+/// 401, 403 and 429 (and, for a command, its 409 for the lease and its 202 for a handler
+/// still running at the deadline), the deadline's 408 and the body limit's 413. A handler's own description of a status is kept.
 fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
     use utoipa::openapi::{RefOr, Response};
     for (path, item) in doc.paths.paths.iter_mut() {
@@ -218,7 +218,7 @@ fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
             };
             add(
                 "408",
-                "the request did not arrive within its deadline (`--request-timeout-s`)",
+                "the request did not arrive within its deadline (`--request-timeout-s`): nothing was done",
             );
             add(
                 "421",
@@ -229,6 +229,10 @@ fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
             }
             add("401", "no bearer token, or an unknown or revoked one");
             add(
+                "429",
+                "too many requests without a valid token (`--unauthenticated-per-s`, `--unauthenticated-burst`): not audited one by one",
+            );
+            add(
                 "403",
                 "the token's role is too low (the message names the role needed), or a cross-origin request",
             );
@@ -238,6 +242,10 @@ fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
                     "another console holds the command lease (the message names it), or the machine's state refuses the command",
                 );
                 add("413", "the body is larger than 64 KiB");
+                add(
+                    "202",
+                    "accepted but not finished within the deadline (`--request-timeout-s`): it goes on, and `GET /requests/{id}` (the `request_id` given) tells how it ended",
+                );
                 add("400", "the body is malformed");
             }
         }
@@ -272,6 +280,12 @@ pub struct ServeOptions {
     pub tls_proxy: bool,
     /// How long the command lease lasts without a request from its holder.
     pub lease_timeout: std::time::Duration,
+    /// Requests without a valid token let through per second (`auth::limit`).
+    pub unauthenticated_per_s: f64,
+    /// How many of those may come at once.
+    pub unauthenticated_burst: u32,
+    /// How long audit rows are kept (`None`: for ever).
+    pub audit_keep: Option<std::time::Duration>,
     /// The device bus endpoint, in place of the profile's (`zenoh` drivers).
     pub bus: Option<String>,
     /// Starts the loop on the profile's drivers (the binary passes
@@ -314,6 +328,9 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         ref allowed_hosts,
         tls_proxy,
         lease_timeout,
+        unauthenticated_per_s,
+        unauthenticated_burst,
+        audit_keep,
         ref bus,
         spawn_loop,
     } = options;
@@ -334,13 +351,24 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     )
     .await
     .with_context(|| format!("run database {}", db.display()))?;
-    let auth = Arc::new(auth::Auth::new(
-        store.pool().clone(),
-        auth_enabled,
-        lease_timeout,
-    ));
+    let auth = Arc::new(
+        auth::Auth::start(
+            store.pool().clone(),
+            auth::AuthOptions {
+                enabled: auth_enabled,
+                lease_timeout,
+                unauthenticated_per_s,
+                unauthenticated_burst,
+                audit_keep,
+                request_timeout,
+            },
+        )
+        .await?,
+    );
     let first_admin = if auth_enabled && auth.tokens.count().await? == 0 {
-        Some(auth.tokens.add("first-admin", auth::Role::Admin).await?)
+        let token = auth.tokens.add("first-admin", auth::Role::Admin).await?;
+        auth.tokens.load().await?;
+        Some(token)
     } else {
         None
     };
@@ -391,6 +419,7 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let health_watch = tokio::spawn(health::watch(state.clone()));
     let state_for_shutdown = state.clone();
+    let state_for_shutdown_auth = state.auth.clone();
     let listener = tokio::net::TcpListener::bind(listen)
         .await
         .with_context(|| format!("cannot listen on {listen}"))?;
@@ -434,6 +463,14 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
     let _ = recorder.flush().await;
     drop(recorder);
     let _ = recorder_task.await;
+    // The audit rows queued last (the shutdown's own requests) before the database closes.
+    if !state_for_shutdown_auth
+        .audit
+        .flush(std::time::Duration::from_secs(5))
+        .await
+    {
+        tracing::error!("audit rows queued at shutdown could not be stored");
+    }
     store.close().await;
     if let Some(r) = report {
         tracing::info!(

@@ -162,6 +162,47 @@ pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse 
         "Runs in the database.",
         runs,
     );
+    let auth = &state.auth;
+    let audit = auth.audit.stats();
+    for (name, help, value) in [
+        (
+            "feedtrack_auth_rate_limited_total",
+            "Requests without a valid token refused 429 by the rate limit (not audited one by one).",
+            auth.limit.refused_total(),
+        ),
+        (
+            "feedtrack_auth_token_database_lookups_total",
+            "Tokens looked up in the database because the service's memory did not hold them.",
+            auth.tokens.database_lookups(),
+        ),
+        (
+            "feedtrack_audit_rows_written_total",
+            "Audit rows stored.",
+            audit.written.load(Ordering::Relaxed),
+        ),
+        (
+            "feedtrack_audit_rows_lost_total",
+            "Audit rows lost because the audit queue was full.",
+            audit.lost.load(Ordering::Relaxed),
+        ),
+        (
+            "feedtrack_audit_write_failures_total",
+            "Audit batches the database refused (each retried until stored).",
+            audit.write_failures.load(Ordering::Relaxed),
+        ),
+        (
+            "feedtrack_audit_rows_pruned_total",
+            "Audit rows deleted as older than --audit-keep-days.",
+            audit.pruned.load(Ordering::Relaxed),
+        ),
+        (
+            "feedtrack_loop_commands_withdrawn_total",
+            "Commands withdrawn from the loop's queue unacted because it did not take them in time.",
+            state.rt.commands_withdrawn(),
+        ),
+    ] {
+        metric(&mut out, name, "counter", help, value as f64);
+    }
     metric(
         &mut out,
         "feedtrack_mode",

@@ -36,6 +36,9 @@ pub const CLIENT_EVENT_QUEUE: usize = 256;
 /// code: 4000–4999).
 pub const OVERFLOW_CLOSE_CODE: u16 = 4000;
 
+/// The WebSocket close code of a client whose token was revoked.
+pub const REVOKED_CLOSE_CODE: u16 = 4001;
+
 struct ClientQueue {
     tx: mpsc::Sender<Arc<str>>,
     overflowed: Arc<AtomicBool>,
@@ -241,15 +244,62 @@ pub async fn publish_status(state: AppState) {
 const MAX_CLIENT_MESSAGE_BYTES: usize = 4096;
 
 /// Upgrades to a WebSocket and streams.
-pub async fn stream(ws: WebSocketUpgrade, State(state): State<AppState>) -> Response {
+pub async fn stream(
+    ws: WebSocketUpgrade,
+    State(state): State<AppState>,
+    principal: Option<axum::Extension<super::auth::Principal>>,
+) -> Response {
+    // Subscribed before the upgrade: a revoke from now on is seen.
+    let revocations = state.auth.tokens.revocations();
+    let token_name = principal
+        .filter(|_| state.auth.enabled)
+        .map(|axum::Extension(p)| p.name);
     // Clients send nothing but control frames: a small limit keeps a large message from
     // being buffered at all.
     ws.max_message_size(MAX_CLIENT_MESSAGE_BYTES)
         .max_frame_size(MAX_CLIENT_MESSAGE_BYTES)
-        .on_upgrade(move |socket| client(socket, state))
+        .on_upgrade(move |socket| client(socket, state, token_name, revocations))
 }
 
-async fn client(socket: WebSocket, state: AppState) {
+/// Resolves when the token `name` is revoked (never for `None`: auth off).
+async fn revoked(
+    state: &AppState,
+    name: Option<String>,
+    mut revocations: tokio::sync::broadcast::Receiver<String>,
+) -> CloseFrame {
+    let Some(name) = name else {
+        return std::future::pending().await;
+    };
+    let frame = || CloseFrame {
+        code: REVOKED_CLOSE_CODE,
+        reason: "the token was revoked: sign in again".into(),
+    };
+    // Revoked between the guard's check and the subscription.
+    if !state.auth.tokens.is_live(&name) {
+        return frame();
+    }
+    loop {
+        match revocations.recv().await {
+            Ok(n) if n == name => return frame(),
+            Ok(_) => {}
+            Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => {
+                if !state.auth.tokens.is_live(&name) {
+                    return frame();
+                }
+            }
+            Err(tokio::sync::broadcast::error::RecvError::Closed) => {
+                return std::future::pending().await;
+            }
+        }
+    }
+}
+
+async fn client(
+    socket: WebSocket,
+    state: AppState,
+    token_name: Option<String>,
+    revocations: tokio::sync::broadcast::Receiver<String>,
+) {
     let Subscription {
         first_seq,
         mut events,
@@ -320,6 +370,7 @@ async fn client(socket: WebSocket, state: AppState) {
     let refusal = tokio::select! {
         () = send => None,
         r = receive => r,
+        f = revoked(&state, token_name, revocations) => Some(f),
     };
     if let Some(frame) = refusal {
         let _ = tx.send(Message::Close(Some(frame))).await;

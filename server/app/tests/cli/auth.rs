@@ -77,7 +77,11 @@ fn role_needed(operation: &str) -> Option<&'static str> {
         | "POST /alarms/{id}/ack"
         | "POST /alarms/{id}/shelve"
         | "POST /alarms/{id}/unshelve" => "operator",
-        "POST /gains/save" | "POST /faults" | "DELETE /faults" | "DELETE /runs/{id}" => "admin",
+        "POST /gains/save"
+        | "POST /faults"
+        | "DELETE /faults"
+        | "DELETE /runs/{id}"
+        | "DELETE /tokens/{name}" => "admin",
         _ => return None,
     })
 }
@@ -97,7 +101,14 @@ fn mutating_operations(doc: &Value) -> Vec<(String, String)> {
 
 #[tokio::test]
 async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed() {
-    let server = Server::start(&["--sim-park", "paper-start"]);
+    // Two requests without a valid token per endpoint, back to back: more than the
+    // default rate limit lets through, which `flood` tests.
+    let server = Server::start(&[
+        "--sim-park",
+        "paper-start",
+        "--unauthenticated-burst",
+        "1000",
+    ]);
     let admin = server.token.clone().unwrap();
     let viewer = token_add(&server.db, "viewer", "a-viewer");
     let operator = token_add(&server.db, "operator", "an-operator");
@@ -144,7 +155,8 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
         .map(|(method, path)| {
             let concrete = path
                 .replace("/runs/{id}", &format!("/runs/{run}"))
-                .replace("/alarms/{id}", "/alarms/leg_limited");
+                .replace("/alarms/{id}", "/alarms/leg_limited")
+                .replace("/tokens/{name}", "/tokens/a-viewer");
             assert!(
                 !concrete.contains('{'),
                 "no value for the parameter of {path}"

@@ -1,7 +1,8 @@
-//! `GET /session`, `GET|POST|DELETE /lease`, `POST /lease/grant`, `GET /audit`.
+//! `GET /session`, `GET|POST|DELETE /lease`, `POST /lease/grant`, `GET /audit`,
+//! `DELETE /tokens/{name}`, `GET /requests/{id}`.
 
-use axum::extract::rejection::{JsonRejection, QueryRejection};
-use axum::extract::{Query, State};
+use axum::extract::rejection::{JsonRejection, PathRejection, QueryRejection};
+use axum::extract::{Path, Query, State};
 use axum::{Extension, Json};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -169,6 +170,9 @@ async fn audit(
     paging: Result<Query<AuditPaging>, QueryRejection>,
 ) -> Result<Json<AuditPage>, ApiError> {
     let Query(p) = paging.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    // The rows of requests answered before this one, once the database takes them; a
+    // database held by another process answers with what it has.
+    let _ = state.auth.audit.flush(AUDIT_READ_WAIT).await;
     let offset = p.offset.unwrap_or(0);
     let limit = p.limit.unwrap_or(100);
     if offset < 0 || !(1..=1000).contains(&limit) {
@@ -186,6 +190,54 @@ async fn audit(
     ))
 }
 
+/// How long `GET /audit` waits for the rows queued before it.
+const AUDIT_READ_WAIT: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// `DELETE /tokens/{name}`'s answer.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Revoked {
+    /// The token revoked.
+    pub revoked: String,
+}
+
+/// Revokes a live token (admins only): refused from the next request on, its open
+/// streams closed with code 4001, before this answers. (`feedtrack token revoke`, from
+/// another process, takes effect within half a second.)
+#[utoipa::path(delete, path = "/tokens/{name}", tag = "auth", params(("name" = String, Path, description = "the token's name")),
+    responses((status = OK, description = "Revoked; its streams are closed", body = Revoked),
+        (status = 404, description = "no live token has this name", body = crate::error::ErrorBody),
+        (status = 403, description = "the token's role is below admin")))]
+async fn revoke_token(
+    State(state): State<AppState>,
+    name: Result<Path<String>, PathRejection>,
+) -> Result<Json<Revoked>, ApiError> {
+    let Path(name) = name.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    match state.auth.tokens.revoke(&name).await {
+        Ok(()) => Ok(Json(Revoked { revoked: name })),
+        Err(e @ super::TokenError::NoSuchToken(_)) => Err(ApiError::NotFound(e.to_string())),
+        Err(e) => Err(ApiError::Internal(e.into())),
+    }
+}
+
+/// What became of a mutating request answered 202 (its handler had not finished by the
+/// deadline): `pending`, or `done` with the status and reason its handler answered.
+#[utoipa::path(get, path = "/requests/{id}", tag = "auth", params(("id" = u64, Path, description = "the id the 202 gave")),
+    responses((status = OK, description = "The request's state and, once done, its outcome", body = super::pending::RequestOutcome),
+        (status = 400, description = "the id is not a number", body = crate::error::ErrorBody),
+        (status = 404, description = "no such request among the last 256 answered 202", body = crate::error::ErrorBody)))]
+async fn request_outcome(
+    State(state): State<AppState>,
+    id: Result<Path<u64>, PathRejection>,
+) -> Result<Json<super::pending::RequestOutcome>, ApiError> {
+    let Path(id) = id.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    state.auth.pending.get(id).map(Json).ok_or_else(|| {
+        ApiError::NotFound(format!(
+            "no request {id} among the last {} answered 202",
+            super::pending::KEPT
+        ))
+    })
+}
+
 /// The auth area's routes.
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
@@ -193,4 +245,6 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(get_lease, acquire, release))
         .routes(routes!(grant))
         .routes(routes!(audit))
+        .routes(routes!(revoke_token))
+        .routes(routes!(request_outcome))
 }

@@ -1,7 +1,18 @@
 //! The one middleware over `/api/v1` and `/metrics`: authenticate, authorise, check the
-//! lease, and audit every mutating request with its answer.
+//! lease, hold a mutating request to its deadline, and audit it with its answer.
+//!
+//! A mutating request's deadline (`--request-timeout-s`) is kept here rather than by the
+//! outer deadline layer, which would drop this future and with it the audit row, and
+//! could drop a handler after it acted. Its body must arrive within the deadline: past
+//! it, 408, audited, and nothing was done (handlers act only once the body is read).
+//! The handler then runs as a task of its own, which nothing cancels; if it has not
+//! answered by the deadline the client gets 202 with a request id to follow
+//! (`GET /requests/{id}`), and the audit row is written with the handler's own answer
+//! when it ends. A 408 therefore always means "not done", and nothing that was done is
+//! left unaudited.
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use axum::Json;
 use axum::body::{Body, to_bytes};
@@ -94,12 +105,31 @@ fn role_with_article(role: Role) -> &'static str {
 struct Decision {
     principal: Option<Principal>,
     refusal: Option<Response>,
+    /// Refused by the rate limit: answered, counted, not audited one by one.
+    limited: bool,
 }
 
 fn refuse(principal: Option<Principal>, refusal: Response) -> Decision {
     Decision {
         principal,
         refusal: Some(refusal),
+        limited: false,
+    }
+}
+
+fn too_many(auth: &Auth) -> Decision {
+    let refusal = (
+        StatusCode::TOO_MANY_REQUESTS,
+        [(header::RETRY_AFTER, HeaderValue::from_static("1"))],
+        Json(ErrorBody {
+            error: auth.limit.message(),
+        }),
+    )
+        .into_response();
+    Decision {
+        principal: None,
+        refusal: Some(refusal),
+        limited: true,
     }
 }
 
@@ -112,9 +142,16 @@ async fn decide(
     need: Need,
 ) -> Decision {
     let principal = if auth.enabled {
-        let holder = match &token {
-            None => None,
-            Some(t) => match auth.tokens.check(t).await {
+        // A token the service knows is taken from memory; anything else that needs a
+        // role passes the rate limit before the database is asked or an audit row is
+        // queued for its refusal.
+        let known = token.as_deref().and_then(|t| auth.tokens.known(t));
+        let holder = match (&token, known) {
+            (_, Some(h)) => Some(h),
+            (_, None) if need.role.is_none() => None,
+            (_, None) if !auth.limit.admit() => return too_many(auth),
+            (None, None) => None,
+            (Some(t), None) => match auth.tokens.check(t).await {
                 Ok(h) => h,
                 Err(e) => return refuse(None, ApiError::Internal(e.into()).into_response()),
             },
@@ -128,6 +165,7 @@ async fn decide(
                 return Decision {
                     principal: None,
                     refusal: None,
+                    limited: false,
                 };
             }
             (None, Some(_), true) => {
@@ -174,6 +212,7 @@ async fn decide(
     Decision {
         principal: Some(principal),
         refusal: None,
+        limited: false,
     }
 }
 
@@ -190,6 +229,7 @@ async fn reason_of(response: Response) -> (Response, String) {
 
 /// Authenticates, authorises, checks the lease, and audits mutations.
 pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) -> Response {
+    let arrived = Instant::now();
     let method = request.method().clone();
     let path = request
         .extensions()
@@ -210,7 +250,14 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
     // Read before any await: a request is not `Sync`, so no reference to it may be held
     // across one.
     let token = token_of(&request, rules::is_safe(&method));
-    let Decision { principal, refusal } = decide(&auth, token, &method, &path, need).await;
+    let Decision {
+        principal,
+        refusal,
+        limited,
+    } = decide(&auth, token, &method, &path, need).await;
+    if limited {
+        return refusal.expect("a rate-limited request has its refusal");
+    }
     if rules::is_safe(&method) {
         if let Some(refusal) = refusal {
             return refusal;
@@ -222,10 +269,20 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
         }
         return next.run(request).await;
     }
+    let deadline = arrived + auth.request_timeout;
+    let timed_out = || {
+        ApiError::Timeout(format!(
+            "no complete request within {:.1} s: the body arrived too slowly or not at all; nothing was done",
+            auth.request_timeout.as_secs_f64()
+        ))
+        .into_response()
+    };
     // A mutation: its body is read here (for the audit's summary) and handed on.
     let (parts, body) = request.into_parts();
-    let (response, summary) = match to_bytes(body, MAX_BODY_BYTES).await {
-        Err(_) => (
+    let read = tokio::time::timeout_at(deadline.into(), to_bytes(body, MAX_BODY_BYTES)).await;
+    let (response, summary) = match read {
+        Err(_) => (timed_out(), String::from("(incomplete)")),
+        Ok(Err(_)) => (
             refusal.unwrap_or_else(|| {
                 ApiError::TooLarge(format!(
                     "the request body is larger than {MAX_BODY_BYTES} bytes"
@@ -234,7 +291,7 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
             }),
             String::from("(too large)"),
         ),
-        Ok(bytes) => {
+        Ok(Ok(bytes)) => {
             let summary = audit::summarise(&bytes);
             match refusal {
                 Some(refusal) => (refusal, summary),
@@ -250,29 +307,89 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
                     if let Some(p) = &principal {
                         request.extensions_mut().insert(p.clone());
                     }
-                    (next.run(request).await, summary)
+                    // Its own task: neither the deadline nor a client that hangs up
+                    // cancels a handler half-way.
+                    let mut handler = tokio::spawn(next.run(request));
+                    match tokio::time::timeout_at(deadline.into(), &mut handler).await {
+                        Ok(done) => (answer_of(done), summary),
+                        Err(_) => {
+                            return answer_later(auth, handler, principal, method, path, summary);
+                        }
+                    }
                 }
             }
         }
     };
-    let status = response.status();
-    let (response, reason) = if status.is_success() {
-        (response, String::new())
-    } else {
-        reason_of(response).await
-    };
-    let entry = audit::Entry {
+    let (response, reason) = reason_if_refused(response).await;
+    auth.audit.record(audit::Entry {
         who: principal.as_ref().map_or("anonymous", |p| p.name.as_str()),
         role: principal.as_ref().map(|p| p.role.name()),
         method: method.as_str(),
         path: &path,
         summary: &summary,
-        status: status.as_u16(),
+        status: response.status().as_u16(),
         reason: &reason,
-    };
-    // Awaited before the answer: an audited request is never answered unrecorded.
-    if let Err(e) = auth.audit.record(entry).await {
-        tracing::error!("the audit log cannot be written: {e}");
+    });
+    response
+}
+
+/// A handler task's answer; a panic in it is a 500.
+fn answer_of(done: Result<Response, tokio::task::JoinError>) -> Response {
+    done.unwrap_or_else(|e| ApiError::Internal(e.into()).into_response())
+}
+
+/// The response and, when it is a refusal, its message.
+async fn reason_if_refused(response: Response) -> (Response, String) {
+    if response.status().is_success() {
+        (response, String::new())
+    } else {
+        reason_of(response).await
+    }
+}
+
+/// A handler still running at the deadline: 202 with a request id now; its audit row
+/// and its outcome under that id when it ends.
+fn answer_later(
+    auth: Arc<Auth>,
+    handler: tokio::task::JoinHandle<Response>,
+    principal: Option<Principal>,
+    method: Method,
+    path: String,
+    summary: String,
+) -> Response {
+    let request_id = auth.pending.register(format!("{method} {path}"));
+    let waited_s = auth.request_timeout.as_secs_f64();
+    tokio::spawn(async move {
+        let (response, reason) = reason_if_refused(answer_of(handler.await)).await;
+        let status = response.status().as_u16();
+        auth.pending.finish(request_id, status, &reason);
+        let reason = format!(
+            "answered 202 (request {request_id}, outcome pending) after {waited_s:.1} s{}{reason}",
+            if reason.is_empty() { "" } else { "; " }
+        );
+        auth.audit.record(audit::Entry {
+            who: principal.as_ref().map_or("anonymous", |p| p.name.as_str()),
+            role: principal.as_ref().map(|p| p.role.name()),
+            method: method.as_str(),
+            path: &path,
+            summary: &summary,
+            status,
+            reason: &reason,
+        });
+    });
+    let mut response = (
+        StatusCode::ACCEPTED,
+        Json(super::pending::Accepted {
+            request_id,
+            outcome: "pending",
+            message: format!(
+                "accepted, not finished within {waited_s:.1} s: it goes on; GET /api/v1/requests/{request_id} tells how it ended"
+            ),
+        }),
+    )
+        .into_response();
+    if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/requests/{request_id}")) {
+        response.headers_mut().insert(header::LOCATION, v);
     }
     response
 }

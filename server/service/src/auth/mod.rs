@@ -1,10 +1,12 @@
 //! Who may command the machine: roles, bearer tokens, the command lease, the audit log.
 //!
 //! One middleware ([`guard::guard`]) sits over `/api/v1` and `/metrics`: it finds the
-//! caller from a bearer token, checks the rule table ([`rules`]: deny-by-default for
-//! mutations), the command lease ([`lease`]) for operator commands, and writes every
-//! mutating request with its answer into the audit log ([`audit`]) before it answers.
-//! Tokens are stored only as hashes ([`tokens`]).
+//! caller from a bearer token (kept in memory: [`tokens`]), rate-limits requests without
+//! a valid one ([`limit`]), checks the rule table ([`rules`]: deny-by-default for
+//! mutations), the command lease ([`lease`]) for operator commands, holds a mutating
+//! request to its deadline (a 408 before it acted, a 202 with [`pending`] after), and
+//! queues every mutating request with its answer for the audit log ([`audit`]) before it
+//! answers. Tokens are stored only as hashes.
 //!
 //! Browsers cannot set headers on a WebSocket or a download link, so safe requests (GET)
 //! may carry the token as the `access_token` query parameter instead (RFC 6750 §2.3);
@@ -14,6 +16,8 @@ mod api;
 pub mod audit;
 pub mod guard;
 pub mod lease;
+pub mod limit;
+pub mod pending;
 pub mod rules;
 pub mod tokens;
 
@@ -78,23 +82,60 @@ pub const AUTH_OFF_NAME: &str = "local";
 pub struct Auth {
     /// Whether tokens are checked; off only on a loopback bind (`serve` refuses others).
     pub enabled: bool,
-    /// The tokens table.
+    /// The tokens table and the live tokens in memory.
     pub tokens: Tokens,
     /// The command lease.
     pub lease: Lease,
     /// The audit log.
     pub audit: audit::Audit,
+    /// The rate limit on requests without a valid token.
+    pub limit: std::sync::Arc<limit::RateLimit>,
+    /// Mutating requests answered 202 before their handler ended.
+    pub pending: pending::Pending,
+    /// How long a request may take to arrive and be answered.
+    pub request_timeout: Duration,
+}
+
+/// How [`Auth`] is set up.
+#[derive(Debug, Clone, Copy)]
+pub struct AuthOptions {
+    /// Whether tokens are checked.
+    pub enabled: bool,
+    /// How long the lease lasts without a request from its holder.
+    pub lease_timeout: Duration,
+    /// Requests without a valid token let through per second.
+    pub unauthenticated_per_s: f64,
+    /// How many of those may come at once.
+    pub unauthenticated_burst: u32,
+    /// How long audit rows are kept (`None`: for ever).
+    pub audit_keep: Option<Duration>,
+    /// How long a request may take to arrive and be answered.
+    pub request_timeout: Duration,
 }
 
 impl Auth {
-    /// Auth over the database behind `pool`.
-    pub fn new(pool: SqlitePool, enabled: bool, lease_timeout: Duration) -> Auth {
-        Auth {
-            enabled,
-            tokens: Tokens::new(pool.clone()),
-            lease: Lease::new(lease_timeout),
-            audit: audit::Audit::new(pool),
-        }
+    /// Auth over the database behind `pool`, with the live tokens loaded; spawns the
+    /// audit writer and the task that keeps the tokens in memory in step (on the current
+    /// tokio runtime).
+    pub async fn start(pool: SqlitePool, options: AuthOptions) -> Result<Auth, TokenError> {
+        let limit = std::sync::Arc::new(limit::RateLimit::new(
+            options.unauthenticated_per_s,
+            options.unauthenticated_burst,
+        ));
+        let (audit, writer) = audit::Audit::start(pool.clone(), options.audit_keep, limit.clone());
+        tokio::spawn(writer);
+        let tokens = Tokens::new(pool);
+        tokens.load().await?;
+        tokio::spawn(tokens::watch(tokens.clone()));
+        Ok(Auth {
+            enabled: options.enabled,
+            tokens,
+            lease: Lease::new(options.lease_timeout),
+            audit,
+            limit,
+            pending: pending::Pending::default(),
+            request_timeout: options.request_timeout,
+        })
     }
 }
 
