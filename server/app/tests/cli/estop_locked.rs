@@ -68,6 +68,15 @@ async fn an_estop_acts_while_another_process_holds_the_database_and_its_audit_ro
             .collect::<Vec<_>>()
     };
     assert!(estop_rows(&audit_rows(&server).await).is_empty());
+    // Held until the database has refused the row at least once (SQLite's busy timeout,
+    // 5 s): the row must outlive a refused write, not only wait for a free database.
+    let failures = "feedtrack_audit_write_failures_total";
+    let mut polls_refused = 0;
+    while metric_value(&metrics_text(&server).await, failures) == 0.0 {
+        polls_refused += 1;
+        assert!(polls_refused < 300, "the audit writer never met the lock");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
 
     lock.release();
     let mut polls = 0;
