@@ -134,3 +134,50 @@ async fn a_flood_without_tokens_gets_429s_past_the_limit_bounded_audit_rows_and_
         "{summary}"
     );
 }
+
+#[tokio::test]
+async fn audit_rows_past_the_retention_are_deleted_and_newer_ones_kept() {
+    let db = crate::common::fresh_db();
+    let day_ms: i64 = 86_400_000;
+    let now_ms = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_millis() as i64;
+    // A console made the tables; two rows are then written as if 3 days and 1 hour old.
+    let first = Server::start(&["--db", db.to_str().unwrap()]);
+    first.terminate();
+    let script = format!(
+        "import sqlite3, sys\n\
+         c = sqlite3.connect(sys.argv[1], isolation_level=None)\n\
+         for at, path in (({old}, '/old'), ({recent}, '/recent')):\n\
+         \x20   c.execute(\"INSERT INTO audit (at_ms, who, role, method, path, summary, status, reason) VALUES (?, 'x', NULL, 'POST', ?, '', 200, '')\", (at, path))\n",
+        old = now_ms - 3 * day_ms,
+        recent = now_ms - day_ms / 24,
+    );
+    let wrote = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(&script)
+        .arg(&db)
+        .status()
+        .unwrap();
+    assert!(wrote.success());
+
+    let server = Server::start(&["--db", db.to_str().unwrap(), "--audit-keep-days", "2"]);
+    let mut polls = 0;
+    while audit_rows(&server)
+        .await
+        .iter()
+        .any(|r| r["path"] == "/old")
+    {
+        polls += 1;
+        assert!(polls < 100, "the row past the retention is still there");
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    let rows = audit_rows(&server).await;
+    assert!(rows.iter().any(|r| r["path"] == "/recent"), "{rows:?}");
+    let metrics = metrics_text(&server).await;
+    assert_eq!(
+        metric_value(&metrics, "feedtrack_audit_rows_pruned_total"),
+        1.0
+    );
+}
