@@ -307,15 +307,13 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
                     if let Some(p) = &principal {
                         request.extensions_mut().insert(p.clone());
                     }
-                    // Its own task: neither the deadline nor a client that hangs up
-                    // cancels a handler half-way.
-                    let mut handler = tokio::spawn(next.run(request));
-                    match tokio::time::timeout_at(deadline.into(), &mut handler).await {
-                        Ok(done) => (answer_of(done), summary),
-                        Err(_) => {
-                            return answer_later(auth, handler, principal, method, path, summary);
-                        }
-                    }
+                    let audited = Audited {
+                        principal,
+                        method,
+                        path,
+                        summary,
+                    };
+                    return handle(auth, next, request, audited, deadline).await;
                 }
             }
         }
@@ -333,9 +331,121 @@ pub async fn guard(State(auth): State<Arc<Auth>>, request: Request, next: Next) 
     response
 }
 
-/// A handler task's answer; a panic in it is a 500.
-fn answer_of(done: Result<Response, tokio::task::JoinError>) -> Response {
-    done.unwrap_or_else(|e| ApiError::Internal(e.into()).into_response())
+/// What a handled request's audit row says besides its answer.
+struct Audited {
+    principal: Option<Principal>,
+    method: Method,
+    path: String,
+    summary: String,
+}
+
+/// Where a handler's answer goes, decided under one lock by the guard and the
+/// handler's task, whichever comes first.
+enum Answer {
+    /// The guard waits for it.
+    Awaited,
+    /// Sent to the guard, which answers with it.
+    Sent,
+    /// The guard answered 202 with this request id.
+    Pending(u64),
+    /// The guard was dropped: the client hung up.
+    HungUp,
+}
+
+/// Marks the answer `HungUp` when the guard is dropped while it waits.
+struct HangUp(Arc<std::sync::Mutex<Answer>>);
+
+impl Drop for HangUp {
+    fn drop(&mut self) {
+        let mut answer = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if matches!(*answer, Answer::Awaited) {
+            *answer = Answer::HungUp;
+        }
+    }
+}
+
+/// Runs the handler as a task of its own, which neither the deadline nor a client that
+/// hangs up cancels half-way, and which writes the request's audit row with the answer
+/// it gave. Its answer by the deadline, else 202 with a request id.
+async fn handle(
+    auth: Arc<Auth>,
+    next: Next,
+    request: Request,
+    audited: Audited,
+    deadline: Instant,
+) -> Response {
+    use futures_util::FutureExt;
+    let request_line = format!("{} {}", audited.method, audited.path);
+    let answer = Arc::new(std::sync::Mutex::new(Answer::Awaited));
+    let (tx, mut rx) = tokio::sync::oneshot::channel::<Response>();
+    let task_answer = answer.clone();
+    let task_auth = auth.clone();
+    tokio::spawn(async move {
+        let handled = std::panic::AssertUnwindSafe(next.run(request))
+            .catch_unwind()
+            .await
+            .unwrap_or_else(|_| {
+                ApiError::Internal(anyhow::anyhow!("the handler panicked")).into_response()
+            });
+        let (response, reason) = reason_if_refused(handled).await;
+        let status = response.status().as_u16();
+        let reason = {
+            let mut answer = task_answer.lock().unwrap_or_else(|e| e.into_inner());
+            match *answer {
+                Answer::Awaited => {
+                    let _ = tx.send(response);
+                    *answer = Answer::Sent;
+                    reason
+                }
+                Answer::Sent => reason,
+                Answer::Pending(id) => {
+                    task_auth.pending.finish(id, status, &reason);
+                    format!(
+                        "answered 202 (request {id}, outcome pending) after {:.1} s{}{reason}",
+                        task_auth.request_timeout.as_secs_f64(),
+                        if reason.is_empty() { "" } else { "; " }
+                    )
+                }
+                Answer::HungUp => format!(
+                    "the client hung up before the answer{}{reason}",
+                    if reason.is_empty() { "" } else { "; " }
+                ),
+            }
+        };
+        let Audited {
+            principal,
+            method,
+            path,
+            summary,
+        } = audited;
+        task_auth.audit.record(audit::Entry {
+            who: principal.as_ref().map_or("anonymous", |p| p.name.as_str()),
+            role: principal.as_ref().map(|p| p.role.name()),
+            method: method.as_str(),
+            path: &path,
+            summary: &summary,
+            status,
+            reason: &reason,
+        });
+    });
+    let _hang_up = HangUp(answer.clone());
+    match tokio::time::timeout_at(deadline.into(), &mut rx).await {
+        Ok(Ok(response)) => response,
+        Ok(Err(_)) => {
+            ApiError::Internal(anyhow::anyhow!("the handler's answer was lost")).into_response()
+        }
+        Err(_) => {
+            let mut state = answer.lock().unwrap_or_else(|e| e.into_inner());
+            // Answered in the same instant: the answer is there.
+            if let Ok(response) = rx.try_recv() {
+                return response;
+            }
+            let request_id = auth.pending.register(request_line);
+            *state = Answer::Pending(request_id);
+            drop(state);
+            accepted(&auth, request_id)
+        }
+    }
 }
 
 /// The response and, when it is a refusal, its message.
@@ -347,36 +457,9 @@ async fn reason_if_refused(response: Response) -> (Response, String) {
     }
 }
 
-/// A handler still running at the deadline: 202 with a request id now; its audit row
-/// and its outcome under that id when it ends.
-fn answer_later(
-    auth: Arc<Auth>,
-    handler: tokio::task::JoinHandle<Response>,
-    principal: Option<Principal>,
-    method: Method,
-    path: String,
-    summary: String,
-) -> Response {
-    let request_id = auth.pending.register(format!("{method} {path}"));
+/// 202: accepted, not finished by the deadline; where to see how it ends.
+fn accepted(auth: &Auth, request_id: u64) -> Response {
     let waited_s = auth.request_timeout.as_secs_f64();
-    tokio::spawn(async move {
-        let (response, reason) = reason_if_refused(answer_of(handler.await)).await;
-        let status = response.status().as_u16();
-        auth.pending.finish(request_id, status, &reason);
-        let reason = format!(
-            "answered 202 (request {request_id}, outcome pending) after {waited_s:.1} s{}{reason}",
-            if reason.is_empty() { "" } else { "; " }
-        );
-        auth.audit.record(audit::Entry {
-            who: principal.as_ref().map_or("anonymous", |p| p.name.as_str()),
-            role: principal.as_ref().map(|p| p.role.name()),
-            method: method.as_str(),
-            path: &path,
-            summary: &summary,
-            status,
-            reason: &reason,
-        });
-    });
     let mut response = (
         StatusCode::ACCEPTED,
         Json(super::pending::Accepted {
