@@ -103,6 +103,45 @@ async fn a_request_past_its_deadline_is_audited_with_its_outcome_and_never_a_408
         row["reason"].as_str().unwrap().contains("answered 202"),
         "{row}"
     );
+
+    // A start whose client hangs up while it waits for the database: it goes on once
+    // the database is free, and its audit row says the client hung up.
+    let (code, _) = crate::common::post_json(&admin, &server, "observations/stop", None).await;
+    assert_eq!(code, 200);
+    wait_for_mode(&admin, &server, "idle", Duration::from_secs(60)).await;
+    let lock = ExclusiveLock::take(&server.db);
+    let body = paper_observation().to_string();
+    let mut tcp = tokio::net::TcpStream::connect(&authority).await.unwrap();
+    let start = format!(
+        "POST /api/v1/observations HTTP/1.1\r\nHost: {authority}\r\n\
+         Authorization: Bearer {token}\r\nContent-Type: application/json\r\n\
+         Content-Length: {}\r\n\r\n{body}",
+        body.len()
+    );
+    tcp.write_all(start.as_bytes()).await.unwrap();
+    // Gone well before the deadline (1 s), while the start waits for the database.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    drop(tcp);
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    lock.release();
+    wait_for_mode(&admin, &server, "tracking", Duration::from_secs(30)).await;
+    let mut polls = 0;
+    let row = loop {
+        let rows = audit_rows(&server).await;
+        if let Some(row) = rows.iter().find(|r| {
+            r["path"] == "/api/v1/observations" && r["reason"].as_str().unwrap().contains("hung up")
+        }) {
+            break row.clone();
+        }
+        polls += 1;
+        assert!(
+            polls < 100,
+            "the start whose client hung up is not audited: {rows:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(row["status"], 201, "{row}");
+
     let unknown = admin
         .get(server.url("requests/999999"))
         .send()
