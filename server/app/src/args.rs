@@ -169,8 +169,10 @@ pub struct ServeArgs {
     /// of the source tree this binary was built from.
     #[arg(long)]
     pub web_dir: Option<PathBuf>,
-    /// Seconds an API request may take to arrive and be answered (0.1–600); the live
-    /// stream and CSV downloads are not cut off.
+    /// Seconds an API request may take to arrive and be answered (0.1–600): a command
+    /// whose body has not arrived by then is a 408 that did nothing, one still at work is
+    /// answered 202 and goes on (`GET /requests/{id}`); the live stream and CSV
+    /// downloads are not cut off.
     #[arg(long, default_value_t = feedtrack_service::DEFAULT_REQUEST_TIMEOUT.as_secs_f64(), value_parser = parse_request_timeout)]
     pub request_timeout_s: f64,
     /// Bearer-token authentication; `off` is refused unless --listen is a loopback address.
