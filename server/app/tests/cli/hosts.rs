@@ -187,10 +187,13 @@ async fn a_foreign_host_is_refused_before_the_guard_and_writes_nothing() {
         &[&bearer],
     );
     assert_eq!(code, 200, "{body}");
-    assert!(
-        written(&server.db) != before,
-        "an allowed host's E-stop was not audited"
-    );
+    // Its audit row is queued before the answer and stored just after it.
+    let mut polls = 0;
+    while written(&server.db) == before {
+        polls += 1;
+        assert!(polls < 100, "an allowed host's E-stop was not audited");
+        std::thread::sleep(Duration::from_millis(50));
+    }
     crate::common::wait_for_mode(&c, &server, "estopped", Duration::from_secs(5)).await;
 }
 
@@ -216,6 +219,8 @@ async fn with_auth_off_a_foreign_host_still_cannot_command_and_allowed_hosts_ext
         &UPGRADE,
     );
     assert_eq!(code, 421, "{body}");
+    // `GET /audit` waits for the audit rows queued before it: none may land after this.
+    get_value(&c, &server, "audit?limit=1").await;
     assert!(
         written(&server.db) == before,
         "a refused host wrote to the database"
