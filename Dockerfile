@@ -5,22 +5,33 @@
 # scheduling and says so in its log. Reached by another name than localhost (a host
 # name, an address), add --allowed-host NAME to the command (docs/DEPLOYMENT.md).
 
-FROM node:20-bookworm-slim AS web
+# The base images are the usual public ones; a host without a registry passes its own
+# (tools/image-test.sh makes them from Debian's packages): --build-arg WEB_IMAGE=… etc.
+ARG WEB_IMAGE=node:20-bookworm-slim
+ARG BUILD_IMAGE=rust:1.95-bookworm
+ARG RUNTIME_IMAGE=debian:bookworm-slim
+
+FROM ${WEB_IMAGE} AS web
 WORKDIR /web
 COPY web/package.json web/package-lock.json ./
 RUN npm ci --no-audit --no-fund
 COPY web/ ./
 RUN npm run build
 
-FROM rust:1.95-bookworm AS build
+FROM ${BUILD_IMAGE} AS build
 WORKDIR /src
 COPY . .
-RUN cargo build --release --locked -p feedtrack
+# The crates and the build outputs stay in the builder's cache between builds; the
+# binary leaves the cached target directory for the stage's own file system.
+RUN --mount=type=cache,target=/usr/local/cargo/registry \
+    --mount=type=cache,target=/src/target \
+    cargo build --release --locked -p feedtrack \
+    && cp target/release/feedtrack /usr/local/bin/feedtrack
 
-FROM debian:bookworm-slim
+FROM ${RUNTIME_IMAGE}
 RUN useradd --system --uid 10001 --home-dir /data feedtrack \
     && mkdir -p /data && chown feedtrack /data
-COPY --from=build /src/target/release/feedtrack /usr/local/bin/feedtrack
+COPY --from=build /usr/local/bin/feedtrack /usr/local/bin/feedtrack
 COPY server/profiles /etc/feedtrack/profiles
 COPY --from=web /web/dist /usr/share/feedtrack/web
 ENV FEEDTRACK_WEB_DIR=/usr/share/feedtrack/web

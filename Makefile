@@ -1,6 +1,6 @@
 # The two commands of the README: `make run` builds and starts feedtrack, `make test`
 # runs every check CI runs.
-.PHONY: run test web web-test api-fuzz doctest bench loadbench
+.PHONY: run test web web-test api-fuzz doctest image-test bench loadbench
 
 run: web
 	cargo run --release -p feedtrack -- serve
@@ -14,6 +14,7 @@ test:
 	$(MAKE) doctest
 	$(MAKE) api-fuzz
 	$(MAKE) web-test
+	$(MAKE) image-test
 
 # The dashboard, built into web/dist (served by `feedtrack serve` at /).
 web: web/node_modules/.package-lock.json
@@ -45,6 +46,11 @@ doctest:
 	tools/doctest.py --self-test
 	tools/doctest.py --check-help README.md
 	tools/doctest.py README.md docs/*.md
+
+# The Dockerfile built and run by podman as an operator runs the image (tools/image-test.sh;
+# root; installs podman, runc and debootstrap, and makes the base images, when missing).
+image-test:
+	tools/image-test.sh
 
 bench:
 	cargo bench -p feedtrack-control -p feedtrack-plant

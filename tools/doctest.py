@@ -324,7 +324,7 @@ OTHER_TOOLS_FLAGS = {
     "release", "locked", "workspace", "all-targets", "no-run", "test", "ignored",
     "nocapture", "open", "bench", "all", "check", "features",
     # docker
-    "cap-add", "network", "name",
+    "cap-add", "network", "name", "cpu-rt-runtime",
     # npm
     "no-audit", "no-fund",
 }

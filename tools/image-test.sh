@@ -1,0 +1,186 @@
+#!/usr/bin/env bash
+# The Docker image, built from the repository's Dockerfile and run as an operator runs it,
+# by a real container engine: Debian's podman, rootful, with the Docker CLI's commands.
+#
+# The Dockerfile's base images are its ARGs; no container registry is reachable here, so
+# this makes them from Debian's packages (debootstrap) and the host's own toolchains
+# (tools/image/*.Containerfile) and passes them in. Then it checks, each asserted:
+#   - the container runs as a non-root user, prints the sign-in URL, and answers
+#     /api/v1/health through the published port;
+#   - with SYS_NICE (and, on a kernel that budgets real-time time per cgroup, a budget)
+#     the loop reports SCHED_FIFO; without them its log says why not;
+#   - an observation over REST runs to its end and is stored;
+#   - `podman stop` (SIGTERM) during an observation closes its run as `stopped` and the
+#     container exits 0;
+#   - a second container on the same volume lists both runs, with their telemetry.
+#
+#   tools/image-test.sh           (root; installs podman, runc and debootstrap if missing)
+#   FEEDTRACK_IMAGE_REBASE=1 …    makes the base images again
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+say() { echo "image-test: $*"; }
+fail() { echo "image-test: FAILED: $*" >&2; exit 1; }
+
+[[ $(id -u) -eq 0 ]] || fail "needs root: podman runs rootful here (PITFALLS of rootless: none measured)"
+missing=()
+for tool in podman runc debootstrap; do command -v "$tool" >/dev/null || missing+=("$tool"); done
+if ((${#missing[@]})); then
+    say "installing Debian packages: ${missing[*]}"
+    DEBIAN_FRONTEND=noninteractive apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+export CONTAINERS_CONF="$PWD/tools/image/containers.conf"
+
+debian=localhost/feedtrack-base/debian:bookworm-slim
+rust=localhost/feedtrack-base/rust:1.95-bookworm
+node=localhost/feedtrack-base/node:20-bookworm-slim
+image=localhost/feedtrack:image-test
+work=$(mktemp -d)
+run=feedtrack-image-test-$$
+volume=$run-data
+cleanup() {
+    podman rm -f -t 0 "$run-1" "$run-2" >/dev/null 2>&1 || true
+    podman volume rm -f "$volume" >/dev/null 2>&1 || true
+    rm -rf "$work"
+}
+trap cleanup EXIT
+
+# --- the base images -------------------------------------------------------------------
+t0=$SECONDS
+host_ca=/usr/local/share/ca-certificates
+mkdir -p "$host_ca"
+if [[ ${FEEDTRACK_IMAGE_REBASE:-0} == 1 ]] || ! podman image exists "$debian"; then
+    say "making $debian with debootstrap (minbase, bookworm)"
+    debootstrap --variant=minbase bookworm "$work/rootfs" >"$work/debootstrap.log" 2>&1 \
+        || { tail -20 "$work/debootstrap.log" >&2; fail "debootstrap"; }
+    tar -C "$work/rootfs" -c . | podman import -q - "$debian" >/dev/null
+    rm -rf "$work/rootfs"
+fi
+if [[ ${FEEDTRACK_IMAGE_REBASE:-0} == 1 ]] || ! podman image exists "$rust"; then
+    say "making $rust from $debian and the host's Rust toolchain"
+    podman build -q --network host -f tools/image/rust.Containerfile --build-arg BASE="$debian" \
+        -v "$(rustc --print sysroot):/host-toolchain:ro" -v "$host_ca:/host-ca:ro" \
+        -t "$rust" tools/image >/dev/null
+fi
+if [[ ${FEEDTRACK_IMAGE_REBASE:-0} == 1 ]] || ! podman image exists "$node"; then
+    say "making $node from $debian and the host's Node.js"
+    npm_dir=$(dirname "$(dirname "$(readlink -f "$(command -v npm)")")")
+    podman build -q --network host -f tools/image/node.Containerfile --build-arg BASE="$debian" \
+        -v "$(readlink -f "$(command -v node)"):/host-node/node:ro" -v "$npm_dir:/host-npm:ro" \
+        -v "$host_ca:/host-ca:ro" \
+        -t "$node" tools/image >/dev/null
+fi
+say "base images ready in $((SECONDS - t0)) s"
+
+# --- the image -------------------------------------------------------------------------
+t0=$SECONDS
+podman build --network host \
+    --build-arg WEB_IMAGE="$node" --build-arg BUILD_IMAGE="$rust" --build-arg RUNTIME_IMAGE="$debian" \
+    -t "$image" . >"$work/build.log" 2>&1 \
+    || { tail -40 "$work/build.log" >&2; fail "podman build"; }
+size=$(podman image inspect --format '{{.Size}}' "$image")
+say "built $image in $((SECONDS - t0)) s: $((size / 1000000)) MB"
+
+# --- run it ----------------------------------------------------------------------------
+free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+port=$(free_port)
+api=http://127.0.0.1:$port/api/v1
+
+# The kernel here budgets real-time time per cgroup (cpu.rt_runtime_us): a container's
+# cgroup starts with none, so SYS_NICE alone still has SCHED_FIFO refused. Give podman's
+# parent cgroup a share and the container the same (docs/DEPLOYMENT.md).
+rt_args=()
+if [[ -e /sys/fs/cgroup/cpu/cpu.rt_runtime_us ]]; then
+    rt_budget_us=300000
+    mkdir -p /sys/fs/cgroup/cpu/libpod_parent
+    echo "$rt_budget_us" >/sys/fs/cgroup/cpu/libpod_parent/cpu.rt_runtime_us
+    rt_args=(--cpu-rt-runtime "$rt_budget_us")
+fi
+
+podman volume create "$volume" >/dev/null
+podman run -d --name "$run-1" --cap-add SYS_NICE "${rt_args[@]}" \
+    -p "127.0.0.1:$port:8080" -v "$volume:/data" "$image" >/dev/null
+
+wait_health() {
+    local container=$1
+    for _ in $(seq 150); do
+        curl -sf "$api/health" >/dev/null 2>&1 && return 0
+        [[ $(podman inspect --format '{{.State.Running}}' "$container") == true ]] \
+            || { podman logs "$container" >&2; fail "$container exited before it answered"; }
+        sleep 0.2
+    done
+    podman logs "$container" >&2
+    fail "$container: /api/v1/health did not answer through port $port within 30 s"
+}
+wait_health "$run-1"
+say "health answers through the published port $port"
+
+uid=$(podman exec "$run-1" sh -c 'awk "/^Uid:/ {print \$2}" /proc/1/status')
+[[ $uid != 0 ]] || fail "the service runs as root"
+say "the service runs as uid $uid"
+
+token=$(podman logs "$run-1" 2>&1 | grep -o '#token=[A-Za-z0-9_]*' | head -1 | cut -d= -f2)
+[[ -n $token ]] || { podman logs "$run-1" >&2; fail "no sign-in URL in the container's output"; }
+say "the sign-in URL is in the output"
+podman logs "$run-1" 2>&1 | grep -q "real-time loop thread: SCHED_FIFO priority" \
+    || { podman logs "$run-1" >&2; fail "with SYS_NICE the loop did not report SCHED_FIFO"; }
+say "with SYS_NICE: $(podman logs "$run-1" 2>&1 | grep -o 'real-time loop thread: SCHED_FIFO[^"]*' | head -1)"
+
+rest() { # METHOD PATH [JSON BODY]
+    local body=()
+    [[ $# -lt 3 ]] || body=(-H 'Content-Type: application/json' --data "$3")
+    curl -sf -X "$1" -H "Authorization: Bearer $token" "${body[@]}" "$api$2"
+}
+json() { python3 -c "import json, sys; d = json.load(sys.stdin); print($1)"; }
+wait_for() { # DESCRIPTION SECONDS COMMAND…
+    local what=$1 limit=$2
+    shift 2
+    for _ in $(seq $((limit * 5))); do
+        "$@" && return 0
+        sleep 0.2
+    done
+    fail "$what did not happen within $limit s"
+}
+outcome_of() { rest GET "/runs/$1" | json 'd["outcome"]'; }
+is_outcome() { [[ $(outcome_of "$1") == "$2" ]]; }
+is_tracking() { [[ $(rest GET /status | json 'd["mode"]') == tracking ]]; }
+
+rest POST /lease >/dev/null || fail "could not take the command lease"
+# The image parks the cabin under the zenith; a source at the site's latitude (25°) passes
+# it at hour angle 0, so the track starts where the cabin is: 0.05° of hour angle, 12 s
+# at the sidereal rate.
+first=$(rest POST /observations \
+    '{"declination_deg": 25, "hour_angle_start_deg": -0.05, "hour_angle_end_deg": 0, "label": "image-test"}' \
+    | json 'd["run_id"]')
+wait_for "run $first completed" 120 is_outcome "$first" completed
+say "run $first: an observation over REST completed and is stored"
+
+second=$(rest POST /observations \
+    '{"declination_deg": 25, "hour_angle_start_deg": 0, "hour_angle_end_deg": 1, "label": "image-test stop"}' \
+    | json 'd["run_id"]')
+wait_for "run $second tracking" 60 is_tracking
+sleep 2
+podman stop -t 30 "$run-1" >/dev/null
+code=$(podman inspect --format '{{.State.ExitCode}}' "$run-1")
+[[ $code == 0 ]] || { podman logs "$run-1" >&2; fail "after podman stop the container exited $code"; }
+podman logs "$run-1" 2>&1 | grep -q "feedtrack: stopped" || fail "no orderly stop in the log"
+say "podman stop (SIGTERM) during run $second: the service stopped in order, exit code 0"
+
+# --- a second container on the same volume, without SYS_NICE ----------------------------
+podman run -d --name "$run-2" -p "127.0.0.1:$port:8080" -v "$volume:/data" "$image" >/dev/null
+wait_health "$run-2"
+[[ $(outcome_of "$first") == completed ]] || fail "run $first is no longer completed"
+[[ $(outcome_of "$second") == stopped ]] || fail "run $second is $(outcome_of "$second"), not stopped"
+for id in "$first" "$second"; do
+    ticks=$(rest GET "/runs/$id" | json 'd["ticks"]')
+    rows=$(rest GET "/runs/$id/telemetry.csv" | wc -l)
+    ((ticks > 0)) || fail "run $id stored no tick"
+    ((rows == ticks + 1)) || fail "run $id: $rows CSV lines for $ticks ticks"
+    say "second container: run $id $(outcome_of "$id"), $ticks ticks, its CSV one row per tick"
+done
+why=$(podman logs "$run-2" 2>&1 | grep -o 'real-time loop thread: normal scheduling (.*' | head -1)
+[[ -n $why ]] || { podman logs "$run-2" >&2; fail "without SYS_NICE the log does not say why the loop has no SCHED_FIFO"; }
+say "without SYS_NICE: $why"
+podman stop -t 30 "$run-2" >/dev/null
+say "passed"
