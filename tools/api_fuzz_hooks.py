@@ -26,6 +26,16 @@ def _get(path, method="GET"):
         return json.load(r)
 
 
+_own = []
+
+
+def _own_name():
+    """The name of the token the fuzzing runs with."""
+    if not _own:
+        _own.append(_get("/session")["name"])
+    return _own[0]
+
+
 def _state():
     gains = _get("/gains")
     gains.pop("current", None)
@@ -40,6 +50,12 @@ def _state():
 
 @schemathesis.hook
 def before_call(context, case, kwargs):
+    # The stateful phase follows GET /session's `name` into DELETE /tokens/{name}: the
+    # fuzzer's own token would be revoked and every later call refused. Another name is
+    # revoked in its place (404); revoking is tested in cli::revoke.
+    if case.method.upper() == "DELETE" and case.path == "/tokens/{name}" \
+            and (case.path_parameters or {}).get("name") == _own_name():
+        case.path_parameters["name"] = "not-the-fuzzers-own-token"
     # The command lease is taken again before every call (a fuzzed DELETE /lease gives
     # it up), so requests reach the handlers; the lease itself is tested in serve_auth.
     _get("/lease", method="POST")
