@@ -143,3 +143,15 @@ export async function rest(base, method, path, body, token = tokens.get(base)) {
   const text = await r.text();
   return { status: r.status, body: text ? JSON.parse(text) : null };
 }
+
+/** Polls `f` every 200 ms until it gives a truthy value, which it returns; fails naming
+ * `what` after `timeoutMs`. */
+export async function waitFor(what, f, timeoutMs = 30_000) {
+  const t0 = Date.now();
+  for (;;) {
+    const v = await f();
+    if (v) return v;
+    if (Date.now() - t0 > timeoutMs) throw new Error(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 200));
+  }
+}

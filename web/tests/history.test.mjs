@@ -6,7 +6,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
-import { launchBrowser, openPage, rest, screenshot, startServer } from './harness.mjs';
+import { launchBrowser, openPage, rest, screenshot, startServer, waitFor } from './harness.mjs';
 
 // The telemetry columns as docs/TELEMETRY.md lists them.
 const POSES = ['feed_des', 'feed_meas', 'feed_true', 'cabin_des', 'cabin_meas', 'cabin_pred', 'cabin_true'];
@@ -29,16 +29,6 @@ const COLUMNS = [
 let server;
 let browser;
 let runs; // [{id, label, outcome, ticks}]
-
-async function waitFor(what, f, timeoutMs = 30_000) {
-  const t0 = Date.now();
-  for (;;) {
-    const v = await f();
-    if (v) return v;
-    if (Date.now() - t0 > timeoutMs) throw new Error(`timed out waiting for ${what}`);
-    await new Promise((r) => setTimeout(r, 200));
-  }
-}
 
 async function run(label, supervisor, stopAfterMs) {
   const r = await rest(server.base, 'POST', '/observations', {

@@ -4,7 +4,7 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { launchBrowser, openPage, rest, screenshot, startServer } from './harness.mjs';
+import { launchBrowser, openPage, rest, screenshot, startServer, waitFor } from './harness.mjs';
 
 let server;
 let browser;
@@ -104,7 +104,11 @@ test('an observation started from the form tracks: hour angle, progress and erro
   await page.click('#stop');
   await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 15_000 });
   assert.ok(await page.locator('#stop').isDisabled());
-  const run = (await rest(server.base, 'GET', `/runs/${runId}`)).body;
+  // The run's record is closed just after the loop goes idle, once its last chunk is stored.
+  const run = await waitFor(`run ${runId} to close`, async () => {
+    const r = (await rest(server.base, 'GET', `/runs/${runId}`)).body;
+    return r.outcome !== 'running' && r;
+  });
   assert.equal(run.outcome, 'stopped');
   assert.equal(run.label, 'browser test');
   assert.equal(run.parameters.hour_angle_end_deg, -7.8);
