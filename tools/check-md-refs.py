@@ -35,6 +35,8 @@ WRITTEN = {
     "results.md",  # `feedtrack experiment --out DIR`
 }
 
+SELF = "tools/check-md-refs.py"
+
 
 def tracked(root):
     out = subprocess.run(["git", "-C", str(root), "ls-files", "-z"], check=True,
@@ -54,7 +56,8 @@ def problems(root):
     found = []
     for rel in files:
         path = root / rel
-        if not path.is_file():
+        # This file's names are its self-test's fixtures, not citations.
+        if not path.is_file() or rel == SELF:
             continue
         try:
             text = path.read_text(encoding="utf-8")
