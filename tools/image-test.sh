@@ -183,4 +183,84 @@ why=$(podman logs "$run-2" 2>&1 | grep -o 'real-time loop thread: normal schedul
 [[ -n $why ]] || { podman logs "$run-2" >&2; fail "without SYS_NICE the log does not say why the loop has no SCHED_FIFO"; }
 say "without SYS_NICE: $why"
 podman stop -t 30 "$run-2" >/dev/null
+
+# --- the distributed layout: compose.yaml ----------------------------------------------
+# podman-compose (PyPI) runs compose.yaml as the Docker CLI's `compose` would: the console,
+# the plant node and the tracker node, each its own container on one private network
+# (container names resolved by the dnsname plugin).
+venv=${CARGO_TARGET_DIR:-target}/compose-venv
+compose_version=1.2.0
+if [[ $("$venv/bin/podman-compose" --version 2>/dev/null | head -1) != "podman-compose version $compose_version" ]]; then
+    say "installing podman-compose $compose_version into $venv"
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check "podman-compose==$compose_version"
+fi
+[[ -e /usr/lib/cni/dnsname ]] || {
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+        golang-github-containernetworking-plugin-dnsname >/dev/null
+}
+# The layout's watchdogs (50 ms) at 100 ms, as the bus tests have them: this 2-core machine,
+# shared by three containers and a build, stalls for up to about 50 ms at times.
+mkdir -p "$work/profiles"
+sed -e 's/^tracker_timeout_ms = 50.0/tracker_timeout_ms = 100.0/' \
+    -e 's/^link_timeout_ms = 50.0/link_timeout_ms = 100.0/' \
+    server/profiles/sim-50m-zenoh.toml >"$work/profiles/sim-50m-zenoh.toml"
+[[ $(grep -c '_timeout_ms = 100.0' "$work/profiles/sim-50m-zenoh.toml") == 2 ]] \
+    || fail "the watchdog keys are not where the test expects them in sim-50m-zenoh.toml"
+cat >"$work/compose.test.yaml" <<YAML
+services:
+  console: {volumes: ["$work/profiles:/etc/feedtrack/profiles:ro"]}
+  plant: {volumes: ["$work/profiles:/etc/feedtrack/profiles:ro"]}
+  tracker: {volumes: ["$work/profiles:/etc/feedtrack/profiles:ro"]}
+YAML
+chmod -R a+rX "$work"
+project=ftc$$
+compose() {
+    FEEDTRACK_IMAGE=$image FEEDTRACK_HTTP_PORT=$port "$venv/bin/podman-compose" \
+        -p "$project" -f compose.yaml -f "$work/compose.test.yaml" "$@"
+}
+compose_down() { compose down -v -t 5 >/dev/null 2>&1 || true; }
+trap 'compose_down; cleanup' EXIT
+compose up -d --no-build >"$work/compose.log" 2>&1 || { cat "$work/compose.log" >&2; fail "compose up"; }
+console=${project}_console_1
+tracker=${project}_tracker_1
+wait_health "$console"
+token=$(podman logs "$console" 2>&1 | grep -o '#token=[A-Za-z0-9_]*' | head -1 | cut -d= -f2)
+[[ -n $token ]] || fail "no sign-in URL from the compose console"
+rest POST /lease >/dev/null || fail "could not take the command lease of the compose console"
+say "compose: the console, the plant node and the tracker node are up"
+
+third=$(rest POST /observations \
+    '{"declination_deg": 25, "hour_angle_start_deg": -0.05, "hour_angle_end_deg": 0, "label": "compose"}' \
+    | json 'd["run_id"]')
+wait_for "run $third completed across the containers" 120 is_outcome "$third" completed
+say "compose: run $third, tracked across three containers, completed"
+
+fourth=$(rest POST /observations \
+    '{"declination_deg": 25, "hour_angle_start_deg": 0, "hour_angle_end_deg": 1, "label": "compose node loss"}' \
+    | json 'd["run_id"]')
+wait_for "run $fourth tracking" 60 is_tracking
+sleep 2
+podman stop -t 10 "$tracker" >/dev/null
+code=$(podman inspect --format '{{.State.ExitCode}}' "$tracker")
+[[ $code == 0 ]] || { podman logs "$tracker" >&2; fail "the tracker node exited $code on podman stop, not 0"; }
+wait_for "run $fourth faulted after the tracker node stopped" 30 is_outcome "$fourth" faulted
+is_fault() { [[ $(rest GET /status | json 'd["mode"]') == fault ]]; }
+is_fault || fail "the console is $(rest GET /status | json 'd["mode"]'), not in fault, after the node loss"
+say "compose: the tracker container stopped (SIGTERM, exit 0) mid-run: run $fourth faulted ($(rest GET /status | json 'd["fault"]'))"
+
+podman start "$tracker" >/dev/null
+resets() { rest POST /faults/reset >/dev/null 2>&1; }
+wait_for "the fault reset accepted with the tracker node back" 60 resets
+fifth=$(rest POST /observations \
+    '{"declination_deg": 25, "hour_angle_start_deg": 0, "hour_angle_end_deg": 1, "label": "compose after the reset"}' \
+    | json 'd["run_id"]')
+wait_for "run $fifth tracking" 60 is_tracking
+sleep 3
+rest POST /observations/stop >/dev/null
+wait_for "run $fifth stopped" 30 is_outcome "$fifth" stopped
+ticks=$(rest GET "/runs/$fifth" | json 'd["ticks"]')
+((ticks > 0)) || fail "run $fifth stored no tick"
+say "compose: the tracker container restarted, the fault reset, run $fifth tracked ($ticks ticks) and stopped"
+compose_down
 say "passed"

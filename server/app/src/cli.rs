@@ -147,6 +147,7 @@ fn node(args: &NodeArgs) -> anyhow::Result<()> {
         args.laser,
     );
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    stop_on_signal(stop.clone())?;
     feedtrack_bus::node::run(
         &profile,
         NodeOptions {
@@ -164,6 +165,42 @@ fn node(args: &NodeArgs) -> anyhow::Result<()> {
         stop,
         std::sync::Arc::new(NodeCounters::default()),
     )
+}
+
+/// Sets `stop` on SIGTERM or SIGINT, so the node ends in order. As a container's first
+/// process it must: the kernel gives PID 1 no default action for SIGTERM, so `docker
+/// stop` would otherwise wait out its grace period and kill it.
+fn stop_on_signal(stop: std::sync::Arc<std::sync::atomic::AtomicBool>) -> anyhow::Result<()> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_io()
+        .build()?;
+    // The handlers are installed here, before the node starts, so no signal is missed.
+    let (mut interrupt, mut terminate) = runtime.block_on(async {
+        anyhow::Ok((
+            signal(SignalKind::interrupt()).context("cannot handle SIGINT")?,
+            signal(SignalKind::terminate()).context("cannot handle SIGTERM")?,
+        ))
+    })?;
+    std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            runtime.block_on(async {
+                tokio::select! {
+                    _ = interrupt.recv() => {},
+                    _ = terminate.recv() => {},
+                }
+            });
+            eprintln!("feedtrack node: stopping");
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+            // A running node ends within a step and closes its session. One still waiting
+            // for the console to answer its connection has nothing to close, and the
+            // wait does not look at `stop`: it ends here.
+            std::thread::sleep(std::time::Duration::from_secs(3));
+            eprintln!("feedtrack node: stopped before the console answered");
+            std::process::exit(0);
+        })?;
+    Ok(())
 }
 
 fn token(action: TokenAction) -> anyhow::Result<()> {
