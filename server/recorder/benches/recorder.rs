@@ -1,12 +1,14 @@
-//! The recorder's throughput: encoding a one-second chunk, and the CSV export's
-//! decode + format per row (budget: ≥ 200 000 rows/s, docs/PERFORMANCE.md), on telemetry of
-//! the simulated paper track.
+//! The recorder's throughput: encoding a one-second chunk, and the CSV and Parquet
+//! exports' decode + format per row (budget: ≥ 200 000 rows/s, docs/PERFORMANCE.md), on
+//! telemetry of the simulated paper track; and the exported files' bytes per tick.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use feedtrack_profile::Profile;
+use feedtrack_recorder::codec::decode_into;
 use feedtrack_recorder::codec::{Row, encode};
 use feedtrack_recorder::export::format_chunk;
-use feedtrack_recorder::{NewRun, Store, export_csv};
+use feedtrack_recorder::{NewRun, Store, export_csv, export_parquet};
+use feedtrack_sim::parquet::ParquetTelemetry;
 use feedtrack_sim::{Observation, PredictorKindName, RunSettings, run};
 
 /// Runs the paper's track from H = −8° for `seconds` (the whole track: 911 s) and
@@ -108,6 +110,21 @@ fn bench(c: &mut Criterion) {
         })
     });
 
+    // The same chunks as Parquet: decode and add to the row group, which is encoded
+    // every tenth chunk; the writer's state carries over, as in the export.
+    let mut writer = ParquetTelemetry::new(Vec::new()).unwrap();
+    g.bench_function("parquet export, decode + encode per 1000-tick chunk", |b| {
+        b.iter(|| {
+            k = (k + 1) % blobs.len();
+            scratch.clear();
+            decode_into(&blobs[k], &mut scratch).unwrap();
+            for row in &scratch {
+                writer.push(row).unwrap();
+            }
+            writer.take_output().unwrap().len()
+        })
+    });
+
     // The export through the database: 60 s of telemetry in a WAL file, read back,
     // decoded and formatted into a sink.
     let rt = tokio::runtime::Runtime::new().unwrap();
@@ -140,7 +157,22 @@ fn bench(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    g.bench_function("parquet export of 60 000 stored ticks from SQLite", |b| {
+        b.iter(|| {
+            rt.block_on(export_parquet(&store, id, &mut std::io::sink()))
+                .unwrap()
+        })
+    });
     g.finish();
+    let (mut csv, mut parquet) = (Vec::new(), Vec::new());
+    let rows = rt.block_on(export_csv(&store, id, &mut csv)).unwrap();
+    rt.block_on(export_parquet(&store, id, &mut parquet))
+        .unwrap();
+    eprintln!(
+        "exported files of those 60 000 ticks: CSV {:.1} bytes per tick, Parquet {:.1}",
+        csv.len() as f64 / rows as f64,
+        parquet.len() as f64 / rows as f64
+    );
 }
 
 criterion_group!(benches, bench);

@@ -1,8 +1,9 @@
-//! The telemetry CSV of a run (`GET /runs/{id}/telemetry.csv`): the header of
+//! A run's telemetry as a file: the CSV (`GET /runs/{id}/telemetry.csv`): the header of
 //! `telemetry::COLUMNS`, one row per stored tick, the decoded values in their shortest
 //! round-trip form, unknown values empty — the format of `sim::csv`, which does the
-//! formatting. The export streams chunk by chunk, so a run of an hour never sits in
-//! memory whole.
+//! formatting; and the same columns as Parquet (`GET /runs/{id}/telemetry.parquet`),
+//! written by `sim::parquet`, unknown values null. Both stream chunk by chunk, so a
+//! run of an hour never sits in memory whole.
 
 use std::collections::VecDeque;
 use std::io::Write;
@@ -12,6 +13,7 @@ use tokio::task::JoinHandle;
 use super::codec::{self, CodecError, Row};
 use super::store::{RunId, Store, StoreError};
 use feedtrack_sim::csv::{format_row, write_header};
+use feedtrack_sim::parquet::{ParquetError, ParquetTelemetry};
 
 /// Chunks read from the database per query.
 const CHUNKS_PER_QUERY: i64 = 8;
@@ -132,6 +134,139 @@ pub async fn export_csv(
     out: &mut impl Write,
 ) -> Result<u64, StoreError> {
     let mut export = CsvExport::new(store, run).await?;
+    while let Some(block) = export.next_block().await? {
+        out.write_all(&block).map_err(StoreError::Export)?;
+    }
+    out.flush().map_err(StoreError::Export)?;
+    Ok(export.rows_written)
+}
+
+/// A chunk being decoded on the blocking pool: its sequence number and its rows.
+type Decoding = (i64, JoinHandle<Result<Vec<Row>, CodecError>>);
+
+fn parquet_error(e: ParquetError) -> StoreError {
+    StoreError::Export(std::io::Error::other(e))
+}
+
+/// A run's Parquet file, block by block: the magic number first, then each row group as
+/// it fills ([`feedtrack_sim::parquet::ROW_GROUP_ROWS`] rows), the footer last.
+///
+/// As in [`CsvExport`], the next chunks are decoded on the blocking pool while the
+/// current one is encoded, which happens in order on the blocking pool too: the file
+/// writer holds only the row group being filled.
+pub struct ParquetExport {
+    store: Store,
+    run: RunId,
+    /// `None` once the footer is written (or while a block is being encoded).
+    writer: Option<ParquetTelemetry<Vec<u8>>>,
+    next_seq: i64,
+    queue: VecDeque<(i64, Vec<u8>)>,
+    in_flight: VecDeque<Decoding>,
+    parallel: usize,
+    done: bool,
+    /// Data rows produced so far (in the blocks returned).
+    pub rows_written: u64,
+}
+
+impl ParquetExport {
+    /// Starts the export of a run; [`StoreError::NoRun`] if there is none.
+    pub async fn new(store: &Store, run: RunId) -> Result<ParquetExport, StoreError> {
+        if !store.run_exists(run).await? {
+            return Err(StoreError::NoRun(run));
+        }
+        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+        Ok(ParquetExport {
+            store: store.clone(),
+            run,
+            writer: Some(ParquetTelemetry::new(Vec::new()).map_err(parquet_error)?),
+            next_seq: 0,
+            queue: VecDeque::new(),
+            in_flight: VecDeque::new(),
+            parallel: cores.clamp(2, 4),
+            done: false,
+            rows_written: 0,
+        })
+    }
+
+    /// The next block of the file, `None` after the footer. A run still being recorded
+    /// is exported up to its last committed chunk.
+    pub async fn next_block(&mut self) -> Result<Option<Vec<u8>>, StoreError> {
+        loop {
+            let Some(mut writer) = self.writer.take() else {
+                return Ok(None);
+            };
+            // The magic number at once, so that a client sees the file begin.
+            let out = writer.take_output().map_err(parquet_error)?;
+            if !out.is_empty() {
+                self.writer = Some(writer);
+                return Ok(Some(out));
+            }
+            self.decode_ahead().await?;
+            let Some((seq, job)) = self.in_flight.pop_front() else {
+                let (footer, rows) = tokio::task::spawn_blocking(move || writer.finish())
+                    .await
+                    .expect("encoding a row group does not panic")
+                    .map_err(parquet_error)?;
+                self.rows_written = rows;
+                return Ok(Some(footer));
+            };
+            let rows = job
+                .await
+                .expect("decoding a chunk does not panic")
+                .map_err(|source| StoreError::Chunk {
+                    run: self.run,
+                    seq,
+                    source,
+                })?;
+            let (writer, result) = tokio::task::spawn_blocking(move || {
+                let result = rows.iter().try_for_each(|row| writer.push(row));
+                (writer, result)
+            })
+            .await
+            .expect("encoding a row group does not panic");
+            result.map_err(parquet_error)?;
+            self.rows_written = writer.rows_written();
+            self.writer = Some(writer);
+        }
+    }
+
+    /// Keeps up to `parallel` chunks decoding.
+    async fn decode_ahead(&mut self) -> Result<(), StoreError> {
+        while self.in_flight.len() < self.parallel {
+            if self.queue.is_empty() && !self.done {
+                let page = self
+                    .store
+                    .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
+                    .await?;
+                match page.last() {
+                    Some(&(last, _)) => self.next_seq = last + 1,
+                    None => self.done = true,
+                }
+                self.queue.extend(page);
+            }
+            let Some((seq, blob)) = self.queue.pop_front() else {
+                break;
+            };
+            self.in_flight.push_back((
+                seq,
+                tokio::task::spawn_blocking(move || {
+                    let mut rows = Vec::with_capacity(1000);
+                    codec::decode_into(&blob, &mut rows)?;
+                    Ok(rows)
+                }),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Writes a run's whole Parquet file to `out`; returns the data rows written.
+pub async fn export_parquet(
+    store: &Store,
+    run: RunId,
+    out: &mut impl Write,
+) -> Result<u64, StoreError> {
+    let mut export = ParquetExport::new(store, run).await?;
     while let Some(block) = export.next_block().await? {
         out.write_all(&block).map_err(StoreError::Export)?;
     }

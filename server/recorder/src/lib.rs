@@ -7,7 +7,7 @@
 //!   closing runs a crash left open as `aborted`;
 //! - [`writer`]: the batching task ([`Recorder`]) the service feeds from the
 //!   real-time loop's telemetry queue;
-//! - [`export`]: a run's telemetry as CSV, streamed chunk by chunk;
+//! - [`export`]: a run's telemetry as CSV or Parquet, streamed chunk by chunk;
 //! - [`writer_lock`]: one console per database ([`WriterLock`]).
 //!
 //! The invariant of this crate: the loop never waits for it (samples arrive through
@@ -52,7 +52,7 @@ pub mod store;
 pub mod writer;
 pub mod writer_lock;
 
-pub use export::{CsvExport, export_csv};
+pub use export::{CsvExport, ParquetExport, export_csv, export_parquet};
 pub use store::{
     EventRecord, NewEvent, NewRun, Outcome, RunDetail, RunId, RunRecord, RunsPage, Severity, Store,
     StoreError, StoreOptions,

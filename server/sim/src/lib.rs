@@ -4,13 +4,16 @@
 //! The invariant of this crate: a run is a pure function of its profile, settings and
 //! seed (the same `report.json` but for its wall-clock fields), and its files appear
 //! only when it ends ([`report::OutputDir`]). It links no async runtime, database, HTTP
-//! or bus; the recorder writes its CSV rows with [`csv`], the service its live metrics
-//! with [`metrics`].
+//! or bus; the recorder writes its CSV rows with [`csv`] and its Parquet files with
+//! [`parquet`], the service its live metrics with [`metrics`].
 
 pub mod csv;
 pub mod metrics;
+pub mod parquet;
 pub mod report;
+mod rows_thread;
 pub mod svg;
+pub mod telemetry_file;
 
 use anyhow::{Context, bail};
 use feedtrack_control::cable_robot::Wrench;

@@ -1,11 +1,12 @@
 //! The store and the recorder task on a real SQLite file: a run's life from creation
-//! to deletion, its CSV, paging, and what happens to a run cut short by a crash.
+//! to deletion, its CSV and Parquet files, paging, and what happens to a run cut short by a crash.
 
 use crate::common::{assert_within_steps, paper_track};
 use feedtrack_control::telemetry::COLUMNS;
 use feedtrack_recorder::codec::Row;
 use feedtrack_recorder::{
     NewEvent, NewRun, Outcome, Recorder, RecorderConfig, Severity, Store, export_csv,
+    export_parquet,
 };
 use serde_json::json;
 
@@ -155,6 +156,85 @@ async fn a_run_is_recorded_listed_exported_and_deleted() {
         let db = count_rows(&path, table, id).await;
         assert_eq!(db, 0, "{table}");
     }
+    drop(recorder);
+    task.await.unwrap();
+}
+
+/// A run's Parquet file holds the CSV's values: the same columns in the same order,
+/// every double equal to the number its CSV field reads as, null where the field is
+/// empty, in row groups of `ROW_GROUP_ROWS` rows.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_exports_as_parquet_with_the_csv_values() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    use std::io::{Seek, Write};
+
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("runs.db")).await.unwrap();
+    let (recorder, task) = Recorder::start(store.clone(), RecorderConfig::default());
+    let id = recorder.create_run(new_run("parquet")).await.unwrap();
+    // Two row groups, the second short; hardware-like empty truth columns in the tail.
+    let mut samples = paper_track(10.5);
+    let tail = crate::common::as_hardware(&samples[10_200..]);
+    samples.splice(10_200.., tail);
+    for s in &samples {
+        recorder.append(id, s).await.unwrap();
+    }
+    recorder
+        .finish_run(id, Outcome::Completed, json!({}))
+        .await
+        .unwrap();
+
+    let mut csv = Vec::new();
+    export_csv(&store, id, &mut csv).await.unwrap();
+    let (_, csv_rows) = parse_csv(std::str::from_utf8(&csv).unwrap());
+    let mut file = tempfile::tempfile().unwrap();
+    let mut bytes = Vec::new();
+    let rows = export_parquet(&store, id, &mut bytes).await.unwrap();
+    assert_eq!(rows, samples.len() as u64);
+    assert_eq!(&bytes[..4], b"PAR1");
+    file.write_all(&bytes).unwrap();
+    file.rewind().unwrap();
+
+    let reader = SerializedFileReader::new(file).unwrap();
+    let meta = reader.metadata();
+    let groups: Vec<i64> = meta.row_groups().iter().map(|g| g.num_rows()).collect();
+    let full = feedtrack_sim::parquet::ROW_GROUP_ROWS as i64;
+    assert_eq!(groups, [full, samples.len() as i64 - full]);
+    let names: Vec<&str> = meta
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name())
+        .collect();
+    assert_eq!(names, COLUMNS);
+    let mut n = 0;
+    let mut nulls = 0;
+    for (record, want) in reader.get_row_iter(None).unwrap().zip(&csv_rows) {
+        let record = record.unwrap();
+        for (c, (name, field)) in record.get_column_iter().enumerate() {
+            match field {
+                Field::Double(v) => assert_eq!(v.to_bits(), want[c].to_bits(), "{name} row {n}"),
+                Field::Null => {
+                    assert!(want[c].is_nan(), "{name} row {n} null, CSV {}", want[c]);
+                    nulls += 1;
+                }
+                other => panic!("{name}: {other:?}"),
+            }
+        }
+        n += 1;
+    }
+    assert_eq!(n, csv_rows.len());
+    assert!(
+        nulls >= 300 * 14,
+        "the hardware tail's truth columns are null"
+    );
+
+    assert!(matches!(
+        export_parquet(&store, id + 100, &mut Vec::new()).await,
+        Err(feedtrack_recorder::StoreError::NoRun(_))
+    ));
     drop(recorder);
     task.await.unwrap();
 }
