@@ -378,9 +378,30 @@ pub struct SimulateArgs {
     /// AIPID supervisor; default: the profile's `supervisor.enabled`.
     #[arg(long, value_enum)]
     pub supervisor: Option<Switch>,
-    /// Output folder for report.json, telemetry.csv and the plots.
+    /// Output folder for report.json, the telemetry (telemetry.csv or
+    /// telemetry.parquet) and the plots.
     #[arg(long)]
     pub out: PathBuf,
+    /// The telemetry file's format: csv (telemetry.csv) or parquet (telemetry.parquet,
+    /// the same columns, unknown values null).
+    #[arg(long, value_enum, default_value_t = FormatArg::Csv)]
+    pub format: FormatArg,
+}
+
+/// The telemetry file's format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    Csv,
+    Parquet,
+}
+
+impl From<FormatArg> for feedtrack_sim::telemetry_file::Format {
+    fn from(f: FormatArg) -> Self {
+        match f {
+            FormatArg::Csv => Self::Csv,
+            FormatArg::Parquet => Self::Parquet,
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]

@@ -11,10 +11,10 @@ use crate::args::ExperimentArgs;
 use crate::simulate::{configs, load_profile, observation, run_observation};
 use feedtrack_control::predictor::PredictorKind;
 use feedtrack_profile::Profile;
-use feedtrack_sim::csv::CsvWriter;
 use feedtrack_sim::metrics::Metrics;
 use feedtrack_sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITION_MM};
 use feedtrack_sim::svg::{PALETTE, Plot, Reference, Series};
+use feedtrack_sim::telemetry_file::{Format, TelemetryFile};
 use feedtrack_sim::{Outcome, PredictorKindName, RunSettings, RunSummary};
 
 /// One variant of the experiment.
@@ -112,7 +112,7 @@ fn run_variant(
             .lock()
             .expect("no panic while staging")
             .stage(&format!("{}-telemetry.csv", variant.key));
-        Some(CsvWriter::create(&path)?)
+        Some(TelemetryFile::create(Format::Csv, &path)?)
     } else {
         None
     };

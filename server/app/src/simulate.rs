@@ -10,8 +10,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::{FeedSpeed, SimulateArgs, Switch, TrackArgs};
 use feedtrack_profile::Profile;
-use feedtrack_sim::csv::CsvWriter;
 use feedtrack_sim::report::{ErrorSeries, OutputDir, Report, plots};
+use feedtrack_sim::telemetry_file::{Format, TelemetryFile};
 use feedtrack_sim::{Observation, Outcome, PredictorKindName, RunSettings, RunSummary};
 
 /// A run that ended in a fault: its results are written, and the exit code says so.
@@ -80,13 +80,13 @@ pub fn progress_bar(label: &str) -> ProgressBar {
 }
 
 /// Runs one observation with a progress bar, keeping the plots' series and, if given,
-/// writing every tick to `csv`.
+/// writing every tick to `telemetry`.
 pub fn run_observation(
     profile: &Profile,
     (controller, plant): (&ControllerConfig, &PlantConfig),
     settings: &RunSettings,
     label: &str,
-    mut csv: Option<&mut CsvWriter>,
+    mut telemetry: Option<&mut TelemetryFile>,
 ) -> anyhow::Result<(RunSummary, ErrorSeries)> {
     let track = settings.observation.track(profile.site())?;
     let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
@@ -99,7 +99,7 @@ pub fn run_observation(
         settings,
         |s| {
             series.push(s);
-            match csv.as_mut() {
+            match telemetry.as_mut() {
                 Some(c) => c.push(s.values()),
                 None => Ok(()),
             }
@@ -134,15 +134,16 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     // Refuse a bad track before touching the output folder.
     settings.observation.track(profile.site())?;
     let mut out = OutputDir::create(&args.out)?;
-    let mut csv = CsvWriter::create(&out.stage("telemetry.csv"))?;
+    let format = Format::from(args.format);
+    let mut telemetry = TelemetryFile::create(format, &out.stage(format.file_name()))?;
     let (summary, series) = run_observation(
         &profile,
         (&controller, &plant),
         &settings,
         "simulating",
-        Some(&mut csv),
+        Some(&mut telemetry),
     )?;
-    csv.finish()?;
+    telemetry.finish()?;
     for (name, svg) in plots(&series) {
         out.write(name, svg.as_bytes())?;
     }

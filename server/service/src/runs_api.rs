@@ -1,5 +1,5 @@
 //! Stored runs: `GET /runs`, `GET /runs/{id}`, `DELETE /runs/{id}`,
-//! `GET /runs/{id}/telemetry.csv`.
+//! `GET /runs/{id}/telemetry.csv`, `GET /runs/{id}/telemetry.parquet`.
 
 use axum::Json;
 use axum::body::Body;
@@ -14,7 +14,7 @@ use utoipa_axum::routes;
 use super::run_id::RunId;
 use super::{ApiError, AppState};
 use feedtrack_recorder::store::StoreError;
-use feedtrack_recorder::{CsvExport, RunDetail, RunsPage};
+use feedtrack_recorder::{CsvExport, ParquetExport, RunDetail, RunsPage};
 
 /// Paging of the runs list.
 #[derive(Debug, Deserialize, IntoParams)]
@@ -82,6 +82,20 @@ async fn delete_run(
     Ok(StatusCode::NO_CONTENT)
 }
 
+/// The body of an export (`CsvExport`, `ParquetExport`: the same `next_block`), streamed
+/// block by block; an error after the first block ends the body early.
+macro_rules! blocks {
+    ($export:expr) => {
+        Body::from_stream(futures_util::stream::unfold($export, |mut e| async move {
+            match e.next_block().await {
+                Ok(Some(block)) => Some((Ok::<_, std::io::Error>(block), e)),
+                Ok(None) => None,
+                Err(err) => Some((Err(std::io::Error::other(err.to_string())), e)),
+            }
+        }))
+    };
+}
+
 /// A run's telemetry, one row per control tick, the columns of `docs/TELEMETRY.md`.
 #[utoipa::path(get, path = "/runs/{id}/telemetry.csv", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
     responses((status = OK, description = "The run's telemetry, one row per control tick (docs/TELEMETRY.md)", content_type = "text/csv"), (status = 400, description = "the id or a parameter is malformed"), (status = 404, description = "no such run")))]
@@ -92,20 +106,39 @@ async fn telemetry_csv(
     let export = CsvExport::new(&state.store, id)
         .await
         .map_err(store_error)?;
-    let body = futures_util::stream::unfold(export, |mut e| async move {
-        match e.next_block().await {
-            Ok(Some(block)) => Some((Ok::<_, std::io::Error>(block), e)),
-            Ok(None) => None,
-            Err(err) => Some((Err(std::io::Error::other(err.to_string())), e)),
-        }
-    });
+    attachment(id, "text/csv", "csv", blocks!(export))
+}
+
+/// A run's telemetry as Parquet, the columns of the CSV, unknown values null.
+///
+/// Each column a nullable double in the CSV's order, in row groups of 10 000 ticks,
+/// written and sent one row group at a time.
+#[utoipa::path(get, path = "/runs/{id}/telemetry.parquet", tag = "runs", params(("id" = i64, Path, description = "Run id (a 64-bit integer, else 400)")),
+    responses((status = OK, description = "The run's telemetry as a Parquet file: the columns of the CSV (docs/TELEMETRY.md) in its order, one row per control tick, unknown values null, each column's unit in the key-value metadata `feedtrack.units`", content_type = "application/vnd.apache.parquet"), (status = 400, description = "the id or a parameter is malformed"), (status = 404, description = "no such run")))]
+async fn telemetry_parquet(
+    State(state): State<AppState>,
+    RunId(id): RunId,
+) -> Result<Response, ApiError> {
+    let export = ParquetExport::new(&state.store, id)
+        .await
+        .map_err(store_error)?;
+    attachment(
+        id,
+        "application/vnd.apache.parquet",
+        "parquet",
+        blocks!(export),
+    )
+}
+
+/// A download of a run's telemetry: `run-ID-telemetry.EXT`.
+fn attachment(id: i64, content_type: &str, ext: &str, body: Body) -> Result<Response, ApiError> {
     Response::builder()
-        .header(header::CONTENT_TYPE, "text/csv")
+        .header(header::CONTENT_TYPE, content_type)
         .header(
             header::CONTENT_DISPOSITION,
-            format!("attachment; filename=\"run-{id}-telemetry.csv\""),
+            format!("attachment; filename=\"run-{id}-telemetry.{ext}\""),
         )
-        .body(Body::from_stream(body))
+        .body(body)
         .map_err(|e| ApiError::Internal(e.into()))
 }
 
@@ -114,4 +147,5 @@ pub(super) fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(list_runs))
         .routes(routes!(get_run, delete_run))
         .routes(routes!(telemetry_csv))
+        .routes(routes!(telemetry_parquet))
 }

@@ -320,6 +320,7 @@ async fn malformed_ids_and_paging_are_json_400s_and_the_document_says_where_para
         "runs/abc",
         "runs/9223372036854775808",
         "runs/abc/telemetry.csv",
+        "runs/abc/telemetry.parquet",
         "runs/1.5/series?columns=t_s",
         "runs?limit=501",
         "runs?offset=-1",

@@ -241,6 +241,21 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
         .unwrap();
     assert_eq!(csv.status().as_u16(), 200);
     assert!(csv.text().await.unwrap().starts_with("t_s,"));
+    let parquet = anonymous
+        .get(server.url(&format!(
+            "runs/{run}/telemetry.parquet?access_token={viewer}"
+        )))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(parquet.status().as_u16(), 200);
+    assert!(parquet.bytes().await.unwrap().starts_with(b"PAR1"));
+    let refused = anonymous
+        .get(server.url(&format!("runs/{run}/telemetry.parquet")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(refused.status().as_u16(), 401, "no token, no file");
     let page = anonymous
         .get(server.url(&format!("runs?limit=5&access_token={viewer}")))
         .send()

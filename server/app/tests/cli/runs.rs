@@ -1,5 +1,6 @@
 //! Runs stored by the real binary in a temporary SQLite file: a stopped observation is
-//! listed with its metrics, exports every stored tick as CSV with the telemetry columns,
+//! listed with its metrics, exports every stored tick as CSV and as Parquet with the
+//! telemetry columns,
 //! survives a restart, and a SIGKILL mid-run leaves it aborted but readable.
 
 use crate::common::{Server, get_value, wait_for_mode};
@@ -120,6 +121,33 @@ async fn runs_are_stored_exported_kept_across_restarts_and_aborted_by_a_crash() 
             w[0]
         );
     }
+    // The same rows as Parquet (their values: tools/parquet-roundtrip.py, pyarrow).
+    let parquet = c
+        .get(format!("{}runs/{run}/telemetry.parquet", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(parquet.status(), 200);
+    assert_eq!(
+        parquet.headers()["content-type"],
+        "application/vnd.apache.parquet"
+    );
+    let bytes = parquet.bytes().await.unwrap();
+    assert!(bytes.starts_with(b"PAR1") && bytes.ends_with(b"PAR1"));
+    let file = crate::common::temp_dir("runs-parquet");
+    std::fs::write(&file, &bytes).unwrap();
+    {
+        use parquet::file::reader::{FileReader, SerializedFileReader};
+        let reader = SerializedFileReader::new(std::fs::File::open(&file).unwrap()).unwrap();
+        assert_eq!(reader.metadata().file_metadata().num_rows(), ticks);
+    }
+    std::fs::remove_file(&file).unwrap();
+    let missing = c
+        .get(format!("{}runs/999/telemetry.parquet", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(missing.status(), 404);
     server.terminate();
 
     // A restart finds the run; a crash mid-run leaves it aborted with what was stored.

@@ -163,6 +163,55 @@ fn the_same_seed_gives_byte_identical_telemetry() {
     }
 }
 
+/// `--format parquet` writes telemetry.parquet instead of telemetry.csv, with the same
+/// rows and values (tools/parquet-roundtrip.py checks them again with pyarrow), and
+/// the same report.
+#[test]
+fn parquet_telemetry_has_the_csv_rows_and_the_report_is_the_same() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+
+    let (a, b) = (temp_dir("format-csv"), temp_dir("format-parquet"));
+    let o = simulate(&a, &["--seed", "3", "--format", "csv"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = simulate(&b, &["--seed", "3", "--format", "parquet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!b.join("telemetry.csv").exists() && !a.join("telemetry.parquet").exists());
+    let (mut ra, mut rb) = (report(&a), report(&b));
+    for r in [&mut ra, &mut rb] {
+        let r = r.as_object_mut().unwrap();
+        r.remove("wall_s");
+        r.remove("speed_vs_real_time");
+    }
+    assert_eq!(ra, rb, "the report does not depend on the format");
+
+    let (header, cols) = csv_columns(&a.join("telemetry.csv"));
+    let file = std::fs::File::open(b.join("telemetry.parquet")).unwrap();
+    let reader = SerializedFileReader::new(file).unwrap();
+    let meta = reader.metadata().file_metadata();
+    assert_eq!(meta.num_rows() as usize, cols[0].len());
+    let names: Vec<&str> = meta
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name())
+        .collect();
+    assert_eq!(names, header);
+    for (i, record) in reader.get_row_iter(None).unwrap().enumerate() {
+        for (c, (name, field)) in record.unwrap().get_column_iter().enumerate() {
+            let want = cols[c][i];
+            match field {
+                Field::Double(v) => assert_eq!(v.to_bits(), want.to_bits(), "{name} row {i}"),
+                Field::Null => assert!(want.is_nan(), "{name} row {i}"),
+                other => panic!("{name}: {other:?}"),
+            }
+        }
+    }
+    for d in [a, b] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
 fn assert_one_line_error(o: &Output, needle: &str) {
     assert!(!o.status.success());
     let err = stderr(o);
@@ -183,6 +232,8 @@ fn bad_flag_values_are_refused_by_name() {
     assert_one_line_error(&o, "wind-m-s");
     let o = feedtrack(&["simulate", "--out", d, "--wind-m-s", "-2"]);
     assert_one_line_error(&o, "wind-m-s");
+    let o = feedtrack(&["simulate", "--out", d, "--format", "xml"]);
+    assert_one_line_error(&o, "xml");
     assert!(!dir.exists(), "nothing written for a refused command line");
 }
 
