@@ -1,6 +1,6 @@
 # The two commands of the README: `make run` builds and starts feedtrack, `make test`
 # runs every check CI runs.
-.PHONY: run test web web-test api-fuzz doctest bench loadbench
+.PHONY: run test web web-test api-fuzz parquet-roundtrip doctest bench loadbench
 
 run: web
 	cargo run --release -p feedtrack -- serve
@@ -12,6 +12,7 @@ test:
 	cargo test --workspace --locked
 	$(MAKE) doctest
 	$(MAKE) api-fuzz
+	$(MAKE) parquet-roundtrip
 	$(MAKE) web-test
 
 # The dashboard, built into web/dist (served by `feedtrack serve` at /).
@@ -35,6 +36,19 @@ web-test: web
 api-fuzz:
 	cargo test -p feedtrack --locked --no-run --test cli
 	tools/api-fuzz.sh
+
+# The Parquet telemetry (simulate --format parquet, GET /runs/{id}/telemetry.parquet) read
+# back with pyarrow (PyPI, into a venv of its own) and compared with the CSV value by value.
+PARQUET_VENV ?= $(or $(CARGO_TARGET_DIR),target)/parquet-venv
+PYARROW_VERSION = 26.0.1
+parquet-roundtrip:
+	cargo test -p feedtrack --locked --no-run --test cli
+	@if ! "$(PARQUET_VENV)/bin/python" -c 'import sys, pyarrow; sys.exit(pyarrow.__version__ != "$(PYARROW_VERSION)")' 2>/dev/null; then \
+		echo "parquet-roundtrip: installing pyarrow $(PYARROW_VERSION) into $(PARQUET_VENV)"; \
+		python3 -m venv "$(PARQUET_VENV)" && \
+		"$(PARQUET_VENV)/bin/pip" install --quiet --disable-pip-version-check "pyarrow==$(PYARROW_VERSION)"; \
+	fi
+	"$(PARQUET_VENV)/bin/python" tools/parquet-roundtrip.py
 
 # The shell blocks of README.md and docs/*.md run in order against the real binary, and the
 # README's flags and subcommands against its --help (tools/doctest.py); first its
