@@ -1,7 +1,8 @@
 // History in Chromium against two short runs made over REST: the list shows both with
 // labels and outcomes, a run's page plots its stored telemetry and lists its events, its
-// CSV download has the docs/TELEMETRY.md header and one row per stored tick, and compare
-// overlays both runs with their metrics side by side.
+// CSV download has the docs/TELEMETRY.md header and one row per stored tick, the Parquet
+// download is a Parquet file, and compare overlays both runs with their metrics side by
+// side.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -95,7 +96,7 @@ test('the runs list shows both runs with labels, outcomes and metrics', async ()
   assert.deepEqual(errors, []);
 });
 
-test('a run page plots its stored telemetry, lists its events and downloads its CSV', async () => {
+test('a run page plots its stored telemetry, lists its events and downloads its CSV and Parquet', async () => {
   const r = runs[0];
   const { page, errors } = await openPage(browser, server.base);
   await page.goto(`${server.base}/#/history`);
@@ -134,6 +135,13 @@ test('a run page plots its stored telemetry, lists its events and downloads its 
   assert.deepEqual(lines[0].split(','), COLUMNS);
   assert.equal(lines.length - 1, r.ticks, 'one row per stored tick');
   assert.equal(lines[1].split(',').length, COLUMNS.length);
+
+  const parquet = page.locator('[data-role="parquet"]');
+  assert.equal(await parquet.getAttribute('download'), `run-${r.id}-telemetry.parquet`);
+  const [file] = await Promise.all([page.waitForEvent('download'), parquet.click()]);
+  const bytes = readFileSync(await file.path());
+  assert.equal(bytes.subarray(0, 4).toString('latin1'), 'PAR1', 'the Parquet magic number first');
+  assert.equal(bytes.subarray(-4).toString('latin1'), 'PAR1', 'and last');
   assert.deepEqual(errors, []);
 });
 

@@ -1,4 +1,4 @@
-// #/runs/ID: one stored run — its parameters, metrics, events, CSV download, and its
+// #/runs/ID: one stored run — its parameters, metrics, events, CSV and Parquet downloads, and its
 // stored telemetry plotted from the decimated series (never from the CSV).
 
 import { api, ApiError, type SeriesBody } from '../api';
@@ -150,6 +150,17 @@ export function createRunPage(el: HTMLElement, ctx: Context): Page {
               title: 'every stored tick, the columns of docs/TELEMETRY.md',
             },
             `Download CSV (${run.ticks.toLocaleString('en')} rows)`,
+          ),
+          h(
+            'a',
+            {
+              class: 'button',
+              'data-role': 'parquet',
+              href: `/api/v1/runs/${run.id}/telemetry.parquet`,
+              download: `run-${run.id}-telemetry.parquet`,
+              title: 'the same columns as the CSV, as Parquet: unknown values null, units in the metadata',
+            },
+            'Download Parquet',
           ),
         ),
         h(
