@@ -6,8 +6,11 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use anyhow::Context;
+use feedtrack_control::telemetry::COLUMN_COUNT;
 
-use super::csv::Row;
+/// One row's values, in column units (the same type as `csv::Row`, named here so that
+/// this module does not depend on the formats that use it).
+type Row = [f64; COLUMN_COUNT];
 
 /// Rows handed to the writer thread at a time.
 const CHUNK: usize = 1024;
