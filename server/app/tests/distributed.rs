@@ -81,6 +81,39 @@ fn metric(run: &Value, name: &str, stat: &str) -> f64 {
         .unwrap_or_else(|| panic!("no {name}.{stat} in {run}"))
 }
 
+/// Polls `GET /health` every 50 ms until `done` holds for its status and body, at most
+/// `polls` times; the last answer.
+async fn health_until(
+    c: &reqwest::Client,
+    s: &Server,
+    polls: u32,
+    done: impl Fn(u16, &Value) -> bool,
+) -> (u16, Value) {
+    let mut last = (0, Value::Null);
+    for _ in 0..polls {
+        let r = c.get(s.url("health")).send().await.unwrap();
+        let code = r.status().as_u16();
+        last = (code, r.json().await.unwrap());
+        if done(last.0, &last.1) {
+            return last;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    panic!(
+        "/health never as wanted in {polls} polls: {} {}",
+        last.0, last.1
+    );
+}
+
+fn link<'a>(health: &'a Value, name: &str) -> &'a Value {
+    health["bus"]["links"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["role"] == name)
+        .unwrap_or_else(|| panic!("no {name} link in {health}"))
+}
+
 fn role<'a>(bus: &'a Value, name: &str) -> &'a Value {
     bus["roles"]
         .as_array()
@@ -175,6 +208,9 @@ async fn the_built_in_simulator_has_no_bus_to_report() {
     let r = server.client().get(server.url("bus")).send().await.unwrap();
     assert_eq!(r.status(), 404);
     assert!(r.text().await.unwrap().contains("not on a bus"));
+    let (_, health) = health_until(&server.client(), &server, 1, |code, _| code == 200).await;
+    assert_eq!(health["bus"]["on_bus"], false, "{health}");
+    assert_eq!(health["bus"]["links"], json!([]), "{health}");
 }
 
 #[tokio::test]
@@ -188,6 +224,10 @@ async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after
     let server = console(&endpoint);
     let c = server.client();
     wait_for_devices(&c, &server).await;
+    let (_, health) = health_until(&c, &server, 1, |code, _| code == 200).await;
+    for name in ["tracker", "actuators", "winches"] {
+        assert_eq!(link(&health, name)["up"], true, "{health}");
+    }
     let (code, body) = post_json(&c, &server, "observations", Some(&short_observation())).await;
     assert_eq!(code, 201, "{body}");
     // Into the track, past the settle.
@@ -221,6 +261,19 @@ async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after
     // The watchdog, and this poll's own HTTP round trip: measured, not asserted (a
     // host's stall of the virtual machine lengthens it without a fault of ours).
     eprintln!("fault seen {reaction:?} after the kill (watchdog {TEST_WATCHDOG_MS} ms): {reason}");
+    // The loop has seen the link lost, so `/health` does at its next look: the lost
+    // role named, the others still up.
+    let (code, health) = health_until(&c, &server, 20, |code, _| code == 503).await;
+    assert_eq!(code, 503, "{health}");
+    assert_eq!(health["status"], "unhealthy", "{health}");
+    let problems = health["problems"].to_string();
+    assert!(problems.contains("the tracker link is lost"), "{health}");
+    assert!(
+        !problems.contains("actuators") && !problems.contains("winches"),
+        "{health}"
+    );
+    assert_eq!(link(&health, "tracker")["up"], false, "{health}");
+    assert_eq!(link(&health, "actuators")["up"], true, "{health}");
     // The alarm list follows the loop's events a moment later.
     let t0 = Instant::now();
     loop {
@@ -239,6 +292,11 @@ async fn a_killed_tracker_node_faults_the_run_and_a_restarted_one_is_taken_after
     assert!(body.to_string().contains("persists"), "{body}");
 
     let _tracker = Node::start("tracker", &endpoint, &[]);
+    // Heard again: healthy, though the machine's fault still latches (the machine's, not
+    // the service's). 200 polls: the new node's start-up, of a few seconds here.
+    let (_, health) = health_until(&c, &server, 200, |code, _| code == 200).await;
+    assert_eq!(link(&health, "tracker")["up"], true, "{health}");
+    assert_eq!(health["loop"]["mode"], "fault", "{health}");
     // The new copy's cabin starts at the park pose and swings into the cables' hold.
     tokio::time::sleep(Duration::from_secs(5)).await;
     let t0 = Instant::now();

@@ -1,5 +1,6 @@
 //! `GET /api/v1/health`: is the service up, on what, and are the parts an observation
-//! needs working: the real-time loop ticking, the recorder storing what it is given. A
+//! needs working: the real-time loop ticking, the recorder storing what it is given, and,
+//! when the devices are on a bus, each device role heard within the link timeout. A
 //! load balancer or the Docker health check reads the status code: 200 when they are,
 //! 503 with the reasons when not. A latched machine fault is not one of them: the
 //! service is then doing its job (the alarm list and `GET /status` say why it stopped).
@@ -92,6 +93,75 @@ pub struct RecorderCheck {
     pub last_error: Option<String>,
 }
 
+/// One device role's link, as `/health` judges it: the loop's link watchdog's rule.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct LinkCheck {
+    /// `tracker`, `actuators` or `winches`.
+    pub role: &'static str,
+    /// Whether the role was heard within the link timeout.
+    pub up: bool,
+    /// Since the role was last heard, ms (`null`: never heard).
+    pub silent_ms: Option<f64>,
+}
+
+/// The device bus, as `/health` judges it.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct BusCheck {
+    /// Whether the devices are on a bus. With the built-in simulator they are not:
+    /// `links` is empty and the bus never makes the service unhealthy.
+    pub on_bus: bool,
+    /// A role silent longer than this is a lost link, ms (`null` without a bus).
+    pub link_timeout_ms: Option<f64>,
+    /// Each device role's link.
+    pub links: Vec<LinkCheck>,
+}
+
+impl BusCheck {
+    /// The links as `report` gives them, and a sentence for each lost one.
+    fn of(report: Option<&feedtrack_rt::bus_report::BusReport>) -> (Self, Vec<String>) {
+        let Some(report) = report else {
+            let none = BusCheck {
+                on_bus: false,
+                link_timeout_ms: None,
+                links: Vec::new(),
+            };
+            return (none, Vec::new());
+        };
+        let timeout_ms = report.link_timeout_ms;
+        let mut problems = Vec::new();
+        let links = report
+            .roles
+            .iter()
+            .map(|r| {
+                // As the loop's watchdog: never heard, or silent past the timeout.
+                let up = r.silent_ms.is_some_and(|ms| ms <= timeout_ms);
+                if !up {
+                    problems.push(match r.silent_ms {
+                        Some(ms) => format!(
+                            "the {} link is lost: silent for {:.1} s (timeout {:.1} s)",
+                            r.role,
+                            ms / 1e3,
+                            timeout_ms / 1e3
+                        ),
+                        None => format!("the {} link is lost: never heard", r.role),
+                    });
+                }
+                LinkCheck {
+                    role: r.role,
+                    up,
+                    silent_ms: r.silent_ms,
+                }
+            })
+            .collect();
+        let check = BusCheck {
+            on_bus: true,
+            link_timeout_ms: Some(timeout_ms),
+            links,
+        };
+        (check, problems)
+    }
+}
+
 /// The service's health.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Health {
@@ -113,12 +183,15 @@ pub struct Health {
     pub rt: LoopCheck,
     /// The recorder.
     pub recorder: RecorderCheck,
+    /// The device bus's links.
+    pub bus: BusCheck,
 }
 
-/// Liveness, what the service runs on, and whether the loop and the recorder work.
+/// Liveness, what the service runs on, and whether the loop, the recorder and the
+/// device bus's links work.
 #[utoipa::path(get, path = "/health", tag = "service", responses(
-    (status = OK, description = "The loop ticks and the recorder stores", body = Health),
-    (status = SERVICE_UNAVAILABLE, description = "The loop is stalled or stopped, or the recorder fails or stores nothing during a run: `problems` says which", body = Health),
+    (status = OK, description = "The loop ticks, the recorder stores, and every device role on the bus (if any) is heard", body = Health),
+    (status = SERVICE_UNAVAILABLE, description = "The loop is stalled or stopped, the recorder fails or stores nothing during a run, or a device role's link is lost: `problems` says which", body = Health),
 ))]
 async fn health(State(state): State<AppState>) -> (StatusCode, Json<Health>) {
     let now_ms = state.started.elapsed().as_millis() as u64;
@@ -155,6 +228,13 @@ async fn health(State(state): State<AppState>) -> (StatusCode, Json<Health>) {
             "the recorder has stored nothing for {since_write_s:.1} s during a run"
         ));
     }
+    // The loop's clock, as `GET /bus` reads the roles' silences against it.
+    let report = state
+        .rt
+        .bus()
+        .map(|b| b.report(c.ticks as f64 * state.rt.controller_config().period_s));
+    let (bus, lost) = BusCheck::of(report.as_ref());
+    problems.extend(lost);
     let code = if problems.is_empty() {
         StatusCode::OK
     } else {
@@ -183,6 +263,7 @@ async fn health(State(state): State<AppState>) -> (StatusCode, Json<Health>) {
             since_write_s,
             last_error: r.last_error,
         },
+        bus,
     };
     (code, Json(body))
 }

@@ -196,9 +196,49 @@ fn add_bearer_scheme(doc: &mut utoipa::openapi::OpenApi) {
 
 /// Adds to every operation the answers the layers around the handlers give: the guard's
 /// 401, 403 and 429 (and, for a command, its 409 for the lease and its 202 for a handler
-/// still running at the deadline), the deadline's 408 and the body limit's 413. A handler's own description of a status is kept.
+/// still running at the deadline), the deadline's 408 and the body limit's 413. A
+/// handler's own description of a status is kept. The 429 and the 202 carry their bodies'
+/// schemas and headers, so a client's types come from here too.
 fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
-    use utoipa::openapi::{RefOr, Response};
+    use utoipa::openapi::header::HeaderBuilder;
+    use utoipa::openapi::{ContentBuilder, Object, Ref, RefOr, Response, ResponseBuilder, Type};
+    use utoipa::{PartialSchema, ToSchema};
+    let components = doc.components.get_or_insert_with(Default::default);
+    components.schemas.insert(
+        auth::pending::Accepted::name().into_owned(),
+        auth::pending::Accepted::schema(),
+    );
+    let json = |schema: &str| {
+        ContentBuilder::new()
+            .schema(Some(Ref::from_schema_name(schema)))
+            .build()
+    };
+    let header = |kind: Type, why: &str| {
+        HeaderBuilder::new()
+            .schema(Some(Object::with_type(kind)))
+            .description(Some(why))
+            .build()
+    };
+    let too_many = ResponseBuilder::new()
+        .description(
+            "too many requests without a valid token (`--unauthenticated-per-s`, `--unauthenticated-burst`): not audited one by one",
+        )
+        .content("application/json", json("ErrorBody"))
+        .header(
+            "Retry-After",
+            header(Type::Integer, "seconds to wait before trying again"),
+        )
+        .build();
+    let accepted = ResponseBuilder::new()
+        .description(
+            "accepted but not finished within the deadline (`--request-timeout-s`): it goes on, and `GET /requests/{id}` (the `request_id` given) tells how it ended",
+        )
+        .content("application/json", json("Accepted"))
+        .header(
+            "Location",
+            header(Type::String, "the request's `GET /requests/{id}`"),
+        )
+        .build();
     for (path, item) in doc.paths.paths.iter_mut() {
         let operations = [
             (false, item.get.as_mut()),
@@ -210,12 +250,13 @@ fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
         for (mutating, operation) in operations {
             let Some(op) = operation else { continue };
             let open = path == "/health";
-            let mut add = |status: &str, why: &str| {
+            let mut put = |status: &str, response: &Response| {
                 op.responses
                     .responses
                     .entry(status.to_string())
-                    .or_insert_with(|| RefOr::T(Response::new(why)));
+                    .or_insert_with(|| RefOr::T(response.clone()));
             };
+            let mut add = |status: &str, why: &str| put(status, &Response::new(why));
             add(
                 "408",
                 "the request did not arrive within its deadline (`--request-timeout-s`): nothing was done",
@@ -229,10 +270,6 @@ fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
             }
             add("401", "no bearer token, or an unknown or revoked one");
             add(
-                "429",
-                "too many requests without a valid token (`--unauthenticated-per-s`, `--unauthenticated-burst`): not audited one by one",
-            );
-            add(
                 "403",
                 "the token's role is too low (the message names the role needed), or a cross-origin request",
             );
@@ -242,11 +279,11 @@ fn document_the_layers(doc: &mut utoipa::openapi::OpenApi) {
                     "another console holds the command lease (the message names it), or the machine's state refuses the command",
                 );
                 add("413", "the body is larger than 64 KiB");
-                add(
-                    "202",
-                    "accepted but not finished within the deadline (`--request-timeout-s`): it goes on, and `GET /requests/{id}` (the `request_id` given) tells how it ended",
-                );
                 add("400", "the body is malformed");
+            }
+            put("429", &too_many);
+            if mutating {
+                put("202", &accepted);
             }
         }
     }
