@@ -4,15 +4,23 @@
 // it as it is.
 
 import type { components, paths } from './api-schema';
+import { retryAfterS } from './answer';
 import { token } from './session';
 
 /** The document's named schemas: `Schemas['StatusBody']` is `GET /status`'s answer. */
 export type Schemas = components['schemas'];
 
+/** A request that did not get the answer its path's type promises: a refusal, the
+ * console not answering (status 0), or a 202, whose `accepted` says where its outcome
+ * will be (`outcome.ts` follows it). */
 export class ApiError extends Error {
   constructor(
     readonly status: number,
     readonly reason: string,
+    /** A 429's `Retry-After`, s. */
+    readonly retryAfterS: number | null = null,
+    /** A 202's body. */
+    readonly accepted: Schemas['Accepted'] | null = null,
   ) {
     super(reason);
   }
@@ -34,6 +42,11 @@ async function call(method: string, path: string, body?: unknown): Promise<unkno
     throw new ApiError(0, `the console does not answer (${(e as Error).message})`);
   }
   const text = await response.text();
+  if (response.status === 202) {
+    // Accepted, not finished by the deadline: not the reply the path's type promises.
+    const accepted = JSON.parse(text) as Schemas['Accepted'];
+    throw new ApiError(202, accepted.message, null, accepted);
+  }
   if (!response.ok) {
     let reason = text || response.statusText;
     try {
@@ -43,7 +56,7 @@ async function call(method: string, path: string, body?: unknown): Promise<unkno
       // A plain-text reason is shown as it came.
     }
     if (response.status === 401) window.dispatchEvent(new CustomEvent('feedtrack:unauthorized', { detail: reason }));
-    throw new ApiError(response.status, reason);
+    throw new ApiError(response.status, reason, retryAfterS(response.headers.get('retry-after'), Date.now()));
   }
   return text ? JSON.parse(text) : undefined;
 }

@@ -2,6 +2,7 @@
 // it, and a way to report.
 
 import type { Health, MachineDoc, Profile } from './api';
+import type { Notify } from './outcome';
 import type { Stream } from './stream';
 
 export interface Context {
@@ -10,8 +11,9 @@ export interface Context {
   /** `GET /machine`: the control core's geometry (the 3D view's). */
   machine: MachineDoc;
   health: Health;
-  /** Shows a message in the page's toast; errors stay until dismissed. */
-  notify: (message: string, kind?: 'info' | 'error') => void;
+  /** Shows a message in the page's toast; errors, and commands whose outcome is still
+   * pending, stay until dismissed or replaced. */
+  notify: Notify;
 }
 
 /** A page of the dashboard, shown by the router with the route's parameters. */

@@ -12,7 +12,7 @@ import { session, setSession, takeTokenFromUrl, withToken } from './session';
 import { armEstop, mountShell, showSignIn } from './shell';
 import { Stream } from './stream';
 
-function toast(message: string, kind: 'info' | 'error' = 'info'): void {
+function toast(message: string, kind: 'info' | 'error' | 'pending' = 'info'): void {
   const t = document.getElementById('toast')!;
   t.textContent = message;
   t.dataset.kind = kind;

@@ -4,7 +4,9 @@
 
 import { api, ApiError } from './api';
 import type { Context } from './context';
+import type { Answer } from './answer';
 import { h } from './dom';
+import { command, toToast } from './outcome';
 import { onSession, session, setSession, setToken } from './session';
 
 function el<T extends HTMLElement>(id: string): T {
@@ -70,12 +72,7 @@ export function mountShell(ctx: Context): void {
     }
   };
   const leaseCall = async (send: () => Promise<unknown>, what: string) => {
-    try {
-      await send();
-      ctx.notify(what);
-    } catch (e) {
-      ctx.notify(`${what} refused: ${(e as ApiError).reason ?? e}`, 'error');
-    }
+    await command(what, send, toToast(ctx.notify));
     await refresh();
   };
   take.addEventListener('click', () => {
@@ -141,13 +138,30 @@ export function mountShell(ctx: Context): void {
 /** The E-stop in the header, live from the page's first moment: it is in the static page,
  * and a press while the dashboard still loads must stop the machine, not be lost. */
 export function armEstop(notify: Context['notify']): void {
-  const estop = async () => {
-    try {
-      await api.post('/estop');
-      notify('E-stop: the machine is stopped', 'error');
-    } catch (e) {
-      notify(`E-stop refused: ${(e as ApiError).reason ?? e}`, 'error');
-    }
+  const button = el<HTMLButtonElement>('estop');
+  // Loud and in the way until a press is confirmed: an E-stop the loop has not confirmed
+  // (503) or whose answer came after the deadline (202) is not known to have acted.
+  const text = h('span', { class: 'estop-unconfirmed-text' });
+  const again = h('button', { type: 'button', id: 'estop-again', class: 'estop', title: 'POST /estop again' }, 'SEND E-STOP AGAIN');
+  const banner = h('div', { id: 'estop-unconfirmed', class: 'estop-unconfirmed', role: 'alert', hidden: true }, text, again);
+  button.closest('header')?.after(banner);
+  const show = (a: Answer) => {
+    // Only a confirmed E-stop takes the banner down: a refused or rate-limited one did
+    // nothing, and must be as much in the way as an unconfirmed one.
+    banner.hidden = a.kind === 'done';
+    banner.dataset.kind = a.kind;
+    const prefix = {
+      done: '',
+      unconfirmed: '',
+      pending: 'E-STOP NOT YET CONFIRMED: ',
+      unknown: 'E-STOP NOT CONFIRMED: ',
+      refused: 'E-STOP DID NOT ACT: ',
+      limited: 'E-STOP DID NOT ACT: ',
+    };
+    text.textContent = prefix[a.kind] + a.text;
+    notify(a.kind === 'done' ? 'E-stop: the machine is stopped' : a.text, a.kind === 'pending' ? 'pending' : 'error');
   };
-  el<HTMLButtonElement>('estop').addEventListener('click', () => void estop());
+  const estop = () => void command('E-stop', () => api.post('/estop'), show, { estop: true });
+  button.addEventListener('click', estop);
+  again.addEventListener('click', estop);
 }

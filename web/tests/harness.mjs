@@ -143,3 +143,38 @@ export async function rest(base, method, path, body, token = tokens.get(base)) {
   const text = await r.text();
   return { status: r.status, body: text ? JSON.parse(text) : null };
 }
+
+/** Holds `db` with an exclusive SQLite transaction in another process (python3), so a
+ * write the console makes waits for it; resolves once held, to `release()`, which
+ * commits and resolves once the lock is gone. */
+export async function holdDatabase(db) {
+  const script = [
+    'import sqlite3, sys',
+    'c = sqlite3.connect(sys.argv[1], isolation_level=None, timeout=30)',
+    'c.execute("BEGIN EXCLUSIVE")',
+    'print("locked", flush=True)',
+    'sys.stdin.readline()',
+    'c.execute("COMMIT")',
+    'print("released", flush=True)',
+  ].join('\n');
+  const child = spawn('python3', ['-c', script, db], { stdio: ['pipe', 'pipe', 'inherit'] });
+  let out = '';
+  const said = (word) =>
+    new Promise((resolveSaid, reject) => {
+      const look = () => (out.includes(word) ? resolveSaid() : null);
+      child.stdout.on('data', (d) => {
+        out += d;
+        look();
+      });
+      child.on('exit', (code) => (out.includes(word) ? resolveSaid() : reject(new Error(`the lock holder exited with ${code}: ${out}`))));
+      look();
+    });
+  await said('locked');
+  return {
+    async release() {
+      child.stdin.end('\n');
+      await said('released');
+    },
+    kill: () => child.kill(),
+  };
+}

@@ -5,6 +5,7 @@
 
 import { api, ApiError, type AlarmView } from '../api';
 import { gate, h, setText } from '../dom';
+import { command, type Notify } from '../outcome';
 
 const STATE_TEXT: Record<string, string> = {
   unack_active: 'active, unacknowledged',
@@ -32,7 +33,7 @@ export class Alarms {
   private alarms: AlarmView[] = [];
   private shown = '';
 
-  constructor(private readonly notify: (text: string, level: 'error' | 'info') => void = () => {}) {
+  constructor(private readonly notify: Notify = () => {}) {
     this.el = h('div', { class: 'panel alarms' }, h('div', { class: 'panel-head' }, h('h3', {}, 'Alarms ', this.count)), this.list, this.error);
     void api
       .get('/alarms')
@@ -46,16 +47,18 @@ export class Alarms {
   }
 
   private async act(send: () => Promise<unknown>): Promise<void> {
+    const { answer } = await command('alarm', send, (a) => {
+      setText(this.error, a.kind === 'done' ? '' : a.text);
+      if (a.kind !== 'done') this.notify(a.text, a.kind === 'pending' ? 'pending' : 'error');
+    });
+    if (answer.kind !== 'done') return;
     try {
-      await send();
-      setText(this.error, '');
       const b = await api.get('/alarms');
       this.update(b.alarms);
       this.render();
     } catch (e) {
       const reason = e instanceof ApiError ? e.reason : String(e);
       setText(this.error, reason);
-      this.notify(`alarm: ${reason}`, 'error');
     }
   }
 

@@ -1,23 +1,17 @@
 // Stop and fault reset, enabled only in the modes where they mean something. The
 // E-stop is in the header, always.
 
-import { api, ApiError, type Status } from '../api';
+import { api, type Status } from '../api';
 import { gate, h } from '../dom';
+import { command, toToast, type Notify } from '../outcome';
 
 export class Commands {
   readonly el: HTMLElement;
   private readonly stop = h('button', { type: 'button', id: 'stop', class: 'cmd' }, 'Stop');
   private readonly reset = h('button', { type: 'button', id: 'fault-reset', class: 'cmd' }, 'Fault reset');
 
-  constructor(notify: (m: string, kind?: 'info' | 'error') => void) {
-    const send = async (path: '/observations/stop' | '/faults/reset', what: string) => {
-      try {
-        await api.post(path);
-        notify(what);
-      } catch (e) {
-        notify(`${what} refused: ${(e as ApiError).reason ?? e}`, 'error');
-      }
-    };
+  constructor(notify: Notify) {
+    const send = (path: '/observations/stop' | '/faults/reset', what: string) => command(what, () => api.post(path), toToast(notify));
     this.stop.addEventListener('click', () => void send('/observations/stop', 'controlled stop'));
     this.reset.addEventListener('click', () => void send('/faults/reset', 'fault reset'));
     this.el = h('div', { class: 'panel commands' }, this.stop, this.reset);

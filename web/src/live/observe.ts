@@ -2,8 +2,9 @@
 // every range (declination, hour angle, speed, reachability) is the console's to judge,
 // and its refusal is shown here word for word.
 
-import { api, ApiError, type Schemas, type Status } from '../api';
+import { api, type Schemas, type Status } from '../api';
 import { gate, h, setText } from '../dom';
+import { command, type Notify } from '../outcome';
 import { parseNumber } from './numbers';
 import type { RunTrack } from './progress';
 
@@ -46,7 +47,7 @@ export class ObserveForm {
 
   constructor(
     private readonly onStarted: (runId: number, track: RunTrack) => void,
-    private readonly notify: (m: string, kind?: 'info' | 'error') => void,
+    private readonly notify: Notify,
     profilePredictor: string | undefined,
   ) {
     const rows: HTMLElement[] = FIELDS.map((f) => this.numberRow(f.key, f.label, f.unit, f.hint, f.value));
@@ -176,16 +177,32 @@ export class ObserveForm {
     this.check();
     setText(this.refusal, '');
     try {
-      const r = await api.post('/observations', body);
-      this.onStarted(r.run_id, {
-        label: body.label ?? '',
-        hourAngleStartDeg: body.hour_angle_start_deg,
-        hourAngleEndDeg: body.hour_angle_end_deg,
-      });
-      this.notify(`run ${r.run_id} started`);
-    } catch (e) {
-      const err = e as ApiError;
-      this.refusal.replaceChildren(h('span', { class: 'status' }, `refused (${err.status})`), ' ', h('span', { class: 'reason' }, err.reason ?? String(e)));
+      // Every answer shows here until the next: a start answered 202 says so, and then
+      // how it ended; the run itself appears on the stream once it has started.
+      const { value } = await command(
+        'start',
+        () => api.post('/observations', body),
+        (a) => {
+          this.refusal.dataset.kind = a.kind;
+          if (a.kind === 'refused') {
+            this.refusal.replaceChildren(h('span', { class: 'status' }, `refused (${a.status})`), ' ', h('span', { class: 'reason' }, a.reason));
+          } else if (a.kind === 'done') {
+            this.refusal.replaceChildren(...(a.late ? [h('span', { class: 'outcome' }, 'started: the console answered after its deadline')] : []));
+          } else {
+            this.refusal.replaceChildren(h('span', { class: 'outcome' }, a.text));
+          }
+          if (a.kind !== 'done' && a.kind !== 'refused') this.notify(a.text, a.kind === 'pending' ? 'pending' : 'error');
+          else if (a.kind === 'done' && a.late) this.notify('observation started (answered after the deadline)');
+        },
+      );
+      if (value) {
+        this.onStarted(value.run_id, {
+          label: body.label ?? '',
+          hourAngleStartDeg: body.hour_angle_start_deg,
+          hourAngleEndDeg: body.hour_angle_end_deg,
+        });
+        this.notify(`run ${value.run_id} started`);
+      }
     } finally {
       this.busy = false;
       this.check();

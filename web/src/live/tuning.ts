@@ -8,7 +8,9 @@
 // generated types at build time, so a renamed key fails the build instead of the panel.
 
 import { api, ApiError, type Schemas, type Telemetry } from '../api';
+import { answerOfError, type Answer } from '../answer';
 import { fmt, gate, h, setText } from '../dom';
+import { command, type Notify } from '../outcome';
 import { JsonForm, type Json } from './jsonform';
 
 type Doc = { [key: string]: Json };
@@ -37,7 +39,7 @@ export class Tuning {
   private busy = false;
   private lastCurrentMs = 0;
 
-  constructor(private readonly notify: (m: string, kind?: 'info' | 'error') => void) {
+  constructor(private readonly notify: Notify) {
     this.form = new JsonForm(this.readOnly);
     const table = h('table', { class: 'current-gains', id: 'current-gains' });
     table.append(h('thead', {}, h('tr', {}, h('th', {}, 'leg'), ...[1, 2, 3, 4, 5, 6].map((l) => h('th', { class: 'num' }, String(l))))));
@@ -96,7 +98,7 @@ export class Tuning {
       this.render(await api.get('/gains'));
       setText(this.refusal, '');
     } catch (e) {
-      this.showRefusal(e as ApiError);
+      this.showAnswer(answerOfError('gains', e as ApiError));
     }
   }
 
@@ -114,8 +116,14 @@ export class Tuning {
     return 'value' in r ? r.value : null;
   }
 
-  private showRefusal(e: ApiError): void {
-    this.refusal.replaceChildren(h('span', { class: 'status' }, `refused (${e.status})`), ' ', h('span', { class: 'reason' }, e.reason ?? String(e)));
+  /** A refusal word for word in the panel; anything but a success in the toast too. */
+  private showAnswer(a: Answer): void {
+    if (a.kind === 'refused') {
+      this.refusal.replaceChildren(h('span', { class: 'status' }, `refused (${a.status})`), ' ', h('span', { class: 'reason' }, a.reason));
+    } else {
+      this.refusal.replaceChildren(...(a.kind === 'done' ? [] : [h('span', { class: 'outcome' }, a.text)]));
+    }
+    if (a.kind !== 'refused') this.notify(a.text, a.kind === 'done' ? 'info' : a.kind === 'pending' ? 'pending' : 'error');
   }
 
   /** PUTs the form (or, for undo, the previous values) and shows what the console now holds. */
@@ -128,14 +136,20 @@ export class Tuning {
     try {
       // The form gives back the document GET returned, less the read-only keys, with its
       // types: a GainsSettings (plus any key the console has beyond the snapshot).
-      const state = await api.put('/gains', body as GainsSettings);
-      if (isUndo) this.history.pop();
-      else this.history.push(before);
-      setText(this.refusal, '');
-      this.render(state);
-      this.notify(isUndo ? 'gains: previous values restored' : 'gains applied');
+      const what = isUndo ? 'gains: previous values restored' : 'gains applied';
+      const { answer, value } = await command(
+        what,
+        () => api.put('/gains', body as GainsSettings),
+        (a) => this.showAnswer(a),
+      );
+      if (answer.kind === 'done') {
+        if (isUndo) this.history.pop();
+        else this.history.push(before);
+        // A late success keeps only its status: what is in force is asked for.
+        this.render(value ?? (await api.get('/gains')));
+      }
     } catch (e) {
-      this.showRefusal(e as ApiError);
+      this.showAnswer({ kind: 'unknown', text: `gains: ${(e as ApiError).reason ?? e}` });
     } finally {
       this.busy = false;
       this.check();
@@ -143,12 +157,11 @@ export class Tuning {
   }
 
   private async saveToProfile(): Promise<void> {
-    try {
-      await api.post('/gains/save');
-      this.notify('gains saved to the profile');
-    } catch (e) {
-      this.showRefusal(e as ApiError);
-    }
+    await command(
+      'gains saved to the profile',
+      () => api.post('/gains/save'),
+      (a) => this.showAnswer(a),
+    );
   }
 
   /** The adapted gains per leg, at most four times a second. */
