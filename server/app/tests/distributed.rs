@@ -90,11 +90,14 @@ async fn health_until(
     done: impl Fn(u16, &Value) -> bool,
 ) -> (u16, Value) {
     let mut last = (0, Value::Null);
-    for _ in 0..polls {
+    let t0 = Instant::now();
+    for n in 1..=polls {
         let r = c.get(s.url("health")).send().await.unwrap();
         let code = r.status().as_u16();
         last = (code, r.json().await.unwrap());
         if done(last.0, &last.1) {
+            // Measured, not asserted.
+            eprintln!("/health {code} after {n} polls, {:?}", t0.elapsed());
             return last;
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
