@@ -85,7 +85,7 @@ type ParamsArg<O> = Is<PathParams<O> | RequiredQuery<O>> extends true ? [params:
 type NonJsonGets = { [P in PathsWith<'get'>]: Reply<Op<P, 'get'>> extends undefined ? P : never }[PathsWith<'get'>];
 // Every GET but the file downloads answers JSON the document describes: a path whose
 // answer loses its schema fails to compile here, naming it.
-type Undescribed = Exclude<NonJsonGets, `${string}.csv`>;
+type Undescribed = Exclude<NonJsonGets, `${string}.csv` | `${string}.parquet`>;
 const everyJsonGetDescribed: [Undescribed] extends [never] ? true : Undescribed = true;
 void everyJsonGetDescribed;
 
