@@ -146,24 +146,30 @@ outcome_of() { rest GET "/runs/$1" | json 'd["outcome"]'; }
 is_outcome() { [[ $(outcome_of "$1") == "$2" ]]; }
 is_tracking() { [[ $(rest GET /status | json 'd["mode"]') == tracking ]]; }
 
-rest POST /lease >/dev/null || fail "could not take the command lease"
 # The image parks the cabin under the zenith; a source at the site's latitude (25°) passes
-# it at hour angle 0, so the track starts where the cabin is: 0.05° of hour angle, 12 s
-# at the sidereal rate.
-first=$(rest POST /observations \
-    '{"declination_deg": 25, "hour_angle_start_deg": -0.05, "hour_angle_end_deg": 0, "label": "image-test"}' \
-    | json 'd["run_id"]')
+# it at hour angle 0, so a track from there starts where the cabin is. `observe short`:
+# 0.05° of hour angle, 12 s at the sidereal rate; `observe long`: 1°, to be cut short.
+observe() { # short|long LABEL → the run's id
+    local range='"hour_angle_start_deg": -0.05, "hour_angle_end_deg": 0'
+    [[ $1 == short ]] || range='"hour_angle_start_deg": 0, "hour_angle_end_deg": 1'
+    rest POST /observations "{\"declination_deg\": 25, $range, \"label\": \"$2\"}" | json 'd["run_id"]'
+}
+stop_in_order() { # CONTAINER GRACE_S: podman stop (SIGTERM), which must end it with 0
+    podman stop -t "$2" "$1" >/dev/null
+    local code
+    code=$(podman inspect --format '{{.State.ExitCode}}' "$1")
+    [[ $code == 0 ]] || { podman logs "$1" >&2; fail "$1 exited $code on podman stop, not 0"; }
+}
+
+rest POST /lease >/dev/null || fail "could not take the command lease"
+first=$(observe short image-test)
 wait_for "run $first completed" 120 is_outcome "$first" completed
 say "run $first: an observation over REST completed and is stored"
 
-second=$(rest POST /observations \
-    '{"declination_deg": 25, "hour_angle_start_deg": 0, "hour_angle_end_deg": 1, "label": "image-test stop"}' \
-    | json 'd["run_id"]')
+second=$(observe long "image-test stop")
 wait_for "run $second tracking" 60 is_tracking
 sleep 2
-podman stop -t 30 "$run-1" >/dev/null
-code=$(podman inspect --format '{{.State.ExitCode}}' "$run-1")
-[[ $code == 0 ]] || { podman logs "$run-1" >&2; fail "after podman stop the container exited $code"; }
+stop_in_order "$run-1" 30
 podman logs "$run-1" 2>&1 | grep -q "feedtrack: stopped" || fail "no orderly stop in the log"
 say "podman stop (SIGTERM) during run $second: the service stopped in order, exit code 0"
 
@@ -230,20 +236,14 @@ token=$(podman logs "$console" 2>&1 | grep -o '#token=[A-Za-z0-9_]*' | head -1 |
 rest POST /lease >/dev/null || fail "could not take the command lease of the compose console"
 say "compose: the console, the plant node and the tracker node are up"
 
-third=$(rest POST /observations \
-    '{"declination_deg": 25, "hour_angle_start_deg": -0.05, "hour_angle_end_deg": 0, "label": "compose"}' \
-    | json 'd["run_id"]')
+third=$(observe short compose)
 wait_for "run $third completed across the containers" 120 is_outcome "$third" completed
 say "compose: run $third, tracked across three containers, completed"
 
-fourth=$(rest POST /observations \
-    '{"declination_deg": 25, "hour_angle_start_deg": 0, "hour_angle_end_deg": 1, "label": "compose node loss"}' \
-    | json 'd["run_id"]')
+fourth=$(observe long "compose node loss")
 wait_for "run $fourth tracking" 60 is_tracking
 sleep 2
-podman stop -t 10 "$tracker" >/dev/null
-code=$(podman inspect --format '{{.State.ExitCode}}' "$tracker")
-[[ $code == 0 ]] || { podman logs "$tracker" >&2; fail "the tracker node exited $code on podman stop, not 0"; }
+stop_in_order "$tracker" 10
 wait_for "run $fourth faulted after the tracker node stopped" 30 is_outcome "$fourth" faulted
 is_fault() { [[ $(rest GET /status | json 'd["mode"]') == fault ]]; }
 is_fault || fail "the console is $(rest GET /status | json 'd["mode"]'), not in fault, after the node loss"
@@ -252,9 +252,7 @@ say "compose: the tracker container stopped (SIGTERM, exit 0) mid-run: run $four
 podman start "$tracker" >/dev/null
 resets() { rest POST /faults/reset >/dev/null 2>&1; }
 wait_for "the fault reset accepted with the tracker node back" 60 resets
-fifth=$(rest POST /observations \
-    '{"declination_deg": 25, "hour_angle_start_deg": 0, "hour_angle_end_deg": 1, "label": "compose after the reset"}' \
-    | json 'd["run_id"]')
+fifth=$(observe long "compose after the reset")
 wait_for "run $fifth tracking" 60 is_tracking
 sleep 3
 rest POST /observations/stop >/dev/null
