@@ -38,20 +38,66 @@ pub fn format_chunk(
 /// the CSV text with its row count.
 type InFlight = (i64, JoinHandle<Result<(Vec<u8>, usize), CodecError>>);
 
+/// A run's stored chunks in order, fetched a page at a time; a run still being recorded
+/// ends at its last committed chunk.
+struct StoredChunks {
+    store: Store,
+    run: RunId,
+    next_seq: i64,
+    queue: VecDeque<(i64, Vec<u8>)>,
+    done: bool,
+}
+
+impl StoredChunks {
+    /// [`StoreError::NoRun`] if there is no such run.
+    async fn new(store: &Store, run: RunId) -> Result<StoredChunks, StoreError> {
+        if !store.run_exists(run).await? {
+            return Err(StoreError::NoRun(run));
+        }
+        Ok(StoredChunks {
+            store: store.clone(),
+            run,
+            next_seq: 0,
+            queue: VecDeque::new(),
+            done: false,
+        })
+    }
+
+    /// The next chunk's sequence number and blob, `None` after the last.
+    async fn next(&mut self) -> Result<Option<(i64, Vec<u8>)>, StoreError> {
+        if self.queue.is_empty() && !self.done {
+            let page = self
+                .store
+                .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
+                .await?;
+            match page.last() {
+                Some(&(last, _)) => self.next_seq = last + 1,
+                None => self.done = true,
+            }
+            self.queue.extend(page);
+        }
+        Ok(self.queue.pop_front())
+    }
+}
+
+/// Chunks worked on at once by an export: every core, but at least two (one sent while
+/// the next is made) and at most four.
+fn parallel_chunks() -> usize {
+    std::thread::available_parallelism()
+        .map_or(2, |n| n.get())
+        .clamp(2, 4)
+}
+
 /// A run's CSV, block by block: the header first, then one block per stored chunk.
 ///
 /// Decoding and formatting cost about 4 µs a row, close to the budget of one core, so
 /// the next chunks are formatted on the blocking pool while the current one is sent:
 /// the export uses every core and stays in order.
 pub struct CsvExport {
-    store: Store,
-    run: RunId,
+    chunks: StoredChunks,
     header_sent: bool,
-    next_seq: i64,
-    queue: VecDeque<(i64, Vec<u8>)>,
     in_flight: VecDeque<InFlight>,
     parallel: usize,
-    done: bool,
     /// Data rows produced so far.
     pub rows_written: u64,
 }
@@ -59,19 +105,11 @@ pub struct CsvExport {
 impl CsvExport {
     /// Starts the export of a run; [`StoreError::NoRun`] if there is none.
     pub async fn new(store: &Store, run: RunId) -> Result<CsvExport, StoreError> {
-        if !store.run_exists(run).await? {
-            return Err(StoreError::NoRun(run));
-        }
-        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
         Ok(CsvExport {
-            store: store.clone(),
-            run,
+            chunks: StoredChunks::new(store, run).await?,
             header_sent: false,
-            next_seq: 0,
-            queue: VecDeque::new(),
             in_flight: VecDeque::new(),
-            parallel: cores.clamp(2, 4),
-            done: false,
+            parallel: parallel_chunks(),
             rows_written: 0,
         })
     }
@@ -86,18 +124,7 @@ impl CsvExport {
             return Ok(Some(out));
         }
         while self.in_flight.len() < self.parallel {
-            if self.queue.is_empty() && !self.done {
-                let page = self
-                    .store
-                    .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
-                    .await?;
-                match page.last() {
-                    Some(&(last, _)) => self.next_seq = last + 1,
-                    None => self.done = true,
-                }
-                self.queue.extend(page);
-            }
-            let Some((seq, blob)) = self.queue.pop_front() else {
+            let Some((seq, blob)) = self.chunks.next().await? else {
                 break;
             };
             self.in_flight.push_back((
@@ -118,7 +145,7 @@ impl CsvExport {
             .await
             .expect("formatting a chunk does not panic")
             .map_err(|source| StoreError::Chunk {
-                run: self.run,
+                run: self.chunks.run,
                 seq,
                 source,
             })?;
@@ -155,15 +182,11 @@ fn parquet_error(e: ParquetError) -> StoreError {
 /// current one is encoded, which happens in order on the blocking pool too: the file
 /// writer holds only the row group being filled.
 pub struct ParquetExport {
-    store: Store,
-    run: RunId,
+    chunks: StoredChunks,
     /// `None` once the footer is written (or while a block is being encoded).
     writer: Option<ParquetTelemetry<Vec<u8>>>,
-    next_seq: i64,
-    queue: VecDeque<(i64, Vec<u8>)>,
     in_flight: VecDeque<Decoding>,
     parallel: usize,
-    done: bool,
     /// Data rows produced so far (in the blocks returned).
     pub rows_written: u64,
 }
@@ -171,19 +194,11 @@ pub struct ParquetExport {
 impl ParquetExport {
     /// Starts the export of a run; [`StoreError::NoRun`] if there is none.
     pub async fn new(store: &Store, run: RunId) -> Result<ParquetExport, StoreError> {
-        if !store.run_exists(run).await? {
-            return Err(StoreError::NoRun(run));
-        }
-        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
         Ok(ParquetExport {
-            store: store.clone(),
-            run,
+            chunks: StoredChunks::new(store, run).await?,
             writer: Some(ParquetTelemetry::new(Vec::new()).map_err(parquet_error)?),
-            next_seq: 0,
-            queue: VecDeque::new(),
             in_flight: VecDeque::new(),
-            parallel: cores.clamp(2, 4),
-            done: false,
+            parallel: parallel_chunks(),
             rows_written: 0,
         })
     }
@@ -214,7 +229,7 @@ impl ParquetExport {
                 .await
                 .expect("decoding a chunk does not panic")
                 .map_err(|source| StoreError::Chunk {
-                    run: self.run,
+                    run: self.chunks.run,
                     seq,
                     source,
                 })?;
@@ -233,18 +248,7 @@ impl ParquetExport {
     /// Keeps up to `parallel` chunks decoding.
     async fn decode_ahead(&mut self) -> Result<(), StoreError> {
         while self.in_flight.len() < self.parallel {
-            if self.queue.is_empty() && !self.done {
-                let page = self
-                    .store
-                    .chunks(self.run, self.next_seq, CHUNKS_PER_QUERY)
-                    .await?;
-                match page.last() {
-                    Some(&(last, _)) => self.next_seq = last + 1,
-                    None => self.done = true,
-                }
-                self.queue.extend(page);
-            }
-            let Some((seq, blob)) = self.queue.pop_front() else {
+            let Some((seq, blob)) = self.chunks.next().await? else {
                 break;
             };
             self.in_flight.push_back((
