@@ -255,11 +255,7 @@ async fn a_request_whose_body_never_arrives_is_a_408_and_changes_nothing_while_t
     let server = Server::start(&["--sim-park", "paper-start", "--request-timeout-s", "1"]);
     let client = server.client();
     let mut stream = server.connect_stream().await;
-    let authority = server
-        .root()
-        .trim_start_matches("http://")
-        .trim_end_matches('/')
-        .to_string();
+    let authority = server.authority();
     let mut tcp = tokio::net::TcpStream::connect(&authority).await.unwrap();
     // The head promises 200 bytes; the start of a valid observation follows, then nothing.
     let token = server.token.clone().expect("signed in");

@@ -17,11 +17,7 @@ async fn a_request_past_its_deadline_is_audited_with_its_outcome_and_never_a_408
     let server = Server::start(&["--sim-park", "paper-start", "--request-timeout-s", "1"]);
     let admin = server.client();
     let token = server.token.clone().unwrap();
-    let authority = server
-        .root()
-        .trim_start_matches("http://")
-        .trim_end_matches('/')
-        .to_string();
+    let authority = server.authority();
 
     // A body that never arrives: 408, nothing done, and a row that says so.
     let mut tcp = tokio::net::TcpStream::connect(&authority).await.unwrap();

@@ -12,11 +12,7 @@ use crate::common::{Server, get_value, token_add};
 /// `method path` sent on a plain socket with `Host: host` and `extra` header lines: the
 /// status and what followed the head (read to the end, or only the head for a 101).
 fn raw(server: &Server, method: &str, path: &str, host: &str, extra: &[&str]) -> (u16, String) {
-    let authority = server
-        .root()
-        .trim_start_matches("http://")
-        .trim_end_matches('/')
-        .to_string();
+    let authority = server.authority();
     let mut socket = std::net::TcpStream::connect(&authority).expect("the service accepts");
     socket
         .set_read_timeout(Some(Duration::from_secs(10)))
@@ -165,11 +161,7 @@ async fn a_foreign_host_is_refused_before_the_guard_and_writes_nothing() {
     assert_eq!(code, 101, "{body}");
     // The Dockerfile's health check, an HTTP/1.0 request without any `Host` (no browser
     // sends one without it).
-    let authority = server
-        .root()
-        .trim_start_matches("http://")
-        .trim_end_matches('/')
-        .to_string();
+    let authority = server.authority();
     let mut probe = std::net::TcpStream::connect(&authority).unwrap();
     probe
         .write_all(b"GET /api/v1/health HTTP/1.0\r\n\r\n")

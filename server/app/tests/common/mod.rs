@@ -177,6 +177,14 @@ impl Server {
         self.base.trim_end_matches("api/v1/").to_string()
     }
 
+    /// `HOST:PORT`, for a raw TCP connection to the service.
+    pub fn authority(&self) -> String {
+        self.root()
+            .trim_start_matches("http://")
+            .trim_end_matches('/')
+            .to_string()
+    }
+
     /// The URL of `path` under `/api/v1/`.
     pub fn url(&self, path: &str) -> String {
         format!("{}{path}", self.base)
