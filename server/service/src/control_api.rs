@@ -5,6 +5,7 @@ use axum::Json;
 use axum::extract::State;
 use axum::extract::rejection::JsonRejection;
 use axum::http::StatusCode;
+use feedtrack_control::controller::ControllerConfig;
 use feedtrack_control::predictor::PredictorKind;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -425,6 +426,21 @@ async fn start_observation(
     body: Result<Json<StartObservation>, JsonRejection>,
 ) -> Result<(StatusCode, Json<Started>), ApiError> {
     let Json(req) = body.map_err(ApiError::from)?;
+    let run_id = start(&state, &req).await?;
+    tracing::info!(
+        run_id,
+        label = req.label.as_deref().unwrap_or(""),
+        "observation started"
+    );
+    Ok((StatusCode::CREATED, Json(Started { run_id })))
+}
+
+/// The controller's configuration for `req`: the profile's, with the gains in force and
+/// the predictor and supervisor `req` chooses; and those gains.
+fn config_of(
+    state: &AppState,
+    req: &StartObservation,
+) -> Result<(ControllerConfig, feedtrack_rt::GainSet), ApiError> {
     let mut config = *state.rt.controller_config();
     if let Some(name) = &req.predictor {
         config.predictor = PredictorKind::from_name(name).ok_or_else(|| {
@@ -438,7 +454,58 @@ async fn start_observation(
     if let Some(on) = req.supervisor {
         config.supervisor.enabled = on;
     }
-    let (observation, track, mut prepared) = prepare(&state, &req, config).await?;
+    Ok((config, gains))
+}
+
+/// What `req` would do, checked as a start checks it but without starting: its track
+/// (preflighted) and the loop's start request for it. The schedule checks its entries
+/// with it.
+pub(super) async fn check(
+    state: &AppState,
+    req: &StartObservation,
+) -> Result<(Track, StartRequest), ApiError> {
+    let (config, _) = config_of(state, req)?;
+    let (_, track, prepared) = prepare(state, req, config).await?;
+    Ok((track, prepared))
+}
+
+/// `req`'s track preflighted at its `start_utc`, and the loop's start request for it,
+/// without the start's rules of time (passed, too soon, too far ahead): the schedule's
+/// runner tells an entry's lead from it, and leaves its timing to its own rules.
+pub(super) async fn preflight(
+    state: &AppState,
+    req: &StartObservation,
+) -> Result<(Track, StartRequest), ApiError> {
+    let (config, _) = config_of(state, req)?;
+    let observation = match source_mode(req.mode) {
+        None => Observation::HourAngle(hour_angle_of(req)?),
+        Some(mode) => {
+            let start_utc = req.start_utc.clone().ok_or_else(|| {
+                ApiError::Unprocessable(format!("mode {} needs start_utc", mode.name()))
+            })?;
+            Observation::Source(source_of(req, mode, start_utc)?)
+        }
+    };
+    let (_, track, prepared, _) = prepare_track(state, config, observation).await?;
+    Ok((track, prepared))
+}
+
+/// The source mode of `mode`; `None`: `hour-angle`, which has no source.
+fn source_mode(mode: ObservingMode) -> Option<SourceMode> {
+    match mode {
+        ObservingMode::HourAngle => None,
+        ObservingMode::Track => Some(SourceMode::Track),
+        ObservingMode::Drift => Some(SourceMode::Drift),
+        ObservingMode::OnOff => Some(SourceMode::OnOff),
+        ObservingMode::Otf => Some(SourceMode::Otf),
+    }
+}
+
+/// Starts the observation `req` describes, as `POST /observations` does: preflighted,
+/// its run created before the loop takes it. The new run's id.
+pub(super) async fn start(state: &AppState, req: &StartObservation) -> Result<u64, ApiError> {
+    let (config, gains) = config_of(state, req)?;
+    let (observation, track, mut prepared) = prepare(state, req, config).await?;
     let new_run = NewRun {
         label: req.label.clone().unwrap_or_default(),
         parameters: serde_json::to_value(RunParameters {
@@ -471,7 +538,7 @@ async fn start_observation(
         .await
         .map_err(|e| ApiError::Internal(e.into()))?;
     prepared.run_id = run_id as u64;
-    if let Err(e) = command(&state, move |rt| rt.start(prepared)).await {
+    if let Err(e) = command(state, move |rt| rt.start(prepared)).await {
         // Refused by the loop: the run never happened.
         let closed = state
             .recorder
@@ -486,13 +553,7 @@ async fn start_observation(
         }
         return Err(e);
     }
-    let run_id = run_id as u64;
-    tracing::info!(
-        run_id,
-        label = req.label.as_deref().unwrap_or(""),
-        "observation started"
-    );
-    Ok((StatusCode::CREATED, Json(Started { run_id })))
+    Ok(run_id as u64)
 }
 
 /// `observation`'s track, preflighted, the loop's start request for it and how long
@@ -500,7 +561,7 @@ async fn start_observation(
 /// runtime (the preflight samples the whole track).
 async fn prepare_track(
     state: &AppState,
-    config: feedtrack_control::controller::ControllerConfig,
+    config: ControllerConfig,
     observation: Observation,
 ) -> Result<(Observation, Track, StartRequest, f64), ApiError> {
     let rt = state.rt.clone();
@@ -522,19 +583,12 @@ async fn prepare_track(
 async fn prepare(
     state: &AppState,
     req: &StartObservation,
-    config: feedtrack_control::controller::ControllerConfig,
+    config: ControllerConfig,
 ) -> Result<(Observation, Track, StartRequest), ApiError> {
-    let mode = match req.mode {
-        ObservingMode::HourAngle => {
-            let observation = Observation::HourAngle(hour_angle_of(req)?);
-            let (observation, track, prepared, _) =
-                prepare_track(state, config, observation).await?;
-            return Ok((observation, track, prepared));
-        }
-        ObservingMode::Track => SourceMode::Track,
-        ObservingMode::Drift => SourceMode::Drift,
-        ObservingMode::OnOff => SourceMode::OnOff,
-        ObservingMode::Otf => SourceMode::Otf,
+    let Some(mode) = source_mode(req.mode) else {
+        let observation = Observation::HourAngle(hour_angle_of(req)?);
+        let (observation, track, prepared, _) = prepare_track(state, config, observation).await?;
+        return Ok((observation, track, prepared));
     };
     let clock = |e: feedtrack_sky::TimeError| ApiError::Internal(anyhow::anyhow!("the clock: {e}"));
     let now = UtcInstant::now().map_err(clock)?;

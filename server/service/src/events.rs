@@ -2,7 +2,9 @@
 //! run's event log stores (its `kind` and `details`), and what the OpenAPI document
 //! publishes as `EventBody`. Each event is written as JSON here and nowhere else. Two
 //! kinds are the service's own and only stored: `alarm_handled`, and the `command`
-//! `save_gains` (without a tick); `alarm` and `alarm_state` are only streamed.
+//! `save_gains` (without a tick); `alarm` and `alarm_state` are only streamed. The
+//! `schedule_*` kinds are the schedule's: streamed, and `schedule_started` stored in the
+//! log of the run it started (the schedule's table keeps the rest).
 
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -126,6 +128,29 @@ pub enum EventBody {
         #[schema(required = true)]
         acked_by: Option<String>,
     },
+    /// The schedule started an entry's observation.
+    ScheduleStarted {
+        /// The entry (`GET /schedule`).
+        entry_id: i64,
+        /// Its run.
+        run_id: u64,
+    },
+    /// The schedule skipped an entry: it was not observed.
+    ScheduleSkipped { entry_id: i64, reason: String },
+    /// The schedule paused: no entry begins until an operator resumes it.
+    SchedulePaused { reason: String },
+    /// The schedule resumed.
+    ScheduleResumed {
+        /// Who resumed it, when the service knows.
+        #[schema(required = true)]
+        by: Option<String>,
+    },
+    /// An entry was added, replaced or removed.
+    ScheduleChanged {
+        entry_id: i64,
+        /// added, replaced or removed.
+        change: &'static str,
+    },
 }
 
 /// What came of a command.
@@ -242,7 +267,13 @@ impl EventBody {
             | EventBody::RunEnded { tick, .. }
             | EventBody::AlarmHandled { tick, .. } => Some(tick),
             EventBody::Command { tick, .. } => tick,
-            EventBody::Alarm { .. } | EventBody::AlarmState { .. } => None,
+            EventBody::Alarm { .. }
+            | EventBody::AlarmState { .. }
+            | EventBody::ScheduleStarted { .. }
+            | EventBody::ScheduleSkipped { .. }
+            | EventBody::SchedulePaused { .. }
+            | EventBody::ScheduleResumed { .. }
+            | EventBody::ScheduleChanged { .. } => None,
         }
     }
 
@@ -261,6 +292,11 @@ impl EventBody {
             EventBody::Alarm { .. } => "alarm",
             EventBody::AlarmState { .. } => "alarm_state",
             EventBody::AlarmHandled { .. } => "alarm_handled",
+            EventBody::ScheduleStarted { .. } => "schedule_started",
+            EventBody::ScheduleSkipped { .. } => "schedule_skipped",
+            EventBody::SchedulePaused { .. } => "schedule_paused",
+            EventBody::ScheduleResumed { .. } => "schedule_resumed",
+            EventBody::ScheduleChanged { .. } => "schedule_changed",
         }
     }
 
@@ -269,6 +305,9 @@ impl EventBody {
         match self {
             EventBody::Faulted { .. } => Severity::Fault,
             EventBody::AlarmsRaised { .. } | EventBody::GainsRolledBack { .. } => Severity::Alarm,
+            EventBody::ScheduleSkipped { .. } | EventBody::SchedulePaused { .. } => {
+                Severity::Warning
+            }
             EventBody::Command {
                 result: CommandResult::Refused,
                 ..
@@ -325,6 +364,17 @@ impl EventBody {
             EventBody::Alarm { alarm, .. } => format!("{}: {}", alarm.id, alarm.state),
             EventBody::AlarmState { state } => format!("alarms: {state}"),
             EventBody::AlarmHandled { state, alarm, .. } => format!("{state}: {alarm}"),
+            EventBody::ScheduleStarted { entry_id, run_id } => {
+                format!("schedule entry {entry_id} started run {run_id}")
+            }
+            EventBody::ScheduleSkipped { entry_id, reason } => {
+                format!("schedule entry {entry_id} skipped: {reason}")
+            }
+            EventBody::SchedulePaused { reason } => format!("schedule paused: {reason}"),
+            EventBody::ScheduleResumed { .. } => "schedule resumed".into(),
+            EventBody::ScheduleChanged { entry_id, change } => {
+                format!("schedule entry {entry_id} {change}")
+            }
         }
     }
 

@@ -28,6 +28,7 @@ mod profile_api;
 mod pump;
 mod run_id;
 mod runs_api;
+mod schedule;
 mod series_api;
 mod sky_api;
 mod stream;
@@ -87,6 +88,8 @@ pub struct AppState {
     pub workspace: Arc<tokio::sync::OnceCell<Arc<feedtrack_profile::workspace_map::WorkspaceMap>>>,
     /// When the loop last ticked and the recorder last stored, for `/health`.
     pub health_watch: Arc<health::Watch>,
+    /// The observing schedule's edits and its runner.
+    pub schedule: Arc<schedule::Schedule>,
 }
 
 /// How the simulated hardware starts, for `feedtrack serve`.
@@ -130,10 +133,12 @@ pub fn app(state: AppState) -> Router {
         .merge(faults_api::router())
         .merge(alarms_api::router())
         .merge(sky_api::router())
+        .merge(schedule::router())
         .split_for_parts();
     doc.info.version = env!("CARGO_PKG_VERSION").to_string();
     add_bearer_scheme(&mut doc);
     document_the_layers(&mut doc);
+    schedule::document(&mut doc);
     // Paths are written relative to the prefix they are served under.
     doc.servers = Some(vec![utoipa::openapi::Server::new("/api/v1")]);
     let doc = Arc::new(doc);
@@ -463,9 +468,11 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         auth,
         workspace: Arc::default(),
         health_watch: health::new_watch(),
+        schedule: Arc::default(),
     };
     let publisher = tokio::spawn(stream::publish_status(state.clone()));
     let health_watch = tokio::spawn(health::watch(state.clone()));
+    let schedule_runner = tokio::spawn(schedule::runner::run(state.clone()));
     let state_for_shutdown = state.clone();
     let state_for_shutdown_auth = state.auth.clone();
     let listener = tokio::net::TcpListener::bind(listen)
@@ -501,6 +508,14 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
         .with_graceful_shutdown(shutdown)
         .await
         .context("the HTTP server stopped")?;
+    // No entry begins once the shutdown has begun; one being begun finishes its start.
+    state_for_shutdown.schedule.stop();
+    if tokio::time::timeout(std::time::Duration::from_secs(10), schedule_runner)
+        .await
+        .is_err()
+    {
+        tracing::error!("the schedule's runner did not end within 10 s");
+    }
     publisher.abort();
     health_watch.abort();
     // A controlled stop of the machine, then the loop's thread ends.

@@ -58,6 +58,7 @@ async fn state_of(s: &Server) -> Value {
         "lease": get_value(&c, s, "lease").await["holder"],
         "alarms": alarms,
         "faults": get_value(&c, s, "faults").await["faults"],
+        "schedule": get_value(&c, s, "schedule").await,
     })
 }
 
@@ -79,7 +80,12 @@ fn role_needed(operation: &str) -> Option<&'static str> {
         | "POST /lease/grant"
         | "POST /alarms/{id}/ack"
         | "POST /alarms/{id}/shelve"
-        | "POST /alarms/{id}/unshelve" => "operator",
+        | "POST /alarms/{id}/unshelve"
+        | "POST /schedule"
+        | "PUT /schedule/{id}"
+        | "DELETE /schedule/{id}"
+        | "POST /schedule/pause"
+        | "POST /schedule/resume" => "operator",
         "POST /gains/save"
         | "POST /faults"
         | "DELETE /faults"
@@ -129,6 +135,17 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
     let (code, _, _) = call(&server, Some(&admin), "POST", "observations/stop", None).await;
     assert_eq!(code, 200);
     wait_for_mode(&server.client(), &server, "idle", Duration::from_secs(30)).await;
+    // A queued schedule entry, for its edit and its removal.
+    let (code, _, queued) = call(
+        &server,
+        Some(&admin),
+        "POST",
+        "schedule",
+        Some(&json!({"start_utc": crate::common::utc_iso_in(3600), "observation": paper_observation()})),
+    )
+    .await;
+    assert_eq!(code, 201, "{queued}");
+    let entry = queued["id"].as_i64().unwrap();
 
     let mut gains = settings_of(&get_value(&server.client(), &server, "gains").await);
     gains["executive"][0]["kp"] = json!(55.0);
@@ -139,6 +156,8 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
             ("PUT", "/gains") => Some(gains.clone()),
             ("POST", "/faults") => Some(json!({"kind": "tracker_dropout", "duration_s": 1.0})),
             ("POST", "/alarms/{id}/shelve") => Some(json!({"duration_s": 600})),
+            ("POST", "/schedule") | ("PUT", "/schedule/{id}") => Some(json!({
+                "start_utc": "2099-01-01T00:00:00Z", "observation": paper_observation()})),
             _ => None,
         }
     };
@@ -160,7 +179,8 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
             let concrete = path
                 .replace("/runs/{id}", &format!("/runs/{run}"))
                 .replace("/alarms/{id}", "/alarms/leg_limited")
-                .replace("/tokens/{name}", "/tokens/a-viewer");
+                .replace("/tokens/{name}", "/tokens/a-viewer")
+                .replace("/schedule/{id}", &format!("/schedule/{entry}"));
             assert!(
                 !concrete.contains('{'),
                 "no value for the parameter of {path}"
@@ -224,6 +244,7 @@ async fn every_mutating_endpoint_is_refused_below_its_role_with_nothing_changed(
         "profile",
         "openapi.json",
         "session",
+        "schedule",
     ] {
         assert_eq!(
             call(&server, None, "GET", path, None).await.0,

@@ -23,6 +23,7 @@ mod hosts;
 mod modes;
 mod revoke;
 mod runs;
+mod schedule;
 mod series;
 mod simulate;
 mod sky;

@@ -9,7 +9,10 @@ use std::path::Path;
 use std::process::{Command, Output};
 use std::time::Duration;
 
-use crate::common::{Server, get_value, post_json, telemetry_csv, temp_dir, wait_for_mode};
+use crate::common::{
+    Server, get_value, post_json, ra_at_zenith_now_deg, telemetry_csv, temp_dir, utc_iso_in,
+    wait_for_mode,
+};
 
 fn feedtrack(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_feedtrack"))
@@ -368,18 +371,6 @@ fn simulate_refuses_a_source_mode_without_what_it_needs_and_leaves_nothing() {
     }
 }
 
-/// A right ascension at the zenith of the 25° N site at 106.856° E now, deg (mean
-/// sidereal time: the apparent place is off by the precession since J2000, a third of
-/// a degree, which leaves the source near the zenith).
-fn ra_at_zenith_now_deg() -> f64 {
-    let unix_s = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_secs_f64();
-    let days = unix_s / 86_400.0 - 10_957.5;
-    (280.460_618_37 + 360.985_647_366_29 * days + 106.856).rem_euclid(360.0)
-}
-
 /// Waits for run `run` to end; its record.
 async fn finished(c: &reqwest::Client, s: &Server, run: u64) -> serde_json::Value {
     wait_for_mode(c, s, "idle", Duration::from_secs(90)).await;
@@ -490,31 +481,7 @@ async fn the_console_observes_a_source_from_now_in_every_mode() {
     assert_eq!(record["parameters"]["source"]["duration_s"], 15.0);
     assert_eq!(record["parameters"]["source"]["otf"]["scan_axis"], "dec");
 
-    let soon = {
-        let unix_s = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_secs()
-            + 2;
-        let days = unix_s / 86_400;
-        let of_day = unix_s % 86_400;
-        // Civil date from days since 1970 (Howard Hinnant's algorithm).
-        let z = days as i64 + 719_468;
-        let era = z.div_euclid(146_097);
-        let doe = z - era * 146_097;
-        let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-        let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-        let mp = (5 * doy + 2) / 153;
-        let d = doy - (153 * mp + 2) / 5 + 1;
-        let m = if mp < 10 { mp + 3 } else { mp - 9 };
-        let y = yoe + era * 400 + i64::from(m <= 2);
-        format!(
-            "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-            of_day / 3600,
-            of_day % 3600 / 60,
-            of_day % 60
-        )
-    };
+    let soon = utc_iso_in(2);
     for (body, named) in [
         (
             serde_json::json!({"mode": "track", "source": source, "duration_s": 10.0, "start_utc": soon}),

@@ -150,6 +150,11 @@ mod tests {
         check("POST", "/api/v1/lease/grant", Some(Operator), false);
         // Endpoints nobody listed: alarms, and anything added later.
         check("POST", "/api/v1/alarms/3/ack", Some(Operator), true);
+        check("GET", "/api/v1/schedule", Some(Viewer), false);
+        check("POST", "/api/v1/schedule", Some(Operator), true);
+        check("PUT", "/api/v1/schedule/4", Some(Operator), true);
+        check("DELETE", "/api/v1/schedule/4", Some(Operator), true);
+        check("POST", "/api/v1/schedule/resume", Some(Operator), true);
         check("PATCH", "/api/v1/anything/new", Some(Operator), true);
         // Near misses do not match.
         check("POST", "/api/v1/estop/extra", Some(Operator), true);
