@@ -67,6 +67,7 @@ export type Needs = 'command' | 'admin';
 // `data-needs="command"` or `data-needs="admin"`.
 const NEEDS_BY_ID: Record<string, Needs> = {
   'start-submit': 'command',
+  'schedule-submit': 'command',
   stop: 'command',
   'fault-reset': 'command',
   'gains-apply': 'command',

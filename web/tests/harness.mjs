@@ -200,3 +200,11 @@ export async function holdDatabase(db) {
     kill: () => child.kill(),
   };
 }
+
+/** A right ascension at the zenith of the profile's site (25° N, 106.856° E) now, deg:
+ * mean sidereal time, which leaves the source near the zenith (precession since J2000
+ * moves it a third of a degree). */
+export function raAtZenithNowDeg() {
+  const days = Date.now() / 86_400_000 - 10_957.5;
+  return (((280.460_618_37 + 360.985_647_366_29 * days + 106.856) % 360) + 360) % 360;
+}

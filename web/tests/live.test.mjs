@@ -5,7 +5,7 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { launchBrowser, openPage, rest, screenshot, startServer, waitFor } from './harness.mjs';
+import { launchBrowser, openPage, raAtZenithNowDeg, rest, screenshot, startServer, waitFor } from './harness.mjs';
 
 let server;
 let browser;
@@ -155,14 +155,6 @@ test('the console refuses a start: its reason appears on the page as it sent it'
     [],
   );
 });
-
-/** A right ascension at the zenith of the profile's site (25° N, 106.856° E) now, deg:
- * mean sidereal time, which leaves the source near the zenith (precession since J2000
- * moves it a third of a degree). */
-function raAtZenithNowDeg() {
-  const days = Date.now() / 86_400_000 - 10_957.5;
-  return (((280.460_618_37 + 360.985_647_366_29 * days + 106.856) % 360) + 360) % 360;
-}
 
 test('a source mode from the form: only its fields shown, an unknown name refused with near matches, an otf map started by coordinates', async () => {
   const { page, context, errors } = await openPage(browser, server.base);

@@ -12,6 +12,7 @@ import { Health } from './health';
 import { ObserveForm } from './observe';
 import { Plots } from './plots';
 import { Progress } from './progress';
+import { SchedulePanel } from './schedule';
 import { Tuning } from './tuning';
 
 export function createLivePage(el: HTMLElement, ctx: Context): Page {
@@ -20,7 +21,13 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   const health = new Health();
   const alarms = new Alarms(ctx.notify);
   const plots = new Plots();
-  const form = new ObserveForm((id, track) => track && progress.remember(id, track), ctx.notify, ctx.profile.control.predictor);
+  const schedulePanel = new SchedulePanel(ctx.notify);
+  const form = new ObserveForm(
+    (id, track) => track && progress.remember(id, track),
+    () => void schedulePanel.refresh(),
+    ctx.notify,
+    ctx.profile.control.predictor,
+  );
   const tuning = new Tuning(ctx.notify);
   const sceneBox = h('div', { class: 'scene-box' });
   const scenePanel = h('div', { class: 'panel scene', id: 'scene' }, sceneBox);
@@ -28,7 +35,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   el.classList.add('live');
   el.replaceChildren(
     h('div', { class: 'live-top' }, progress.el, commands.el, health.el),
-    h('div', { class: 'live-main' }, plots.el, h('div', { class: 'live-side' }, scenePanel, alarms.el, form.el)),
+    h('div', { class: 'live-main' }, plots.el, h('div', { class: 'live-side' }, scenePanel, alarms.el, form.el, schedulePanel.el)),
     tuning.el,
   );
   const scene: SceneView = createScene(sceneBox, ctx.profile, ctx.machine);
@@ -77,6 +84,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
     schedule();
   });
   ctx.stream.onMessage((m) => {
+    schedulePanel.onMessage(m);
     const now = Date.now();
     if (m.type === 'status') {
       // Every snapshot carries the server's whole alarm list.

@@ -6,6 +6,7 @@
 
 import { api, type Schemas, type Status } from '../api';
 import { gate, h, setText } from '../dom';
+import type { Answer } from '../answer';
 import { command, type Notify } from '../outcome';
 import { parseNumber } from './numbers';
 import type { RunTrack } from './progress';
@@ -96,6 +97,7 @@ export class ObserveForm {
   private readonly supervisor: HTMLSelectElement;
   private readonly label: HTMLInputElement;
   private readonly submit = h('button', { type: 'submit', class: 'primary', id: 'start-submit' }, 'Start observation');
+  private readonly scheduleSubmit = h('button', { type: 'button', class: 'cmd', id: 'schedule-submit' }, 'Add to schedule');
   private readonly why = h('span', { class: 'why', id: 'start-why' });
   private readonly refusal = h('div', { class: 'refusal', id: 'start-refusal', role: 'alert' });
   /** When the source is inside the workspace on the start's UTC day (`GET /visibility`). */
@@ -108,6 +110,7 @@ export class ObserveForm {
 
   constructor(
     private readonly onStarted: (runId: number, track: RunTrack | null) => void,
+    private readonly onScheduled: () => void,
     private readonly notify: Notify,
     profilePredictor: string | undefined,
   ) {
@@ -183,7 +186,7 @@ export class ObserveForm {
       h('div', { class: 'fields' }, ...rows),
       this.visibility,
       names,
-      h('div', { class: 'actions' }, this.submit, this.why),
+      h('div', { class: 'actions' }, this.submit, this.scheduleSubmit, this.why),
       h('p', { class: 'note muted' }, 'Ranges, sources and reachability are checked by the console; its answer appears here.'),
       this.refusal,
     );
@@ -197,6 +200,7 @@ export class ObserveForm {
       e.preventDefault();
       void this.start();
     });
+    this.scheduleSubmit.addEventListener('click', () => void this.addToSchedule());
     // The catalogue's names for the source field's suggestions; without them it still
     // takes a name, which the console looks up.
     api
@@ -267,6 +271,21 @@ export class ObserveForm {
     if (!why && this.busy) why = 'starting…';
     gate(this.submit, why === '', why, 'POST /observations');
     setText(this.why, why);
+    // Scheduling needs no idle machine, only a start on the clock.
+    const start = this.startUtc.value.trim();
+    const whyNotSchedule =
+      problems.length > 0
+        ? `fix first — ${problems.join('; ')}`
+        : !this.connected
+          ? 'the console does not answer'
+          : mode === 'hour-angle'
+            ? 'the form schedules the source modes (an hour-angle entry: POST /schedule)'
+            : start === 'now'
+              ? 'a schedule entry starts at a UTC instant, not now'
+              : this.busy
+                ? 'sending…'
+                : '';
+    gate(this.scheduleSubmit, whyNotSchedule === '', whyNotSchedule, 'Queue it at its start (POST /schedule): the console begins it then');
     this.askVisibility(mode, numbers, byName);
     if (problems.length > 0) return null;
     const body = this.body(mode, numbers, byName);
@@ -359,6 +378,44 @@ export class ObserveForm {
     this.check();
   }
 
+  /** The refusal box shows answer `a` of a start or an entry until the next. */
+  private showAnswer(a: Answer, what: string): void {
+    this.refusal.dataset.kind = a.kind;
+    if (a.kind === 'refused') {
+      this.refusal.replaceChildren(h('span', { class: 'status' }, `refused (${a.status})`), ' ', h('span', { class: 'reason' }, a.reason));
+    } else if (a.kind === 'done') {
+      this.refusal.replaceChildren(...(a.late ? [h('span', { class: 'outcome' }, `${what}: the console answered after its deadline`)] : []));
+    } else {
+      this.refusal.replaceChildren(h('span', { class: 'outcome' }, a.text));
+    }
+    if (a.kind !== 'done' && a.kind !== 'refused') this.notify(a.text, a.kind === 'pending' ? 'pending' : 'error');
+    else if (a.kind === 'done' && a.late) this.notify(`observation ${what} (answered after the deadline)`);
+  }
+
+  private async addToSchedule(): Promise<void> {
+    const body = this.check();
+    if (!body || this.scheduleSubmit.disabled) return;
+    const { start_utc: start, ...observation } = body;
+    if (!start) return;
+    this.busy = true;
+    this.check();
+    setText(this.refusal, '');
+    try {
+      const { value } = await command(
+        'add to the schedule',
+        () => api.post('/schedule', { start_utc: start, observation }),
+        (a) => this.showAnswer(a, 'queued'),
+      );
+      if (value) {
+        this.notify(`queued as schedule entry ${value.id} at ${value.start_utc}`);
+        this.onScheduled();
+      }
+    } finally {
+      this.busy = false;
+      this.check();
+    }
+  }
+
   private async start(): Promise<void> {
     const body = this.check();
     if (!body || this.submit.disabled) return;
@@ -371,18 +428,7 @@ export class ObserveForm {
       const { value } = await command(
         'start',
         () => api.post('/observations', body),
-        (a) => {
-          this.refusal.dataset.kind = a.kind;
-          if (a.kind === 'refused') {
-            this.refusal.replaceChildren(h('span', { class: 'status' }, `refused (${a.status})`), ' ', h('span', { class: 'reason' }, a.reason));
-          } else if (a.kind === 'done') {
-            this.refusal.replaceChildren(...(a.late ? [h('span', { class: 'outcome' }, 'started: the console answered after its deadline')] : []));
-          } else {
-            this.refusal.replaceChildren(h('span', { class: 'outcome' }, a.text));
-          }
-          if (a.kind !== 'done' && a.kind !== 'refused') this.notify(a.text, a.kind === 'pending' ? 'pending' : 'error');
-          else if (a.kind === 'done' && a.late) this.notify('observation started (answered after the deadline)');
-        },
+        (a) => this.showAnswer(a, 'started'),
       );
       if (value) {
         // A source's hour angles are the console's to compute: the run's record has them.
