@@ -598,8 +598,17 @@ async fn prepare(
             // is: a first track at the earliest thinkable start gives the approach, the
             // second starts when it will have ended.
             let first = now.plus_s(SETTLE_S + START_MARGIN_S);
-            let observation = Observation::Source(source_of(req, mode, first.to_iso())?);
-            let (_, _, _, lead_s) = prepare_track(state, config, observation).await?;
+            let source = source_of(req, mode, first.to_iso())?;
+            let window_of = (source.ra_deg, source.dec_deg, source.duration_s);
+            let lead_s = match prepare_track(state, config, Observation::Source(source)).await {
+                Ok((_, _, _, lead_s)) => lead_s,
+                Err(ApiError::Unprocessable(why)) => {
+                    return Err(ApiError::Unprocessable(
+                        with_next_window(state, why, window_of, first).await,
+                    ));
+                }
+                Err(e) => return Err(e),
+            };
             let start = UtcInstant::now()
                 .map_err(clock)?
                 .plus_s((lead_s + START_MARGIN_S).ceil());
@@ -626,9 +635,18 @@ async fn prepare(
                     "start_utc {text} is more than 24 h ahead"
                 )));
             }
-            let observation = Observation::Source(source_of(req, mode, text.to_string())?);
+            let source = source_of(req, mode, text.to_string())?;
+            let window_of = (source.ra_deg, source.dec_deg, source.duration_s);
             let (observation, track, prepared, lead_s) =
-                prepare_track(state, config, observation).await?;
+                match prepare_track(state, config, Observation::Source(source)).await {
+                    Ok(prepared) => prepared,
+                    Err(ApiError::Unprocessable(why)) => {
+                        return Err(ApiError::Unprocessable(
+                            with_next_window(state, why, window_of, start).await,
+                        ));
+                    }
+                    Err(e) => return Err(e),
+                };
             if ahead_s < lead_s + START_MARGIN_S {
                 let earliest = now.plus_s((lead_s + START_MARGIN_S).ceil());
                 return Err(ApiError::Unprocessable(format!(
@@ -637,6 +655,41 @@ async fn prepare(
                 )));
             }
             Ok((observation, track, prepared))
+        }
+    }
+}
+
+/// `why` a source observation at `start` was refused, with when the source is next in
+/// the workspace for the observation's length (`(ra_deg, dec_deg, duration_s)`), so
+/// the observer knows when to try again.
+async fn with_next_window(
+    state: &AppState,
+    why: String,
+    (ra_deg, dec_deg, duration_s): (f64, f64, f64),
+    start: UtcInstant,
+) -> String {
+    let profile = state.profile.clone();
+    let found = tokio::task::spawn_blocking(move || {
+        let source = feedtrack_sky::IcrsSource::from_deg(ra_deg, dec_deg)?;
+        super::sky_api::next_window(&profile, source, start, duration_s)
+    })
+    .await;
+    match found {
+        Ok(Ok(Some((from, to)))) => format!(
+            "{why}; the source is next inside the workspace for {duration_s:.0} s from {} to {} (UTC)",
+            from.to_iso(),
+            to.to_iso()
+        ),
+        Ok(Ok(None)) => format!(
+            "{why}; the source is not inside the workspace for {duration_s:.0} s on that UTC day or the next"
+        ),
+        Ok(Err(e)) => {
+            tracing::warn!("the next window of a refused start: {e:#}");
+            why
+        }
+        Err(e) => {
+            tracing::warn!("the next window of a refused start: {e}");
+            why
         }
     }
 }

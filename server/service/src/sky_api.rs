@@ -207,6 +207,51 @@ fn parse_date(date: &str) -> Result<(i32, i32, i32), ApiError> {
     Ok((y, m, d))
 }
 
+/// The first stretch of time from `after` on in which `source` stays inside the
+/// workspace for `lasting_s`, looked for over `after`'s UTC day and the next (a window
+/// across midnight is one), off the async runtime's threads (it samples two days):
+/// `Ok(None)` when there is none.
+pub(super) fn next_window(
+    profile: &feedtrack_profile::Profile,
+    source: IcrsSource,
+    after: feedtrack_sky::UtcInstant,
+    lasting_s: f64,
+) -> anyhow::Result<Option<(feedtrack_sky::UtcInstant, feedtrack_sky::UtcInstant)>> {
+    let s = &profile.site;
+    let observer = Observer::from_deg(s.longitude_deg, s.latitude_deg, s.height_m)?;
+    let config = profile.controller_config()?;
+    let (y, m, d, ..) = after.to_utc()?;
+    let mut windows: Vec<(feedtrack_sky::UtcInstant, feedtrack_sky::UtcInstant)> = Vec::new();
+    let mut day = (y, m, d);
+    for _ in 0..2 {
+        let v = visibility(
+            source,
+            observer,
+            EarthOrientation::default(),
+            &profile.site(),
+            &config,
+            day,
+        )?;
+        for i in &v.intervals {
+            match windows.last_mut() {
+                // Inside at midnight on both sides: one window.
+                Some(last) if i.limit_before.is_none() && last.1 == i.start => last.1 = i.end,
+                _ => windows.push((i.start, i.end)),
+            }
+        }
+        let (y2, m2, d2, ..) = v.day_end.to_utc()?;
+        day = (y2, m2, d2);
+    }
+    Ok(windows.into_iter().find_map(|(start, end)| {
+        let from = if start.seconds_since(after) > 0.0 {
+            start
+        } else {
+            after
+        };
+        (end.seconds_since(from) >= lasting_s).then_some((from, end))
+    }))
+}
+
 /// When a source is inside the machine's workspace on a UTC day, and where it crosses
 /// the zenith-angle limit, with UT1 − UTC and polar motion taken as 0 (`docs/SKY.md`
 /// gives what that costs).

@@ -574,3 +574,59 @@ async fn the_console_observes_a_source_from_now_in_every_mode() {
     let runs = get_value(&c, &server, "runs").await;
     assert_eq!(runs["total"], 4, "{runs}");
 }
+
+#[tokio::test]
+async fn a_start_while_the_source_is_out_of_reach_is_refused_with_its_next_window() {
+    let server = Server::start(&[]);
+    let c = server.client();
+    // Opposite the zenith now at +25°: below the horizon, and at the zenith some 12
+    // sidereal hours on, today or tomorrow (UTC).
+    let ra_deg = (ra_at_zenith_now_deg() + 180.0) % 360.0;
+    let body = serde_json::json!({"mode": "track", "source": {"ra_deg": ra_deg, "dec_deg": 25.0},
+        "duration_s": 600.0});
+    let (code, answer) = post_json(&c, &server, "observations", Some(&body)).await;
+    assert_eq!(code, 422, "{answer}");
+    let message = answer["error"].as_str().unwrap();
+    let (_, window) = message
+        .split_once("the source is next inside the workspace for 600 s from ")
+        .unwrap_or_else(|| panic!("no next window in {message:?}"));
+    let (from, rest) = window.split_once(" to ").unwrap();
+    let to = rest.trim_end_matches(" (UTC)");
+    // The window is one of the console's visibility intervals of today or tomorrow,
+    // whole (the start of a window is its first instant: the source is out of reach now).
+    let day = |ahead_s: u64| utc_iso_in(ahead_s)[..10].to_string();
+    let mut intervals = Vec::new();
+    for date in [day(0), day(86_400)] {
+        let v = get_value(
+            &c,
+            &server,
+            &format!("visibility?ra_deg={ra_deg}&dec_deg=25&date={date}"),
+        )
+        .await;
+        intervals.extend(v["intervals"].as_array().unwrap().iter().cloned());
+    }
+    let starts: Vec<&str> = intervals
+        .iter()
+        .map(|i| i["start_utc"].as_str().unwrap())
+        .collect();
+    let ends: Vec<&str> = intervals
+        .iter()
+        .map(|i| i["end_utc"].as_str().unwrap())
+        .collect();
+    assert!(
+        starts.contains(&from),
+        "{from} not a start of {intervals:?}"
+    );
+    assert!(ends.contains(&to), "{to} not an end of {intervals:?}");
+    let at = |iso: &str| {
+        feedtrack_sky::UtcInstant::parse_iso(iso)
+            .unwrap()
+            .to_unix_s()
+            .unwrap()
+    };
+    let now = at(&utc_iso_in(0));
+    assert!(at(from) > now + 3_600.0, "{from} is not hours ahead");
+    assert!(at(to) - at(from) >= 600.0, "{from} – {to}");
+    // Nothing was started.
+    assert_eq!(get_value(&c, &server, "runs").await["total"], 0);
+}
