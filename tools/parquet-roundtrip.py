@@ -8,7 +8,9 @@ It runs the real binary twice:
 2. `feedtrack serve` on a fresh database, one observation of about 12 s, and the run's
    `telemetry.csv` and `telemetry.parquet` fetched over HTTP with a viewer's token.
 
-For each pair: the same column names in the same order, every column DOUBLE, the same
+For each pair: the same column names in the same order, every column DOUBLE but `utc`, a
+timestamp (µs, UTC) equal to the instant of the CSV's ISO 8601 text as Python's
+`datetime` reads it, the same
 number of rows, row groups of ROW_GROUP_ROWS rows (the last one shorter), a unit for
 every column in the key-value metadata `feedtrack.units`, and every value: an empty CSV
 field is a null, any other field is parsed as a float and must equal the Parquet double
@@ -23,6 +25,7 @@ columns swapped.
 import argparse
 from array import array
 import csv
+import datetime
 import json
 import math
 import os
@@ -57,10 +60,27 @@ def read_csv(path):
         with open(path, newline="") as f:
             rows = list(csv.reader(f))
         header, rows = rows[0], rows[1:]
-        columns = [array("d", [NAN if f == "" else float(f) for f in fields])
-                   for fields in zip(*rows)] if rows else [array("d") for _ in header]
+        columns = [utc_micros(fields) if name == "utc" else
+                   array("d", [NAN if f == "" else float(f) for f in fields])
+                   for name, fields in zip(header, zip(*rows))] if rows else [array("d") for _ in header]
         _parsed[path] = header, rows, columns
     return _parsed[path]
+
+
+def utc_micros(fields):
+    """The `utc` column's ISO 8601 texts as microseconds since the Unix epoch, read by
+    Python's own `datetime` (None where empty)."""
+    epoch = datetime.datetime(1970, 1, 1, tzinfo=datetime.timezone.utc)
+    out = []
+    for f in fields:
+        if f == "":
+            out.append(None)
+            continue
+        if not f.endswith("Z"):
+            raise Mismatch(f"utc {f!r} does not end in Z")
+        t = datetime.datetime.fromisoformat(f[:-1] + "+00:00")
+        out.append((t - epoch) // datetime.timedelta(microseconds=1))
+    return out
 
 
 def doubles(column):
@@ -78,8 +98,9 @@ def compare(csv_path, parquet_path):
     if schema.names != header:
         raise Mismatch(f"columns differ: {schema.names[:5]}… against the CSV's {header[:5]}…")
     for field in schema:
-        if field.type != pa.float64():
-            raise Mismatch(f"{field.name} is {field.type}, not double")
+        want = pa.timestamp("us", tz="UTC") if field.name == "utc" else pa.float64()
+        if field.type != want:
+            raise Mismatch(f"{field.name} is {field.type}, not {want}")
     if f.metadata.num_rows != len(rows):
         raise Mismatch(f"{f.metadata.num_rows} rows in the Parquet file, {len(rows)} in the CSV")
     groups = [f.metadata.row_group(i).num_rows for i in range(f.metadata.num_row_groups)]
@@ -98,6 +119,13 @@ def compare(csv_path, parquet_path):
     for c, name in enumerate(header):
         column = table.column(c)
         want = csv_columns[c]
+        if name == "utc":
+            # The instant, to the microsecond, as the CSV's text says it.
+            got = pc.cast(column, pa.int64()).to_pylist()
+            if got != want:
+                i = next(i for i, (a, b) in enumerate(zip(got, want)) if a != b)
+                raise Mismatch(f"utc row {i}: CSV {rows[i][c]!r}, Parquet {column[i].as_py()!r}")
+            continue
         empty = [v != v for v in want]
         nulls = pc.is_null(column).to_pylist()
         if nulls != empty:

@@ -137,8 +137,9 @@ export type MachineDoc = Schemas['MachineView'];
 export type WorkspaceMap = Schemas['WorkspaceMap'];
 export type SeriesBody = Schemas['SeriesBody'];
 
-/** One telemetry sample keyed by the columns of docs/TELEMETRY.md (null: unknown). */
-export type Telemetry = Record<string, number | null>;
+/** One telemetry sample keyed by the columns of docs/TELEMETRY.md: numbers in their
+ * units, `utc` ISO 8601 text, null unknown. */
+export type Telemetry = Record<string, Schemas['TelemetryValue']>;
 
 /** `GET /profile`: the loaded hardware profile, its TOML tables by name. */
 export type Profile = Schemas['Profile'];

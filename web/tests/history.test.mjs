@@ -14,7 +14,10 @@ const POSES = ['feed_des', 'feed_meas', 'feed_true', 'cabin_des', 'cabin_meas', 
 const LEGS = [1, 2, 3, 4, 5, 6];
 const COLUMNS = [
   't_s',
+  'utc',
   'hour_angle_deg',
+  'ra_app_deg',
+  'dec_app_deg',
   ...POSES.flatMap((p) => ['x_m', 'y_m', 'z_m', 'qw', 'qx', 'qy', 'qz'].map((s) => `${p}_${s}`)),
   ...LEGS.map((i) => `leg${i}_cmd_m`),
   ...LEGS.map((i) => `leg${i}_act_m`),
@@ -134,6 +137,17 @@ test('a run page plots its stored telemetry, lists its events and downloads its 
   assert.deepEqual(lines[0].split(','), COLUMNS);
   assert.equal(lines.length - 1, r.ticks, 'one row per stored tick');
   assert.equal(lines[1].split(',').length, COLUMNS.length);
+  // Each tick's instant on the console's clock, ISO 8601 to the microsecond, within
+  // the run's stored start and end.
+  const utc = lines.slice(1).map((l) => l.split(',')[1]);
+  assert.ok(
+    utc.every((u) => /^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{6}Z$/.test(u)),
+    utc.find((u) => !/Z$/.test(u)),
+  );
+  const record = (await rest(server.base, 'GET', `/runs/${r.id}`)).body;
+  const [first, last] = [Date.parse(utc[0]), Date.parse(utc[utc.length - 1])];
+  assert.ok(first >= record.started_at_ms - 1000 && last <= record.ended_at_ms + 1000, `${utc[0]} … ${utc[utc.length - 1]}`);
+  assert.ok(last - first > 0.9 * (r.ticks - 1), `${r.ticks} ticks from ${utc[0]} to ${utc[utc.length - 1]}`);
 
   const parquet = page.locator('[data-role="parquet"]');
   assert.equal(await parquet.getAttribute('download'), `run-${r.id}-telemetry.parquet`);

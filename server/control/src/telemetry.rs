@@ -5,7 +5,17 @@
 use crate::{Legs, Pose};
 
 /// Number of telemetry columns.
-pub const COLUMN_COUNT: usize = 92;
+pub const COLUMN_COUNT: usize = 95;
+
+/// The column of the first pose's first component (`feed_des_x_m`).
+const FIRST_POSE: usize = 5;
+/// The column of the first leg vector's first component (`leg1_cmd_m`).
+const FIRST_LEGS: usize = FIRST_POSE + 7 * 7;
+
+/// The columns added to the first layout, in the order they were added: a stored row
+/// of an older layout lacks the last of them (`recorder::codec` decodes it with those
+/// unknown).
+pub const ADDED_COLUMNS: [&str; 3] = ["utc", "ra_app_deg", "dec_app_deg"];
 
 /// The pose prefixes, in column order.
 pub const POSE_NAMES: [&str; 7] = [
@@ -21,7 +31,7 @@ pub const POSE_NAMES: [&str; 7] = [
 /// Column names, in order: the CSV header and the batch output's schema.
 #[rustfmt::skip]
 pub const COLUMNS: [&str; COLUMN_COUNT] = [
-    "t_s", "hour_angle_deg",
+    "t_s", "utc", "hour_angle_deg", "ra_app_deg", "dec_app_deg",
     "feed_des_x_m", "feed_des_y_m", "feed_des_z_m", "feed_des_qw", "feed_des_qx", "feed_des_qy", "feed_des_qz",
     "feed_meas_x_m", "feed_meas_y_m", "feed_meas_z_m", "feed_meas_qw", "feed_meas_qx", "feed_meas_qy", "feed_meas_qz",
     "feed_true_x_m", "feed_true_y_m", "feed_true_z_m", "feed_true_qw", "feed_true_qx", "feed_true_qy", "feed_true_qz",
@@ -59,8 +69,17 @@ pub fn unknown_pose() -> Pose {
 pub struct TelemetrySample {
     /// Time since the start of the run, s.
     pub t_s: f64,
-    /// Hour angle of the source, rad.
+    /// The UTC instant the tick stands for, Unix s: on the console the loop's clock when
+    /// it ran, in a simulation the track's clock; NaN without a clock (a simulated
+    /// hour-angle track). The column `utc` is its ISO 8601 text.
+    pub utc_unix_s: f64,
+    /// Hour angle pointed at (the source's, or an offset position's), rad.
     pub hour_angle_rad: f64,
+    /// Apparent right ascension pointed at, CIO-based, rad; NaN without a clock
+    /// ([`crate::trajectory::Track::pointed_ra_dec_at`]).
+    pub ra_app_rad: f64,
+    /// Apparent declination pointed at, rad.
+    pub dec_app_rad: f64,
     /// Desired feed pose at this tick's time, global frame.
     pub feed_des: Pose,
     /// Measured feed pose: the cabin measurement composed with the Stewart forward
@@ -111,7 +130,10 @@ impl TelemetrySample {
     pub fn values(&self) -> [f64; COLUMN_COUNT] {
         let mut v = [0.0; COLUMN_COUNT];
         v[0] = self.t_s;
-        v[1] = self.hour_angle_rad.to_degrees();
+        v[1] = self.utc_unix_s;
+        v[2] = self.hour_angle_rad.to_degrees();
+        v[3] = self.ra_app_rad.to_degrees();
+        v[4] = self.dec_app_rad.to_degrees();
         let poses = [
             &self.feed_des,
             &self.feed_meas,
@@ -122,7 +144,7 @@ impl TelemetrySample {
             &self.cabin_true,
         ];
         for (k, p) in poses.into_iter().enumerate() {
-            put_pose(&mut v[2 + 7 * k..9 + 7 * k], p);
+            put_pose(&mut v[FIRST_POSE + 7 * k..FIRST_POSE + 7 + 7 * k], p);
         }
         let vectors = [
             &self.leg_cmd,
@@ -133,13 +155,14 @@ impl TelemetrySample {
             &self.kd,
         ];
         for (k, legs) in vectors.into_iter().enumerate() {
-            v[51 + 6 * k..57 + 6 * k].copy_from_slice(legs.as_slice());
+            v[FIRST_LEGS + 6 * k..FIRST_LEGS + 6 + 6 * k].copy_from_slice(legs.as_slice());
         }
-        v[87] = self.feed_pos_err_m * 1e3;
-        v[88] = self.feed_point_err_rad.to_degrees();
-        v[89] = self.cabin_pos_err_m * 1e3;
-        v[90] = self.cabin_point_err_rad.to_degrees();
-        v[91] = self.loop_late_s * 1e6;
+        let e = FIRST_LEGS + 36;
+        v[e] = self.feed_pos_err_m * 1e3;
+        v[e + 1] = self.feed_point_err_rad.to_degrees();
+        v[e + 2] = self.cabin_pos_err_m * 1e3;
+        v[e + 3] = self.cabin_point_err_rad.to_degrees();
+        v[e + 4] = self.loop_late_s * 1e6;
         v
     }
 }
@@ -157,12 +180,16 @@ mod tests {
         for (k, name) in POSE_NAMES.iter().enumerate() {
             let suffixes = ["_x_m", "_y_m", "_z_m", "_qw", "_qx", "_qy", "_qz"];
             for (j, s) in suffixes.iter().enumerate() {
-                assert_eq!(COLUMNS[2 + 7 * k + j], format!("{name}{s}"));
+                assert_eq!(COLUMNS[FIRST_POSE + 7 * k + j], format!("{name}{s}"));
             }
         }
-        assert_eq!(COLUMNS[51], "leg1_cmd_m");
-        assert_eq!(COLUMNS[86], "kd6");
-        assert_eq!(COLUMNS[91], "loop_late_us");
+        assert_eq!(COLUMNS[FIRST_LEGS], "leg1_cmd_m");
+        assert_eq!(COLUMNS[FIRST_LEGS + 35], "kd6");
+        assert_eq!(COLUMNS[COLUMN_COUNT - 1], "loop_late_us");
+        assert_eq!(
+            &COLUMNS[..5],
+            ["t_s", "utc", "hour_angle_deg", "ra_app_deg", "dec_app_deg"]
+        );
     }
 
     #[test]
@@ -170,7 +197,10 @@ mod tests {
         let pose = Pose::translation(1.0, 2.0, 3.0);
         let mut s = TelemetrySample {
             t_s: 4.0,
+            utc_unix_s: 1.8e9,
             hour_angle_rad: 0.1,
+            ra_app_rad: 0.3,
+            dec_app_rad: -0.2,
             feed_des: pose,
             feed_meas: pose,
             feed_true: unknown_pose(),
@@ -194,6 +224,9 @@ mod tests {
         let v = s.values();
         let col = |name: &str| v[COLUMNS.iter().position(|c| *c == name).unwrap()];
         assert!((col("hour_angle_deg") - 0.1f64.to_degrees()).abs() < 1e-12);
+        assert_eq!(col("utc"), 1.8e9);
+        assert!((col("ra_app_deg") - 0.3f64.to_degrees()).abs() < 1e-12);
+        assert!((col("dec_app_deg") + 0.2f64.to_degrees()).abs() < 1e-12);
         assert_eq!(col("cabin_pred_y_m"), 2.0);
         assert_eq!(col("cabin_true_qw"), 1.0);
         assert!(col("feed_true_x_m").is_nan());

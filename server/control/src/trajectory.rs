@@ -204,6 +204,11 @@ impl ApparentPath {
     pub fn declination_rad(&self, t_s: f64) -> f64 {
         self.declination.at(t_s)
     }
+
+    /// The Earth rotation angle at the path's epoch, rad.
+    pub fn era0_rad(&self) -> f64 {
+        self.era0_rad
+    }
 }
 
 /// Position switching: the source's own place (on) and a place offset from it (off),
@@ -320,6 +325,9 @@ pub struct Track {
     duration_s: f64,
     /// Unix time of track time 0, ns (UTC, as the system clock counts it).
     start_unix_ns: Option<i64>,
+    /// The Earth rotation angle at track time 0, rad, for a track on the real clock
+    /// (a source's path carries its own; a held feed is given it).
+    era0_rad: Option<f64>,
     /// Position switching or a map about the source, if any.
     pattern: Option<Pattern>,
 }
@@ -387,6 +395,7 @@ impl Track {
             },
             duration_s: span.abs() / rate_abs,
             start_unix_ns: None,
+            era0_rad: None,
             pattern: None,
         };
         // Altitude is monotonic in |H| for a fixed declination, so the lowest point of
@@ -434,6 +443,7 @@ impl Track {
             },
             duration_s,
             start_unix_ns: None,
+            era0_rad: None,
             pattern: None,
         })
     }
@@ -452,6 +462,7 @@ impl Track {
             path: Path::Apparent(path),
             duration_s,
             start_unix_ns: None,
+            era0_rad: None,
             pattern: None,
         };
         let steps = (duration_s / 10.0).ceil() as usize;
@@ -462,6 +473,13 @@ impl Track {
             }
         }
         Ok(track)
+    }
+
+    /// The same track with the Earth rotation angle `era0_rad` at its time 0, so that a
+    /// held feed's right ascension is known ([`Track::pointed_ra_dec_at`]).
+    pub fn with_era_at_start(mut self, era0_rad: f64) -> Self {
+        self.era0_rad = Some(era0_rad);
+        self
     }
 
     /// The same track with its time 0 at Unix time `start_unix_ns` (UTC): the loop
@@ -629,6 +647,31 @@ impl Track {
     /// off position's); held at the ends outside [0, duration].
     pub fn hour_angle_at(&self, t_s: f64) -> f64 {
         self.pointed_at(t_s).0
+    }
+
+    /// The apparent right ascension and declination pointed at, at `t_s`, rad: the
+    /// right ascension CIO-based (the Earth rotation angle plus the site's east
+    /// longitude, less the hour angle pointed at: the IAU 2006 intermediate right
+    /// ascension, which differs from the equinox-based one by the equation of the
+    /// origins), in [0, 2π); NaN on a track without a clock (given by hour angle).
+    pub fn pointed_ra_dec_at(&self, t_s: f64) -> (f64, f64) {
+        let (h, d) = self.pointed_at(t_s);
+        let era0 = match &self.path {
+            Path::Apparent(p) => Some(p.era0_rad()),
+            Path::HourAngle { .. } => self.era0_rad,
+        };
+        let ra = era0.map_or(f64::NAN, |era0| {
+            let t = t_s.clamp(0.0, self.duration_s);
+            (era0 + EARTH_ROTATION_RATE_RAD_S * t + self.site.longitude_rad - h)
+                .rem_euclid(std::f64::consts::TAU)
+        });
+        (ra, d)
+    }
+
+    /// The UTC instant of track time `t_s`, Unix s; NaN for a track without a clock.
+    pub fn utc_unix_s_at(&self, t_s: f64) -> f64 {
+        self.start_unix_ns
+            .map_or(f64::NAN, |ns| ns as f64 * 1e-9 + t_s)
     }
 
     /// Unit vector to the source at time `t_s`, global frame.

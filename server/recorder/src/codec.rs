@@ -19,11 +19,12 @@
 //! - 2 raw: `ticks × f64 bits` shuffled.
 //!
 //! The step's exponent is stored per column, so a chunk decodes the same after the
-//! table in `schema` changes.
+//! table in `schema` changes; and the column count, so a chunk stored before columns
+//! were added (`telemetry::ADDED_COLUMNS`) decodes with them unknown.
 
 use std::io::Write;
 
-use feedtrack_control::telemetry::COLUMN_COUNT;
+use feedtrack_control::telemetry::{ADDED_COLUMNS, COLUMN_COUNT, COLUMNS};
 use flate2::Compression;
 use flate2::write::{DeflateDecoder, DeflateEncoder};
 
@@ -89,14 +90,20 @@ fn write_shuffled(out: &mut Vec<u8>, values: impl Iterator<Item = u64> + Clone, 
 
 /// Encodes rows into one compressed chunk.
 pub fn encode(rows: &[Row]) -> Vec<u8> {
+    encode_columns(rows, 0..COLUMN_COUNT)
+}
+
+/// Encodes the `columns` of rows, in that order, into one compressed chunk: all of
+/// them, or (in tests) the layout a chunk of an older build had.
+fn encode_columns(rows: &[Row], columns: impl ExactSizeIterator<Item = usize>) -> Vec<u8> {
     let n = rows.len();
     let mut raw = Vec::with_capacity(16 + n * COLUMN_COUNT * 3);
     raw.push(VERSION);
     raw.extend_from_slice(&(n as u32).to_le_bytes());
-    raw.extend_from_slice(&(COLUMN_COUNT as u16).to_le_bytes());
+    raw.extend_from_slice(&(columns.len() as u16).to_le_bytes());
     let mut q = vec![0i64; n];
     let mut mask = vec![0u8; n.div_ceil(8)];
-    for c in 0..COLUMN_COUNT {
+    for c in columns {
         encode_column(&mut raw, rows, c, &mut q, &mut mask);
     }
     // Level 6 is within a few per cent of level 9 here at a third of the time.
@@ -206,6 +213,19 @@ impl<'a> Reader<'a> {
     }
 }
 
+/// Where the `stored` columns of a chunk go in a row of this build: all of them in
+/// order, or those of an older layout, which lacked the last of
+/// [`ADDED_COLUMNS`] (they decode as unknown); `None` for any other count.
+fn layout_of(stored: usize) -> Option<Vec<usize>> {
+    let missing = COLUMN_COUNT.checked_sub(stored)?;
+    let absent = ADDED_COLUMNS.get(ADDED_COLUMNS.len().checked_sub(missing)?..)?;
+    Some(
+        (0..COLUMN_COUNT)
+            .filter(|&c| !absent.contains(&COLUMNS[c]))
+            .collect(),
+    )
+}
+
 /// Decodes a chunk, appending its rows to `out` (which is not cleared).
 pub fn decode_into(blob: &[u8], out: &mut Vec<Row>) -> Result<(), CodecError> {
     let data = inflate(blob)?;
@@ -216,9 +236,7 @@ pub fn decode_into(blob: &[u8], out: &mut Vec<Row>) -> Result<(), CodecError> {
     }
     let n = u32::from_le_bytes(r.take(4)?.try_into().expect("4 bytes")) as usize;
     let columns = u16::from_le_bytes(r.take(2)?.try_into().expect("2 bytes")) as usize;
-    if columns != COLUMN_COUNT {
-        return Err(CodecError::Columns(columns));
-    }
+    let layout = layout_of(columns).ok_or(CodecError::Columns(columns))?;
     // A tick count the payload cannot hold is rejected before allocating for it.
     if n > data.len() * 8 + 8 {
         return Err(CodecError::Malformed(1));
@@ -227,7 +245,7 @@ pub fn decode_into(blob: &[u8], out: &mut Vec<Row>) -> Result<(), CodecError> {
     out.resize(base + n, [f64::NAN; COLUMN_COUNT]);
     let rows = &mut out[base..];
     let mut q = vec![0i64; n];
-    for c in 0..COLUMN_COUNT {
+    for c in layout {
         let at = r.at;
         match r.u8()? {
             MODE_UNKNOWN => {
@@ -319,6 +337,38 @@ mod tests {
 
     fn rows(n: usize, f: impl Fn(usize, usize) -> f64) -> Vec<Row> {
         (0..n).map(|i| std::array::from_fn(|c| f(i, c))).collect()
+    }
+
+    #[test]
+    fn a_chunk_of_the_layout_before_the_added_columns_decodes_with_them_unknown() {
+        let data = rows(50, |i, c| i as f64 * 1e-3 + c as f64);
+        let before: Vec<usize> = (0..COLUMN_COUNT)
+            .filter(|&c| !ADDED_COLUMNS.contains(&COLUMNS[c]))
+            .collect();
+        assert_eq!(before.len(), 92, "the first layout had 92 columns");
+        let back = decode(&encode_columns(&data, before.iter().copied())).unwrap();
+        for (a, b) in data.iter().zip(&back) {
+            for c in 0..COLUMN_COUNT {
+                if ADDED_COLUMNS.contains(&COLUMNS[c]) {
+                    assert!(b[c].is_nan(), "{} decoded as {}", COLUMNS[c], b[c]);
+                } else {
+                    // Each stored column lands in its own column, not its neighbour's.
+                    assert!(
+                        (a[c] - b[c]).abs() < 1e-6,
+                        "{}: {} vs {}",
+                        COLUMNS[c],
+                        a[c],
+                        b[c]
+                    );
+                }
+            }
+        }
+        // Neither more columns than this build knows, nor a count no layout had.
+        let fewer: Vec<usize> = (0..COLUMN_COUNT - 4).collect();
+        assert_eq!(
+            decode(&encode_columns(&data, fewer.into_iter())),
+            Err(CodecError::Columns(COLUMN_COUNT - 4))
+        );
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! | columns | step | instrument resolution it is compared with |
 //! | --- | --- | --- |
 //! | `t_s` | 1 ns | tick times are whole multiples of the period |
-//! | `hour_angle_deg` | 1e-9 deg | 0.3 nm of feed travel on the 18.8 m focal sphere |
+//! | `utc` (Unix s) | 1 µs | the CSV's ISO text and the Parquet timestamp hold microseconds; the loop's lateness is read in µs |
+//! | `hour_angle_deg`, `ra_app_deg`, `dec_app_deg` | 1e-9 deg | 0.3 nm of feed travel on the 18.8 m focal sphere |
 //! | pose positions `*_x_m`, `*_y_m`, `*_z_m` | 0.1 µm | tracker noise 61 µm; leg encoder 0.61 µm through the feed's forward kinematics |
 //! | pose quaternion components `*_qw` … `*_qz` | 1e-9 | tracker 50 µrad; a component step of 1e-9 is ~2 nrad |
 //! | `leg*_cmd_m`, `leg*_act_m` | 0.01 µm | leg encoder 0.61 µm per count |
@@ -25,7 +26,14 @@ pub fn decimals(column: usize) -> i8 {
     let quaternion = ["_qw", "_qx", "_qy", "_qz"]
         .iter()
         .any(|s| name.ends_with(s));
-    if name == "t_s" || name == "hour_angle_deg" || quaternion {
+    if name == "utc" {
+        6
+    } else if name == "t_s"
+        || name == "hour_angle_deg"
+        || name == "ra_app_deg"
+        || name == "dec_app_deg"
+        || quaternion
+    {
         9
     } else if name.starts_with("leg") || name.starts_with("cable") {
         8
@@ -66,5 +74,8 @@ mod tests {
         assert_eq!(step("cabin_meas_point_err_deg"), 1e-7);
         assert_eq!(step("loop_late_us"), 1e-3);
         assert_eq!(step("hour_angle_deg"), 1e-9);
+        assert_eq!(step("ra_app_deg"), 1e-9);
+        assert_eq!(step("dec_app_deg"), 1e-9);
+        assert_eq!(step("utc"), 1e-6);
     }
 }

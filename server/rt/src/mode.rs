@@ -108,7 +108,7 @@ pub struct Step {
     pub cables: Option<Legs>,
     /// Alarm bits raised this tick.
     pub alarms: u16,
-    /// The tick's telemetry (its `loop_late_s` is the loop's to fill).
+    /// The tick's telemetry (its `loop_late_s` and `utc_unix_s` are the loop's to fill).
     pub sample: TelemetrySample,
 }
 
@@ -757,7 +757,10 @@ impl Machine {
         let pose = |p: Option<Pose>| p.unwrap_or(nan);
         TelemetrySample {
             t_s: self.run_t0_s.map_or(r.now_s, |t0| r.now_s - t0),
+            utc_unix_s: f64::NAN,
             hour_angle_rad: f64::NAN,
+            ra_app_rad: f64::NAN,
+            dec_app_rad: f64::NAN,
             feed_des: nan,
             feed_meas: nan,
             feed_true: pose(r.truth.map(|t| t.feed)),

@@ -72,7 +72,7 @@ pub struct RtSample {
     pub run_id: Option<u64>,
     /// Alarm bits raised this tick (`feedtrack_control::conditions::Alarms`).
     pub alarms: u16,
-    /// The controller's sample (or the idle one), `loop_late_s` filled in.
+    /// The controller's sample (or the idle one), `loop_late_s` and `utc_unix_s` filled in.
     pub sample: TelemetrySample,
 }
 
@@ -413,6 +413,9 @@ pub(super) fn run(
 
         let mut sample = step.sample;
         sample.loop_late_s = late_ns as f64 * 1e-9;
+        // The tick's UTC is the console's clock when it ran (a vDSO read, no syscall):
+        // on a clocked track the same instant as the track's, within the lateness.
+        sample.utc_unix_s = crate::wall_clock::unix_ns() as f64 * 1e-9;
         let mode = machine.mode();
         let run_id = machine.run_id();
         let out = RtSample {

@@ -75,6 +75,11 @@ fn parse_columns(list: &str) -> Result<Vec<(String, usize)>, ApiError> {
         }
         let index = column_index(name)
             .ok_or_else(|| ApiError::BadRequest(format!("unknown column {name:?}")))?;
+        if index == feedtrack_sim::csv::UTC_COLUMN {
+            return Err(ApiError::BadRequest(
+                "utc is an instant, not a series to reduce: t_s is the run's time, and the CSV and Parquet give each tick's utc".into(),
+            ));
+        }
         if out.iter().any(|(n, _)| n == name) {
             return Err(ApiError::BadRequest(format!("column {name:?} asked twice")));
         }

@@ -185,8 +185,9 @@ pub enum StreamMessage {
         /// The whole alarm list.
         alarms: Vec<AlarmView>,
         /// The loop's latest sample keyed by the telemetry columns (`docs/TELEMETRY.md`),
-        /// in their units, an unknown value `null`; `null` before the first sample.
-        #[schema(value_type = Option<std::collections::HashMap<String, Option<f64>>>, required = true)]
+        /// in their units (`utc` ISO 8601 text), an unknown value `null`; `null` before
+        /// the first sample.
+        #[schema(value_type = Option<std::collections::HashMap<String, TelemetryValue>>, required = true)]
         telemetry: Option<serde_json::Value>,
     },
 }
@@ -197,15 +198,44 @@ impl StreamMessage {
     }
 }
 
+/// One value of a telemetry snapshot: a number in its column's unit, or for `utc` the
+/// instant as the CSV writes it (ISO 8601, `Z`); `null` when unknown.
+struct TelemetryValue;
+
+impl utoipa::PartialSchema for TelemetryValue {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, SchemaType, Type};
+        ObjectBuilder::new()
+            .schema_type(SchemaType::from_iter([Type::Number, Type::String, Type::Null]))
+            .description(Some(
+                "a number in the column's unit; for `utc` ISO 8601 text (`…Z`); `null` when unknown",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for TelemetryValue {}
+
 /// The latest telemetry sample as an object keyed by the columns of `docs/TELEMETRY.md`, in
-/// their units; an unknown value is `null`.
+/// their units, `utc` as ISO 8601 text; an unknown value is `null`.
 fn telemetry_object(sample: &TelemetrySample) -> serde_json::Value {
     let values = sample.values();
     let map: serde_json::Map<String, serde_json::Value> = COLUMNS
         .iter()
         .zip(values)
-        .map(|(name, v)| {
-            let v = serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into);
+        .enumerate()
+        .map(|(c, (name, v))| {
+            let v = if !v.is_finite() {
+                serde_json::Value::Null
+            } else if c == feedtrack_sim::csv::UTC_COLUMN {
+                let mut text = Vec::with_capacity(27);
+                feedtrack_sim::csv::write_utc(v, &mut text);
+                String::from_utf8(text)
+                    .expect("an ISO instant is ASCII")
+                    .into()
+            } else {
+                serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)
+            };
             ((*name).to_string(), v)
         })
         .collect();

@@ -21,17 +21,51 @@ pub fn write_header(out: &mut impl Write) -> std::io::Result<()> {
     out.write_all(b"\n")
 }
 
+/// The column of the tick's UTC instant: Unix seconds in a row, ISO 8601 in the CSV.
+pub const UTC_COLUMN: usize = 1;
+
 /// Appends one row, formatted, to `line`.
 pub fn format_row(row: &Row, line: &mut Vec<u8>, buffer: &mut ryu::Buffer) {
     for (i, v) in row.iter().enumerate() {
         if i > 0 {
             line.push(b',');
         }
-        if v.is_finite() {
+        if !v.is_finite() {
+            continue;
+        }
+        if i == UTC_COLUMN {
+            write_utc(*v, line);
+        } else {
             line.extend_from_slice(buffer.format_finite(*v).as_bytes());
         }
     }
     line.push(b'\n');
+}
+
+/// Unix seconds `unix_s` as `YYYY-MM-DDTHH:MM:SS.ffffffZ`, to the microsecond (the
+/// stored step of the column). Unix time has no leap seconds: an instant within one
+/// reads as the second before the next minute's first, as the system clock counts it.
+pub fn write_utc(unix_s: f64, line: &mut Vec<u8>) {
+    let us = (unix_s * 1e6).round() as i64;
+    let (seconds, micros) = (us.div_euclid(1_000_000), us.rem_euclid(1_000_000));
+    let (days, of_day) = (seconds.div_euclid(86_400), seconds.rem_euclid(86_400));
+    // The civil date of a day count from 1970-01-01 (H. Hinnant's days_from_civil, inverted).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    let _ = write!(
+        line,
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}.{micros:06}Z",
+        of_day / 3600,
+        of_day % 3600 / 60,
+        of_day % 60
+    );
 }
 
 /// A CSV file written by a background thread.
@@ -92,5 +126,32 @@ mod tests {
         assert_eq!(fields[0].parse::<f64>().unwrap(), 0.1 + 0.2);
         assert_eq!(fields[1], "");
         assert_eq!(fields[2].parse::<f64>().unwrap(), row[2]);
+    }
+
+    #[test]
+    fn utc_is_written_as_iso_8601_to_the_microsecond() {
+        // The expected texts are Python's `datetime` of the same Unix seconds.
+        for (unix_s, iso) in [
+            (0.0, "1970-01-01T00:00:00.000000Z"),
+            (951_782_400.0, "2000-02-29T00:00:00.000000Z"),
+            (1_483_228_799.5, "2016-12-31T23:59:59.500000Z"),
+            (1_766_399_406.123_456, "2025-12-22T10:30:06.123456Z"),
+            (-0.999_999, "1969-12-31T23:59:59.000001Z"),
+            (4_102_444_800.0, "2100-01-01T00:00:00.000000Z"),
+        ] {
+            let mut line = Vec::new();
+            write_utc(unix_s, &mut line);
+            assert_eq!(String::from_utf8(line).unwrap(), iso, "{unix_s}");
+        }
+        let mut row = [0.0; COLUMN_COUNT];
+        row[UTC_COLUMN] = 951_782_400.25;
+        let mut line = Vec::new();
+        format_row(&row, &mut line, &mut ryu::Buffer::new());
+        let text = String::from_utf8(line).unwrap();
+        assert_eq!(
+            text.split(',').nth(UTC_COLUMN),
+            Some("2000-02-29T00:00:00.250000Z")
+        );
+        assert_eq!(COLUMNS[UTC_COLUMN], "utc");
     }
 }

@@ -1,7 +1,8 @@
 //! Telemetry as Parquet: the CSV's columns (docs/TELEMETRY.md), with the CSV header's
 //! names in its order, each an optional DOUBLE that is null where the CSV field is
 //! empty (an unknown value: NaN or infinite), so a value read back is the value the CSV
-//! prints. Rows go out in row groups of [`ROW_GROUP_ROWS`]; only the rows of the row
+//! prints — but `utc`, an optional INT64 timestamp (microseconds since the epoch, UTC),
+//! the instant of the CSV's ISO text. Rows go out in row groups of [`ROW_GROUP_ROWS`]; only the rows of the row
 //! group being filled are held, so a run of an hour never sits in memory whole. The
 //! file's key-value metadata `feedtrack.units` maps each column to its unit.
 //!
@@ -13,8 +14,10 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::Arc;
 
-use ::parquet::basic::{Compression, Encoding, Repetition, Type as PhysicalType, ZstdLevel};
-use ::parquet::data_type::DoubleType;
+use ::parquet::basic::{
+    Compression, Encoding, LogicalType, Repetition, TimeUnit, Type as PhysicalType, ZstdLevel,
+};
+use ::parquet::data_type::{DoubleType, Int64Type};
 pub use ::parquet::errors::ParquetError;
 use ::parquet::file::metadata::KeyValue;
 use ::parquet::file::properties::WriterProperties;
@@ -23,12 +26,12 @@ use ::parquet::schema::types::Type;
 use anyhow::Context;
 use feedtrack_control::telemetry::{COLUMN_COUNT, COLUMNS};
 
-use super::csv::Row;
+use super::csv::{Row, UTC_COLUMN};
 use super::rows_thread::RowThread;
 
 /// Rows per row group: ten stored chunks of a 1 kHz run (10 s). A row group is written
 /// column by column, so its rows are held until it is full (about 7.4 MB of doubles);
-/// the footer holds each row group's metadata for all 92 columns, about 10 kB, which a
+/// the footer holds each row group's metadata for all 95 columns, about 10 kB, which a
 /// smaller group would multiply (one per 1000-tick chunk: a 10 MB footer for the
 /// paper's track).
 pub const ROW_GROUP_ROWS: usize = 10_000;
@@ -37,8 +40,13 @@ pub const ROW_GROUP_ROWS: usize = 10_000;
 pub const UNITS_KEY: &str = "feedtrack.units";
 
 /// The unit of a telemetry column, from its name's suffix (docs/TELEMETRY.md): `1` for
-/// the dimensionless quaternion components and proportional gains.
+/// the dimensionless quaternion components and proportional gains, `UTC` for the
+/// instant `utc`.
 pub fn unit(column: &str) -> &'static str {
+    if column == "utc" {
+        // An instant, not a measure: ISO 8601 in the CSV, a timestamp here.
+        return "UTC";
+    }
     let suffixes = [
         ("_mm", "mm"),
         ("_m", "m"),
@@ -63,11 +71,19 @@ pub fn unit(column: &str) -> &'static str {
 fn schema() -> Result<Type, ParquetError> {
     let fields = COLUMNS
         .iter()
-        .map(|name| {
-            Type::primitive_type_builder(name, PhysicalType::DOUBLE)
-                .with_repetition(Repetition::OPTIONAL)
-                .build()
-                .map(Arc::new)
+        .enumerate()
+        .map(|(c, name)| {
+            if c == UTC_COLUMN {
+                // An instant, as Parquet types one: microseconds since the Unix epoch,
+                // UTC (the CSV's ISO text of the same microsecond).
+                Type::primitive_type_builder(name, PhysicalType::INT64)
+                    .with_logical_type(Some(LogicalType::timestamp(true, TimeUnit::MICROS)))
+            } else {
+                Type::primitive_type_builder(name, PhysicalType::DOUBLE)
+            }
+            .with_repetition(Repetition::OPTIONAL)
+            .build()
+            .map(Arc::new)
         })
         .collect::<Result<Vec<_>, _>>()?;
     Type::group_type_builder("telemetry")
@@ -140,11 +156,21 @@ impl<W: Write + Send> ParquetTelemetry<W> {
         let mut group = self.writer.next_row_group()?;
         let mut c = 0;
         while let Some(mut column) = group.next_column()? {
-            column.typed::<DoubleType>().write_batch(
-                &self.values[c],
-                Some(&self.levels[c]),
-                None,
-            )?;
+            if c == UTC_COLUMN {
+                let micros: Vec<i64> = self.values[c]
+                    .iter()
+                    .map(|s| (s * 1e6).round() as i64)
+                    .collect();
+                column
+                    .typed::<Int64Type>()
+                    .write_batch(&micros, Some(&self.levels[c]), None)?;
+            } else {
+                column.typed::<DoubleType>().write_batch(
+                    &self.values[c],
+                    Some(&self.levels[c]),
+                    None,
+                )?;
+            }
             column.close()?;
             self.values[c].clear();
             self.levels[c].clear();
@@ -259,7 +285,12 @@ mod tests {
         let names: Vec<&str> = schema.columns().iter().map(|c| c.name()).collect();
         assert_eq!(names, COLUMNS);
         for c in schema.columns() {
-            assert_eq!(c.physical_type(), PhysicalType::DOUBLE);
+            let want = if c.name() == "utc" {
+                PhysicalType::INT64
+            } else {
+                PhysicalType::DOUBLE
+            };
+            assert_eq!(c.physical_type(), want, "{}", c.name());
         }
         let units = meta
             .file_metadata()
@@ -284,6 +315,10 @@ mod tests {
                 assert_eq!(name, COLUMNS[c]);
                 match field {
                     Field::Double(v) => assert_eq!(v.to_bits(), expected[c].to_bits()),
+                    Field::TimestampMicros(us) => {
+                        assert_eq!(c, UTC_COLUMN);
+                        assert_eq!(*us, (expected[c] * 1e6).round() as i64);
+                    }
                     Field::Null => assert!(!expected[c].is_finite(), "{name} null in row {i}"),
                     other => panic!("{name}: {other:?}"),
                 }
@@ -310,6 +345,7 @@ mod tests {
     #[test]
     fn every_column_has_the_unit_of_its_name() {
         assert_eq!(unit("hour_angle_deg"), "deg");
+        assert_eq!(unit("utc"), "UTC");
         assert_eq!(unit("cabin_meas_point_err_deg"), "deg");
         assert_eq!(unit("leg1_cmd_m"), "m");
         assert_eq!(unit("loop_late_us"), "us");

@@ -243,7 +243,10 @@ mod tests {
         let p = Pose::identity();
         TelemetrySample {
             t_s,
+            utc_unix_s: f64::NAN,
             hour_angle_rad: 0.0,
+            ra_app_rad: f64::NAN,
+            dec_app_rad: 0.0,
             feed_des: p,
             feed_meas: p,
             feed_true: Pose::translation(0.0, 0.0, feed_z_m),

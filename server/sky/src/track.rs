@@ -104,13 +104,15 @@ pub fn drift_track(
 ) -> Result<Track, SourceTrackError> {
     let observer = Observer::of_site(&site)?;
     let place = apparent_place(source, &observer, earth, at)?;
+    let era0_rad = era(start.tai_s(), ut1_minus_tai_s(earth, start)?);
     Ok(Track::hold(
         site,
         place.declination_rad,
         place.hour_angle_rad,
         duration_s,
     )?
-    .starting_at_unix_ns(unix_ns(start)?))
+    .starting_at_unix_ns(unix_ns(start)?)
+    .with_era_at_start(era0_rad))
 }
 
 /// Position switching as an astronomer gives it: the off position's offset from the

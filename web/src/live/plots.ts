@@ -4,6 +4,7 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import type { Status, Telemetry } from '../api';
+import { telemetryNumber } from '../telemetry';
 import { fmt, h, setText } from '../dom';
 import { Ring } from './ring';
 
@@ -41,10 +42,7 @@ interface PlotSpec {
   digits: number;
 }
 
-const num = (t: Telemetry, k: string): number => {
-  const v = t[k];
-  return v === null || v === undefined ? NaN : v;
-};
+const num = telemetryNumber;
 const diffMm = (t: Telemetry, meas: string, des: string): number => (num(t, meas) - num(t, des)) * 1e3;
 
 const AXES = ['x', 'y', 'z'] as const;

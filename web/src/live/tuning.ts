@@ -8,6 +8,7 @@
 // generated types at build time, so a renamed key fails the build instead of the panel.
 
 import { api, ApiError, type Schemas, type Telemetry } from '../api';
+import { telemetryNumber } from '../telemetry';
 import { answerOfError, type Answer } from '../answer';
 import { fmt, gate, h, setText } from '../dom';
 import { command, type Notify } from '../outcome';
@@ -170,7 +171,7 @@ export class Tuning {
     this.lastCurrentMs = nowMs;
     const digits = [3, 3, 4];
     ['kp', 'ki', 'kd'].forEach((g, r) => {
-      for (let l = 0; l < 6; l++) setText(this.current[r][l], fmt(t[`${g}${l + 1}`], digits[r]));
+      for (let l = 0; l < 6; l++) setText(this.current[r][l], fmt(telemetryNumber(t, `${g}${l + 1}`), digits[r]));
     });
   }
 }

@@ -4,6 +4,7 @@
 // sag is drawn from come from the profile, which `/machine` does not repeat.
 
 import type { MachineDoc, Profile, Telemetry } from '../api';
+import { telemetryNumber } from '../telemetry';
 
 export type Vec3 = [number, number, number];
 /** Unit quaternion (w, x, y, z). */
@@ -91,10 +92,10 @@ export function machine(profile: SceneProfile, doc: MachineDoc): Machine {
 
 /** A pose column group of a telemetry sample (`<name>_x_m` … `<name>_qz`), or null. */
 export function poseOf(t: Telemetry, name: string): Pose | null {
-  const v = (s: string) => t[`${name}_${s}`];
+  const v = (s: string) => telemetryNumber(t, `${name}_${s}`);
   const p = [v('x_m'), v('y_m'), v('z_m')];
   const q = [v('qw'), v('qx'), v('qy'), v('qz')];
-  if ([...p, ...q].some((x) => x === null || x === undefined || !Number.isFinite(x))) return null;
+  if ([...p, ...q].some((x) => !Number.isFinite(x))) return null;
   return { p: p as Vec3, q: q as Quat };
 }
 

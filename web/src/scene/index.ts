@@ -8,6 +8,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import type { MachineDoc, Profile, Telemetry } from '../api';
+import { telemetryNumber } from '../telemetry';
 import { h } from '../dom';
 import { legGaps, type LegAxis } from './clearance';
 import { apply, cableCurve, declinationOf, feedPosition, machine, poseOf, sourceDirection, type Machine, type Pose, type Vec3 } from './geometry';
@@ -501,8 +502,8 @@ export function createScene(container: HTMLElement, profile: Profile, doc: Machi
       showClearance();
     }
     const des = poseOf(t, 'feed_des');
-    const ha = t.hour_angle_deg;
-    if (des && ha !== null && ha !== undefined && Number.isFinite(ha)) {
+    const ha = telemetryNumber(t, 'hour_angle_deg');
+    if (des && Number.isFinite(ha)) {
       const dec = declinationOf(m, des.p);
       if (trackDeclination === null || Math.abs(dec - trackDeclination) > 0.05 * DEG) {
         // Another source: a new track, and the trail starts again.

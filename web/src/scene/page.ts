@@ -2,7 +2,8 @@
 // stream. The scene is built when the page shows and freed when it hides.
 
 import type { Context, Page } from '../context';
-import { h } from '../dom';
+import { telemetryNumber } from '../telemetry';
+import { fmt, h } from '../dom';
 import { createScene, type SceneView } from './index';
 
 export function createScenePage(el: HTMLElement, ctx: Context): Page {
@@ -31,9 +32,9 @@ export function createScenePage(el: HTMLElement, ctx: Context): Page {
     if (!view || msg.type !== 'status' || !msg.telemetry) return;
     view.update(msg.telemetry);
     const t = msg.telemetry;
-    const f = (v: number | null | undefined, d: number) => (v === null || v === undefined ? '—' : v.toFixed(d));
+    const f = (name: string, d: number) => fmt(telemetryNumber(t, name), d);
     readout.textContent =
-      `cabin z ${f(t.cabin_meas_z_m, 3)} m · feed error ${f(t.feed_meas_pos_err_mm, 3)} mm · ` + `pointing ${f(t.feed_meas_point_err_deg, 4)}°`;
+      `cabin z ${f('cabin_meas_z_m', 3)} m · feed error ${f('feed_meas_pos_err_mm', 3)} mm · ` + `pointing ${f('feed_meas_point_err_deg', 4)}°`;
   });
   return {
     show() {

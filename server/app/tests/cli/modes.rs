@@ -51,6 +51,27 @@ fn columns(text: &str, names: &[&str]) -> Vec<Vec<f64>> {
     out
 }
 
+/// A telemetry CSV's `t_s` and `utc` (ISO 8601 text read as Unix seconds) over the rows
+/// on the track (`t_s` from 0).
+fn utc_column(text: &str) -> (Vec<f64>, Vec<f64>) {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, u) = (at("t_s"), at("utc"));
+    let mut out = (Vec::new(), Vec::new());
+    for line in lines {
+        let fields: Vec<&str> = line.split(',').collect();
+        let t_s: f64 = fields[t].parse().unwrap();
+        if t_s < 0.0 || fields[u].is_empty() {
+            continue;
+        }
+        let instant = feedtrack_sky::UtcInstant::parse_iso(fields[u]).unwrap();
+        out.0.push(t_s);
+        out.1.push(instant.to_unix_s().unwrap());
+    }
+    out
+}
+
 /// The hour angle's rate over a run, deg/s, from its first and last rows.
 fn hour_angle_rate_deg_s(t_s: &[f64], hour_angle_deg: &[f64]) -> f64 {
     let n = t_s.len() - 1;
@@ -132,6 +153,45 @@ fn simulate_tracks_and_drifts_a_catalogue_source_from_a_utc_start() {
         "starts at H = {}°",
         cols[1][0]
     );
+    // The apparent place pointed at against astropy 8.0.3's topocentric CIRS place of
+    // 3C 286 at the site (SkyCoord(ICRS).transform_to(CIRS(obstime, location)), UT1 −
+    // UTC 0, no polar motion: tools/sky_reference.py's setting) at 0 s and 20 s.
+    let text = read(&out, "telemetry.csv");
+    let place = columns(&text, &["t_s", "ra_app_deg", "dec_app_deg"]);
+    let arcsec = |deg: f64| deg * 3600.0;
+    for (t, ra, dec) in [
+        (0.0, 202.758_328_827_531_53, 30.370_558_903_655_83),
+        (20.0, 202.758_328_834_637_7, 30.370_558_976_632_925),
+    ] {
+        let k = place[0].iter().position(|x| (x - t).abs() < 5e-4).unwrap();
+        assert!(
+            arcsec((place[1][k] - ra).abs()) < 0.1,
+            "RA at {t} s: {} against astropy's {ra}",
+            place[1][k]
+        );
+        assert!(
+            arcsec((place[2][k] - dec).abs()) < 0.1,
+            "Dec at {t} s: {} against astropy's {dec}",
+            place[2][k]
+        );
+    }
+    // Each row's UTC is the track's clock: the start plus the row's track time.
+    let start = feedtrack_sky::UtcInstant::parse_iso("2026-04-01T17:40:00Z")
+        .unwrap()
+        .to_unix_s()
+        .unwrap();
+    let (t_s, utc) = utc_column(&text);
+    assert_eq!(t_s.len(), place[0].len());
+    assert!(
+        t_s.iter()
+            .zip(&utc)
+            .all(|(t, u)| (u - start - t).abs() < 1.5e-6),
+        "utc is not the start plus t_s"
+    );
+    assert!(
+        text.contains(",2026-04-01T17:40:00.000000Z,"),
+        "no row at the start"
+    );
 
     let (out, _) = simulate_3c286("drift", &["--duration-s", "20"]);
     let text = read(&out, "telemetry.csv");
@@ -143,6 +203,13 @@ fn simulate_tracks_and_drifts_a_catalogue_source_from_a_utc_start() {
     );
     let cols = columns(&text, &["hour_angle_deg"]);
     assert!(cols[0].iter().all(|h| *h == cols[0][0]));
+    // Held still, the feed's right ascension grows with the Earth's rotation.
+    let ra = columns(&text, &["t_s", "ra_app_deg"]);
+    let rate = hour_angle_rate_deg_s(&ra[0], &ra[1]);
+    assert!(
+        (rate / EARTH_RATE_DEG_S - 1.0).abs() < 1e-6,
+        "a held feed's RA moves at {rate} deg/s"
+    );
 
     // On-off: 10 s on, 5 s move, 10 s 10′ east, 5 s back, twice: 60 s. In the off dwell
     // the hour angle is 10′ / cos δ below the source's.
@@ -410,10 +477,22 @@ async fn the_console_observes_a_source_from_now_in_every_mode() {
     assert!(start.ends_with('Z'), "{start}");
     let record = finished(&c, &server, run).await;
     assert_eq!(record["outcome"], "completed", "{record}");
-    let cols = columns(
-        &telemetry_csv(&server, run).await,
-        &["t_s", "hour_angle_deg"],
-    );
+    let text = telemetry_csv(&server, run).await;
+    // The console's clock when each tick ran is the track's clock of that tick: the
+    // track starts at its UTC instant, not when the loop happens to be ready.
+    let start_s = feedtrack_sky::UtcInstant::parse_iso(&start)
+        .unwrap()
+        .to_unix_s()
+        .unwrap();
+    let (t_s, utc) = utc_column(&text);
+    let worst_s = t_s
+        .iter()
+        .zip(&utc)
+        .map(|(t, u)| (u - start_s - t).abs())
+        .fold(0.0, f64::max);
+    assert!(t_s.len() > 11_000, "{} rows on the track", t_s.len());
+    assert!(worst_s < 0.05, "utc off the track's clock by {worst_s} s");
+    let cols = columns(&text, &["t_s", "hour_angle_deg"]);
     let rate = hour_angle_rate_deg_s(&cols[0], &cols[1]);
     assert!(
         (rate / EARTH_RATE_DEG_S - 1.0).abs() < 1e-4,

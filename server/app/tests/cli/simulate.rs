@@ -51,6 +51,12 @@ fn csv_columns(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         for (c, f) in fields.iter().enumerate() {
             columns[c].push(if f.is_empty() {
                 f64::NAN
+            } else if header[c] == "utc" {
+                // ISO 8601 text: Unix seconds, as the row holds them.
+                feedtrack_sky::UtcInstant::parse_iso(f)
+                    .unwrap()
+                    .to_unix_s()
+                    .unwrap()
             } else {
                 f.parse().unwrap()
             });
@@ -93,11 +99,15 @@ fn a_run_writes_its_report_telemetry_and_plots() {
         "{ticks} ticks for {duration} s"
     );
     let (header, cols) = csv_columns(&dir.join("telemetry.csv"));
-    assert_eq!(header.len(), 92);
-    assert_eq!(header[0], "t_s");
+    assert_eq!(header, feedtrack_control::telemetry::COLUMNS);
     assert_eq!(cols[0].len() as u64, ticks, "one row per tick");
+    let col = |name: &str| &cols[header.iter().position(|h| h == name).unwrap()];
+    // An hour-angle track has no clock: no UTC, no right ascension.
+    assert!(col("utc").iter().all(|v| v.is_nan()));
+    assert!(col("ra_app_deg").iter().all(|v| v.is_nan()));
+    assert!(col("dec_app_deg").iter().all(|v| (v - 30.0).abs() < 1e-9));
     // The hour angle advances from the track's start towards its end.
-    let h = &cols[1];
+    let h = col("hour_angle_deg");
     assert!(
         (h[0] + 8.0).abs() < 1e-6 && h[h.len() - 1] > -7.81 && h.windows(2).all(|w| w[1] >= w[0])
     );

@@ -2,6 +2,7 @@
 //! quantisation step, unknown values unknown, and the 200-bytes-per-tick budget.
 
 use crate::common::{as_hardware, assert_within_steps, paper_track};
+use feedtrack_control::telemetry::COLUMNS;
 use feedtrack_recorder::codec::{Row, decode, encode};
 
 /// Bytes per tick of `rows` stored in one-second chunks.
@@ -31,8 +32,16 @@ fn hardware_telemetry_keeps_its_unknown_truth_unknown() {
         .flat_map(|c| decode(&encode(c)).unwrap())
         .collect();
     assert_within_steps(&rows, &back);
-    assert!(back.iter().all(|r| r[16..23].iter().all(|v| v.is_nan())));
-    assert!(back.iter().all(|r| r[9..16].iter().all(|v| v.is_finite())));
+    let at = |name: &str| COLUMNS.iter().position(|c| *c == name).unwrap();
+    let (truth, measured) = (at("feed_true_x_m"), at("feed_meas_x_m"));
+    assert!(
+        back.iter()
+            .all(|r| r[truth..truth + 7].iter().all(|v| v.is_nan()))
+    );
+    assert!(
+        back.iter()
+            .all(|r| r[measured..measured + 7].iter().all(|v| v.is_finite()))
+    );
     let per_tick = bytes_per_tick(&rows);
     println!("simulated paper track, hardware columns: {per_tick:.1} bytes per tick");
     assert!(per_tick <= 200.0, "{per_tick:.1} bytes per tick");

@@ -1,7 +1,7 @@
 //! Shared by the recorder tests: realistic telemetry from a short piece of the
 //! paper's track on the simulated 50 m model.
 
-use feedtrack_control::telemetry::TelemetrySample;
+use feedtrack_control::telemetry::{COLUMN_COUNT, TelemetrySample};
 use feedtrack_profile::Profile;
 use feedtrack_sim::{HourAngleObservation, Observation, PredictorKindName, RunSettings, run};
 
@@ -59,7 +59,7 @@ pub fn as_hardware(samples: &[TelemetrySample]) -> Vec<TelemetrySample> {
 
 /// Asserts every known value of `got` is within half a step of `want` and every
 /// unknown one stays unknown.
-pub fn assert_within_steps(want: &[[f64; 92]], got: &[[f64; 92]]) {
+pub fn assert_within_steps(want: &[[f64; COLUMN_COUNT]], got: &[[f64; COLUMN_COUNT]]) {
     use feedtrack_control::telemetry::COLUMNS;
     use feedtrack_recorder::schema;
     assert_eq!(want.len(), got.len(), "row count");
