@@ -227,8 +227,18 @@ test('a source mode from the form: only its fields shown, an unknown name refuse
   const countdownS = Number(min ?? 0) * 60 + Number(sec);
   assert.ok(Math.abs(countdownS - (startMs - atMs) / 1000) < 2, `${eta} with the start ${(startMs - atMs) / 1000} s away`);
   assert.equal(await page.locator('#live-progress').innerText(), '0.0 %');
-  await page.click('#stop');
-  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: 15_000 });
+  // The map runs to its end; the sky path then shows its two rows: 2′ apart across
+  // (right ascension, the cross-scan), each at least its 3′ along declination.
+  await page.locator('#live-mode[data-mode="idle"]').waitFor({ timeout: countdownS * 1000 + 40_000 });
+  assert.equal((await rest(server.base, 'GET', `/runs/${runId}`)).body.outcome, 'completed');
+  const sky = page.locator('#sky-path');
+  assert.ok(Number(await sky.getAttribute('data-points')) > 100, await sky.getAttribute('data-points'));
+  const spanX = Number(await sky.getAttribute('data-span-x'));
+  const spanY = Number(await sky.getAttribute('data-span-y'));
+  assert.ok(Math.abs(spanX - 2) < 0.05, `across the rows ${spanX}′`);
+  assert.ok(spanY >= 3 && spanY < 6, `along the rows ${spanY}′`);
+  await sky.scrollIntoViewIfNeeded();
+  await screenshot(page, 'live-sky-path');
   await context.close();
   // The browser logs the refused requests themselves (the unknown name's 404 and 422).
   assert.deepEqual(

@@ -13,6 +13,7 @@ import { ObserveForm } from './observe';
 import { Plots } from './plots';
 import { Progress } from './progress';
 import { SchedulePanel } from './schedule';
+import { SkyPath } from './skypath';
 import { Tuning } from './tuning';
 
 export function createLivePage(el: HTMLElement, ctx: Context): Page {
@@ -22,6 +23,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   const alarms = new Alarms(ctx.notify);
   const plots = new Plots();
   const schedulePanel = new SchedulePanel(ctx.notify);
+  const skyPath = new SkyPath();
   const form = new ObserveForm(
     (id, track) => track && progress.remember(id, track),
     () => void schedulePanel.refresh(),
@@ -35,7 +37,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
   el.classList.add('live');
   el.replaceChildren(
     h('div', { class: 'live-top' }, progress.el, commands.el, health.el),
-    h('div', { class: 'live-main' }, plots.el, h('div', { class: 'live-side' }, scenePanel, alarms.el, form.el, schedulePanel.el)),
+    h('div', { class: 'live-main' }, plots.el, h('div', { class: 'live-side' }, scenePanel, skyPath.el, alarms.el, form.el, schedulePanel.el)),
     tuning.el,
   );
   const scene: SceneView = createScene(sceneBox, ctx.profile, ctx.machine);
@@ -61,6 +63,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
     form.update(status, connected);
     tuning.updateCurrent(telemetry, now);
     alarms.render();
+    skyPath.draw();
     // The charts take at most a third of the time: with long windows on a slow machine
     // they redraw less often rather than fall behind the stream.
     if (now >= nextPlotMs) {
@@ -95,6 +98,7 @@ export function createLivePage(el: HTMLElement, ctx: Context): Page {
       if (telemetry && status.loop_health.ticks !== lastTick) {
         lastTick = status.loop_health.ticks;
         plots.push(now / 1000, telemetry, status);
+        skyPath.push(telemetry, status);
         // A hidden view costs no frames; it catches up with the newest sample on show.
         if (visible) scene.update(telemetry);
       }
