@@ -182,16 +182,17 @@ test('a source mode from the form: only its fields shown, an unknown name refuse
   assert.match(await page.locator('#start-refusal .reason').innerText(), /3C 287.*3C 286/s);
   assert.match(await page.locator('#start-refusal .status').innerText(), /422/);
 
-  // Two rows of 3′ along declination 2′ apart at 1′/s, by coordinates at the zenith.
+  // Two rows of 3′ along declination 2′ apart at 1′/s, by coordinates: where the
+  // machine is parked (the paper's track start, δ 30°, H −8°), so the approach is short.
   await page.fill('#start-source', '');
-  await page.fill('#start-ra_deg', raAtZenithNowDeg().toFixed(4));
-  await page.fill('#start-dec_deg', '25');
-  // At the zenith now, inside the workspace today: the line gives the console's windows.
+  await page.fill('#start-ra_deg', ((raAtZenithNowDeg() + 8) % 360).toFixed(4));
+  await page.fill('#start-dec_deg', '30');
+  // Inside the workspace now and so today: the line gives the console's windows.
   const today = new Date().toISOString().slice(0, 10);
   await page.locator('#start-visibility[data-kind="inside"]').waitFor({ timeout: 10_000 });
   const line = await page.locator('#start-visibility').innerText();
   const ra = Number(await page.locator('#start-ra_deg').inputValue());
-  const windows = (await rest(server.base, 'GET', `/visibility?ra_deg=${ra}&dec_deg=25&date=${today}`)).body.intervals;
+  const windows = (await rest(server.base, 'GET', `/visibility?ra_deg=${ra}&dec_deg=30&date=${today}`)).body.intervals;
   assert.match(line, new RegExp(`^in the workspace on ${today} \\(UTC\\): \\d\\d:\\d\\d–\\d\\d:\\d\\d`));
   assert.equal(line.split('–').length - 1, windows.length, `${line} against ${JSON.stringify(windows)}`);
   await page.selectOption('#start-scan_axis', 'dec');
@@ -216,7 +217,7 @@ test('a source mode from the form: only its fields shown, an unknown name refuse
     turnaround_s: 3,
   });
   assert.equal(record.parameters.source.duration_s, 15);
-  assert.equal(record.parameters.source.dec_deg, 25);
+  assert.equal(record.parameters.source.dec_deg, 30);
   // Progress goes by the clock for a source (a map's hour angle runs back and forth):
   // before the track's UTC start, through the approach and the settling, the page
   // counts down to it.
