@@ -1,6 +1,6 @@
 // The schedule panel against the real binary: an observation queued from the start form
 // at a UTC start is begun by the console at its time and shown with its run; a queued
-// entry is removed; an E-stop pauses the schedule, the console's refusal of a resume
+// entry is moved to another start and removed; an E-stop pauses the schedule, the console's refusal of a resume
 // before the reset appears word for word, and after the reset it resumes.
 
 import { test, before, after } from 'node:test';
@@ -51,6 +51,18 @@ test('an observation queued from the form begins at its time; an E-stop pauses t
   const later = page.locator('#schedule-list li[data-state="queued"]', { hasText: 'later' });
   await later.waitFor({ timeout: 10_000 });
   assert.match(await page.locator('#schedule-state').innerText(), /^running: 2 queued/);
+  // Moved to another start: a time the console cannot read is refused, word for word.
+  await later.locator('.move').click();
+  await later.locator('.move-start').fill('at nine');
+  await later.locator('.move-save').click();
+  await page.locator('#schedule-error', { hasText: 'ISO 8601' }).waitFor({ timeout: 10_000 });
+  const moved = isoIn(900);
+  await later.locator('.move-start').fill(moved);
+  await later.locator('.move-save').click();
+  await page.locator('#schedule-list li[data-state="queued"]', { hasText: moved.replace('T', ' ') }).waitFor({ timeout: 10_000 });
+  assert.equal(await page.locator('.move-form').count(), 0, 'the form closes once moved');
+  const entries = (await rest(server.base, 'GET', '/schedule')).body.entries;
+  assert.equal(entries.find((e) => e.label === 'later').start_utc, moved);
   await screenshot(page, 'live-schedule');
 
   // The console begins it by itself; the line links its run.
@@ -85,9 +97,9 @@ test('an observation queued from the form begins at its time; an E-stop pauses t
     [[firstId, 'started']],
   );
   await context.close();
-  // The refused resume is logged by the browser itself.
+  // The refused move and resume are logged by the browser itself.
   assert.deepEqual(
-    errors.filter((e) => !/status of 409/.test(e)),
+    errors.filter((e) => !/status of (409|422)/.test(e)),
     [],
   );
 });

@@ -207,6 +207,26 @@ fn parse_date(date: &str) -> Result<(i32, i32, i32), ApiError> {
     Ok((y, m, d))
 }
 
+/// `source`'s visibility on the UTC day `day` for the profile's machine, with UT1 − UTC
+/// and polar motion taken as 0.
+fn day_visibility(
+    profile: &feedtrack_profile::Profile,
+    source: IcrsSource,
+    day: (i32, i32, i32),
+) -> anyhow::Result<feedtrack_sky::Visibility> {
+    let s = &profile.site;
+    let observer = Observer::from_deg(s.longitude_deg, s.latitude_deg, s.height_m)?;
+    let config = profile.controller_config()?;
+    Ok(visibility(
+        source,
+        observer,
+        EarthOrientation::default(),
+        &profile.site(),
+        &config,
+        day,
+    )?)
+}
+
 /// The first stretch of time from `after` on in which `source` stays inside the
 /// workspace for `lasting_s`, looked for over `after`'s UTC day and the next (a window
 /// across midnight is one), off the async runtime's threads (it samples two days):
@@ -217,21 +237,11 @@ pub(super) fn next_window(
     after: feedtrack_sky::UtcInstant,
     lasting_s: f64,
 ) -> anyhow::Result<Option<(feedtrack_sky::UtcInstant, feedtrack_sky::UtcInstant)>> {
-    let s = &profile.site;
-    let observer = Observer::from_deg(s.longitude_deg, s.latitude_deg, s.height_m)?;
-    let config = profile.controller_config()?;
     let (y, m, d, ..) = after.to_utc()?;
     let mut windows: Vec<(feedtrack_sky::UtcInstant, feedtrack_sky::UtcInstant)> = Vec::new();
     let mut day = (y, m, d);
     for _ in 0..2 {
-        let v = visibility(
-            source,
-            observer,
-            EarthOrientation::default(),
-            &profile.site(),
-            &config,
-            day,
-        )?;
+        let v = day_visibility(profile, source, day)?;
         for i in &v.intervals {
             match windows.last_mut() {
                 // Inside at midnight on both sides: one window.
@@ -283,17 +293,8 @@ async fn visibility_of(
     let profile = state.profile.clone();
     let date = q.date.clone();
     let view = tokio::task::spawn_blocking(move || {
-        let s = &profile.site;
-        let observer = Observer::from_deg(s.longitude_deg, s.latitude_deg, s.height_m)?;
         let config = profile.controller_config()?;
-        let v = visibility(
-            source,
-            observer,
-            EarthOrientation::default(),
-            &profile.site(),
-            &config,
-            day,
-        )?;
+        let v = day_visibility(&profile, source, day)?;
         anyhow::Ok(VisibilityView {
             name,
             ra_deg: source.ra_deg(),

@@ -31,6 +31,10 @@ export class SchedulePanel {
   private readonly pause = h('button', { type: 'button', id: 'schedule-pause', class: 'cmd', 'data-needs': 'command' }, 'Pause');
   private readonly resume = h('button', { type: 'button', id: 'schedule-resume', class: 'cmd', 'data-needs': 'command' }, 'Resume');
   private shown = '';
+  /** The queued entry whose start is being changed, and the text typed so far: kept
+   * across re-renders (a refresh must not lose what is being typed). */
+  private editing: { id: number; text: string } | null = null;
+  private last: ScheduleBody | null = null;
 
   constructor(private readonly notify: Notify) {
     this.pause.addEventListener('click', () => void this.act('pause the schedule', () => api.post('/schedule/pause', {})));
@@ -71,10 +75,12 @@ export class SchedulePanel {
     if (answer.kind === 'done') await this.refresh();
   }
 
-  private render(s: ScheduleBody): void {
+  private render(s: ScheduleBody, force = false): void {
     const key = JSON.stringify(s);
-    if (key === this.shown) return;
+    if (key === this.shown && !force) return;
     this.shown = key;
+    this.last = s;
+    if (this.editing && !s.entries.some((e) => e.id === this.editing?.id && e.state === 'queued')) this.editing = null;
     const queued = s.entries.filter((e) => e.state === 'queued').length;
     this.state.dataset.kind = s.paused ? 'paused' : 'running';
     setText(
@@ -91,8 +97,15 @@ export class SchedulePanel {
         const remove = h('button', { type: 'button', class: 'remove', 'data-needs': 'command' }, 'remove');
         gate(remove, true, '', 'Take it out of the schedule (DELETE /schedule/{id})');
         remove.addEventListener('click', () => void this.act('remove the entry', () => api.del('/schedule/{id}', { path: { id: e.id } })));
-        controls.push(remove);
+        const move = h('button', { type: 'button', class: 'move', 'data-needs': 'command' }, 'move');
+        gate(move, true, '', 'Give it another start (PUT /schedule/{id}), checked as a new entry is');
+        move.addEventListener('click', () => {
+          this.editing = this.editing?.id === e.id ? null : { id: e.id, text: e.start_utc };
+          if (this.last) this.render(this.last, true);
+        });
+        controls.push(move, remove);
       }
+      const edit = this.editing?.id === e.id ? this.moveForm(e) : '';
       const how =
         e.state === 'started' && e.run_id !== null
           ? h('a', { href: `#/runs/${e.run_id}`, class: 'run' }, `run ${e.run_id}${e.run_outcome ? `: ${e.run_outcome}` : ''}`)
@@ -107,9 +120,33 @@ export class SchedulePanel {
         h('span', { class: 'state' }, e.state),
         h('span', { class: 'how' }, how),
         h('span', { class: 'schedule-actions' }, ...controls),
+        edit,
       );
     });
+    const focused = this.list.querySelector<HTMLInputElement>('.move-start') === document.activeElement;
     if (rows.length === 0) rows.push(h('li', { class: 'empty' }, 'nothing scheduled: add an observation from the form with a UTC start'));
     this.list.replaceChildren(...rows);
+    if (focused) this.list.querySelector<HTMLInputElement>('.move-start')?.focus();
+  }
+
+  /** The form that gives queued entry `e` another start: its observation as it is. */
+  private moveForm(e: Entry): HTMLElement {
+    const input = h('input', { type: 'text', class: 'move-start', value: this.editing?.text ?? e.start_utc, 'aria-label': 'new start (UTC)', size: 22 });
+    input.addEventListener('input', () => {
+      if (this.editing) this.editing.text = input.value;
+    });
+    const save = h('button', { type: 'submit', class: 'move-save', 'data-needs': 'command' }, 'save');
+    gate(save, true, '', 'Replace the entry with this start');
+    const form = h('form', { class: 'move-form' }, input, save);
+    form.addEventListener('submit', (ev) => {
+      ev.preventDefault();
+      const start = input.value.trim();
+      void this.act('move the entry', async () => {
+        const moved = await api.put('/schedule/{id}', { start_utc: start, observation: e.observation }, { path: { id: e.id } });
+        this.editing = null;
+        return moved;
+      });
+    });
+    return form;
   }
 }

@@ -449,29 +449,14 @@ pub fn ra_at_zenith_now_deg() -> f64 {
     (280.460_618_37 + 360.985_647_366_29 * days + 106.856).rem_euclid(360.0)
 }
 
-/// The UTC instant `seconds_ahead` from now, ISO 8601 to the second (`…Z`).
+/// The UTC instant `seconds_ahead` from now, in whole seconds, ISO 8601 (`…Z`).
 pub fn utc_iso_in(seconds_ahead: u64) -> String {
     let unix_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
         .as_secs()
         + seconds_ahead;
-    let days = unix_s / 86_400;
-    let of_day = unix_s % 86_400;
-    // Civil date from days since 1970 (Howard Hinnant's algorithm).
-    let z = days as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-        of_day / 3600,
-        of_day % 3600 / 60,
-        of_day % 60
-    )
+    let mut text = Vec::new();
+    feedtrack_sim::csv::write_utc(unix_s as f64, &mut text);
+    String::from_utf8(text).unwrap()
 }
