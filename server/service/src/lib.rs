@@ -504,6 +504,13 @@ pub async fn serve(profile: Profile, options: ServeOptions) -> anyhow::Result<()
             allowed,
             host::allowed_hosts_only,
         ));
+    // The graceful shutdown waits for every connection: the stream's clients are told
+    // to go at once, or an open dashboard would hold the console up until it is killed.
+    let streams = state_for_shutdown.stream.clone();
+    let shutdown = async move {
+        shutdown.await;
+        streams.close_all();
+    };
     axum::serve(listener, router)
         .with_graceful_shutdown(shutdown)
         .await

@@ -53,6 +53,9 @@ struct Clients {
 
 struct Hub {
     status: watch::Sender<Option<Arc<str>>>,
+    /// Set when the service shuts down: every client is closed, so the server's
+    /// graceful shutdown has no connection left to wait for.
+    closing: watch::Sender<bool>,
     clients: Mutex<Clients>,
     events_sent: AtomicU64,
     clients_overflowed: AtomicU64,
@@ -69,6 +72,7 @@ pub fn channel() -> StreamSender {
     StreamSender {
         hub: Arc::new(Hub {
             status: watch::channel(None).0,
+            closing: watch::channel(false).0,
             clients: Mutex::new(Clients {
                 next_seq: 1,
                 queues: Vec::new(),
@@ -88,6 +92,12 @@ struct Subscription {
 }
 
 impl StreamSender {
+    /// Closes every client's stream (close code 1001, going away) and any opened from
+    /// now on: the service is shutting down.
+    pub fn close_all(&self) {
+        self.hub.closing.send_replace(true);
+    }
+
     fn clients(&self) -> std::sync::MutexGuard<'_, Clients> {
         self.hub.clients.lock().unwrap_or_else(|e| e.into_inner())
     }
@@ -397,10 +407,20 @@ async fn client(
         }
         None
     };
+    let mut closing = state.stream.hub.closing.subscribe();
+    let shutting_down = async {
+        // Already set, or set later; an error is a hub gone, which is a shutdown too.
+        let _ = closing.wait_for(|c| *c).await;
+        CloseFrame {
+            code: axum::extract::ws::close_code::AWAY,
+            reason: "the console is shutting down".into(),
+        }
+    };
     let refusal = tokio::select! {
         () = send => None,
         r = receive => r,
         f = revoked(&state, token_name, revocations) => Some(f),
+        f = shutting_down => Some(f),
     };
     if let Some(frame) = refusal {
         let _ = tx.send(Message::Close(Some(frame))).await;

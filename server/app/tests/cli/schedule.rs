@@ -1,7 +1,7 @@
 //! The observing schedule through the real console: entries queued over REST begin at
 //! their times, in order, each a normal run; bad entries are refused and change
 //! nothing; an E-stop pauses the schedule and what comes due meanwhile is skipped with
-//! the reason; the schedule outlives a restart, and an entry whose time passed while
+//! the reason, each said on the stream as it happens; the schedule outlives a restart, and an entry whose time passed while
 //! the console was down is skipped as missed. (The rules alone, on a test clock, are the
 //! service crate's `schedule::plan` tests.)
 
@@ -198,6 +198,27 @@ async fn an_estop_pauses_the_schedule_and_the_schedule_outlives_a_restart() {
     let server = Server::start(&[]);
     let db = server.db.clone();
     let c = server.client();
+    // What the stream says of the schedule, until this console stops.
+    let mut stream = server.connect_stream().await;
+    let said = tokio::spawn(async move {
+        use futures_util::StreamExt;
+        let mut events = Vec::new();
+        while let Some(Ok(m)) = stream.next().await {
+            let tokio_tungstenite::tungstenite::Message::Text(t) = m else {
+                continue;
+            };
+            let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
+            if v["type"] == "event"
+                && v["event"]["kind"]
+                    .as_str()
+                    .unwrap()
+                    .starts_with("schedule_")
+            {
+                events.push(v["event"].clone());
+            }
+        }
+        events
+    });
     let source = serde_json::json!({"ra_deg": ra_at_zenith_now_deg(), "dec_deg": 25.0});
     let running = add(
         &c,
@@ -276,6 +297,30 @@ async fn an_estop_pauses_the_schedule_and_the_schedule_outlives_a_restart() {
     .await;
     let added = std::time::Instant::now();
     server.terminate();
+    let events = said.await.unwrap();
+    let kinds: Vec<&str> = events.iter().map(|e| e["kind"].as_str().unwrap()).collect();
+    let of = |kind: &str| {
+        events
+            .iter()
+            .filter(|e| e["kind"] == kind)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(of("schedule_changed").len(), 6, "{kinds:?}");
+    assert_eq!(of("schedule_started")[0]["entry_id"], running, "{events:?}");
+    assert_eq!(of("schedule_paused")[0]["reason"], "E-stop", "{events:?}");
+    let skipped = of("schedule_skipped");
+    assert_eq!(skipped.len(), 1, "{events:?}");
+    assert_eq!(skipped[0]["entry_id"], due_while_paused);
+    assert_eq!(
+        skipped[0]["reason"],
+        "the schedule was paused (E-stop) at its start"
+    );
+    assert_eq!(of("schedule_resumed").len(), 1, "{events:?}");
+    // In the order they happened.
+    let at = |kind: &str| kinds.iter().position(|k| *k == kind).unwrap();
+    assert!(at("schedule_started") < at("schedule_paused"));
+    assert!(at("schedule_paused") < at("schedule_skipped"));
+    assert!(at("schedule_skipped") < at("schedule_resumed"));
     tokio::time::sleep(Duration::from_secs(17).saturating_sub(added.elapsed())).await;
     let db_arg = db.to_str().unwrap().to_string();
     let server = Server::start(&["--db", &db_arg]);

@@ -1,6 +1,7 @@
 //! The stream's rate follows `--stream-rate-hz`, each snapshot carries the loop's latest
-//! telemetry sample under the CSV's column names, and a rate outside 1–200 is refused
-//! before anything starts.
+//! telemetry sample under the CSV's column names (`utc` as ISO 8601 text), a rate
+//! outside 1–200 is refused before anything starts, and an open stream does not hold
+//! the console up when it is told to stop.
 
 use std::time::{Duration, Instant};
 
@@ -43,6 +44,59 @@ async fn snapshots_come_at_the_configured_rate_with_every_telemetry_column() {
         .expect("a measured cabin");
     assert!(z > 15.0, "cabin at z = {z} m");
     assert!(telemetry["loop_late_us"].is_number());
+    // The tick's instant on the console's clock, as the CSV writes it.
+    let utc = telemetry["utc"].as_str().expect("utc as text");
+    let instant = feedtrack_sky::UtcInstant::parse_iso(utc).unwrap();
+    let now_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    assert!(
+        utc.ends_with('Z') && (instant.to_unix_s().unwrap() - now_s).abs() < 60.0,
+        "{utc}"
+    );
+}
+
+#[tokio::test]
+async fn sigterm_closes_the_open_streams_and_the_console_exits() {
+    let mut server = Server::start(&[]);
+    let mut ws = server.connect_stream().await;
+    // The stream is open: its first messages have come.
+    ws.next().await.unwrap().unwrap();
+    let pid = server.child.id().to_string();
+    assert!(
+        std::process::Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    // The client is told the console goes away (1001), and the process ends cleanly.
+    // The bound only keeps a regression from hanging the suite: a graceful shutdown
+    // that waits for the open stream never ends.
+    let close = tokio::time::timeout(Duration::from_secs(30), async {
+        while let Some(Ok(m)) = ws.next().await {
+            if let tokio_tungstenite::tungstenite::Message::Close(frame) = m {
+                return frame;
+            }
+        }
+        None
+    })
+    .await
+    .expect("the stream is closed by the console's shutdown")
+    .expect("a close frame");
+    assert_eq!(u16::from(close.code), 1001, "{close:?}");
+    assert_eq!(close.reason.as_str(), "the console is shutting down");
+    let mut polls = 0;
+    let status = loop {
+        if let Some(status) = server.child.try_wait().unwrap() {
+            break status;
+        }
+        polls += 1;
+        assert!(polls < 300, "the console did not exit after SIGTERM");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert!(status.success(), "{status}");
 }
 
 #[test]
