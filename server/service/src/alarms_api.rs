@@ -17,7 +17,6 @@ use super::alarm_list::{AlarmView, ListError, MAX_SHELVE_S};
 use super::auth::Principal;
 use super::events::EventBody;
 use super::{ApiError, AppState};
-use feedtrack_recorder::NewEvent;
 
 /// `GET /alarms`.
 #[derive(Debug, Serialize, ToSchema)]
@@ -75,13 +74,7 @@ async fn change(
             shelved_until: view.shelved_until,
             acked_by: view.acked_by.clone(),
         };
-        let event = NewEvent {
-            t_s: None,
-            kind: body.kind().into(),
-            severity: body.severity(),
-            message: body.message(),
-            details: body.json(),
-        };
+        let event = body.stored(None);
         if let Err(e) = state.recorder.append_event(run as i64, event).await {
             tracing::warn!(run, "an alarm's {what} was not logged: {e}");
         }

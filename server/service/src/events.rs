@@ -11,7 +11,7 @@ use utoipa::ToSchema;
 
 use super::alarm_list::AlarmView;
 use super::gain_settings::GainsSettings;
-use feedtrack_recorder::Severity;
+use feedtrack_recorder::{NewEvent, Severity};
 use feedtrack_rt::GainSet;
 use feedtrack_rt::alarms::controller_alarm;
 use feedtrack_rt::commands::{Event, RunOutcome};
@@ -381,6 +381,17 @@ impl EventBody {
     /// As JSON (serialising these types cannot fail: no map has non-string keys).
     pub fn json(&self) -> serde_json::Value {
         serde_json::to_value(self).expect("an event body serialises")
+    }
+
+    /// As a run's event log stores it, at run time `t_s` (`None`: not tied to a tick).
+    pub fn stored(&self, t_s: Option<f64>) -> NewEvent {
+        NewEvent {
+            t_s,
+            kind: self.kind().into(),
+            severity: self.severity(),
+            message: self.message(),
+            details: self.json(),
+        }
     }
 }
 

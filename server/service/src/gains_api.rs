@@ -16,7 +16,6 @@ use utoipa_axum::routes;
 use super::events::{CommandResult, EventBody};
 use super::gain_settings::{GainsBody, GainsSettings, gain_keys};
 use super::{ApiError, AppState};
-use feedtrack_recorder::NewEvent;
 use feedtrack_rt::{GainSet, Refusal, RequestError};
 
 /// `GET /gains`: the settings in force and, while tracking, the adapted gains.
@@ -197,16 +196,7 @@ async fn save_gains(State(state): State<AppState>) -> Result<Json<Saved>, ApiErr
         };
         let _ = state
             .recorder
-            .append_event(
-                run as i64,
-                NewEvent {
-                    t_s: None,
-                    kind: body.kind().into(),
-                    severity: body.severity(),
-                    message: body.message(),
-                    details: body.json(),
-                },
-            )
+            .append_event(run as i64, body.stored(None))
             .await;
     }
     result?;

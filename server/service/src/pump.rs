@@ -10,7 +10,7 @@ use std::time::{Duration, Instant, SystemTime};
 
 use super::alarm_list::{AlarmList, Moment, Utc};
 use super::events::EventBody;
-use feedtrack_recorder::{NewEvent, Outcome, Recorder};
+use feedtrack_recorder::{Outcome, Recorder};
 use feedtrack_rt::alarms::{self as catalogue, controller_alarm};
 use feedtrack_rt::commands::{Event, ModeKind, RunOutcome};
 use feedtrack_rt::{GainSet, RtHandle, RtSample};
@@ -348,13 +348,7 @@ impl EventLog {
         let Some((run, start)) = self.run_at(tick) else {
             return;
         };
-        let event = NewEvent {
-            t_s: Some(tick.saturating_sub(start) as f64 * self.period_s),
-            kind: body.kind().into(),
-            severity: body.severity(),
-            message: body.message(),
-            details: body.json(),
-        };
+        let event = body.stored(Some(tick.saturating_sub(start) as f64 * self.period_s));
         if !self.recorder.append_event_blocking(run as i64, event) {
             tracing::warn!(run, "the recorder has stopped: an event of the run is lost");
         }

@@ -14,7 +14,6 @@ use super::{ObservingMode, table};
 use crate::AppState;
 use crate::control_api;
 use crate::events::EventBody;
-use feedtrack_recorder::NewEvent;
 
 /// How often the runner looks when nothing wakes it.
 const PERIOD: Duration = Duration::from_millis(500);
@@ -214,14 +213,11 @@ async fn begin(state: &AppState, row: &table::EntryRow) -> anyhow::Result<()> {
         entry_id: row.id,
         run_id,
     };
-    let event = NewEvent {
-        t_s: None,
-        kind: body.kind().into(),
-        severity: body.severity(),
-        message: body.message(),
-        details: body.json(),
-    };
-    if let Err(e) = state.recorder.append_event(run_id as i64, event).await {
+    if let Err(e) = state
+        .recorder
+        .append_event(run_id as i64, body.stored(None))
+        .await
+    {
         tracing::warn!(
             run_id,
             "the schedule's start was not logged in the run: {e}"
