@@ -495,11 +495,11 @@ impl Controller {
             .feed_pose_at(t, &(cabin_meas.rotation * Vector3::y()))
             .map_err(|_| Fault::DesiredPose)?;
         let (kp, ki, kd) = gain_vectors(&self.supervisor);
-        let (ra_app_rad, dec_app_rad) = self.track.pointed_ra_dec_at(t);
+        let (hour_angle_rad, ra_app_rad, dec_app_rad) = self.track.pointed_place_at(t);
         let telemetry = TelemetrySample {
             t_s: t,
             utc_unix_s: self.track.utc_unix_s_at(t),
-            hour_angle_rad: self.track.hour_angle_at(t),
+            hour_angle_rad,
             ra_app_rad,
             dec_app_rad,
             feed_des,
@@ -599,11 +599,11 @@ impl Controller {
     fn fault_telemetry(&self, input: &TickInput, held: &Legs) -> TelemetrySample {
         let nan = unknown_pose();
         let (kp, ki, kd) = gain_vectors(&self.supervisor);
-        let (ra_app_rad, dec_app_rad) = self.track.pointed_ra_dec_at(input.t_s);
+        let (hour_angle_rad, ra_app_rad, dec_app_rad) = self.track.pointed_place_at(input.t_s);
         TelemetrySample {
             t_s: input.t_s,
             utc_unix_s: self.track.utc_unix_s_at(input.t_s),
-            hour_angle_rad: self.track.hour_angle_at(input.t_s),
+            hour_angle_rad,
             ra_app_rad,
             dec_app_rad,
             feed_des: nan,

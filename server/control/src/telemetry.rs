@@ -76,7 +76,7 @@ pub struct TelemetrySample {
     /// Hour angle pointed at (the source's, or an offset position's), rad.
     pub hour_angle_rad: f64,
     /// Apparent right ascension pointed at, CIO-based, rad; NaN without a clock
-    /// ([`crate::trajectory::Track::pointed_ra_dec_at`]).
+    /// ([`crate::trajectory::Track::pointed_place_at`]).
     pub ra_app_rad: f64,
     /// Apparent declination pointed at, rad.
     pub dec_app_rad: f64,

@@ -476,7 +476,7 @@ impl Track {
     }
 
     /// The same track with the Earth rotation angle `era0_rad` at its time 0, so that a
-    /// held feed's right ascension is known ([`Track::pointed_ra_dec_at`]).
+    /// held feed's right ascension is known ([`Track::pointed_place_at`]).
     pub fn with_era_at_start(mut self, era0_rad: f64) -> Self {
         self.era0_rad = Some(era0_rad);
         self
@@ -649,12 +649,13 @@ impl Track {
         self.pointed_at(t_s).0
     }
 
-    /// The apparent right ascension and declination pointed at, at `t_s`, rad: the
-    /// right ascension CIO-based (the Earth rotation angle plus the site's east
-    /// longitude, less the hour angle pointed at: the IAU 2006 intermediate right
+    /// The place pointed at, at `t_s`, rad, from one evaluation of the path: the hour
+    /// angle ([`Track::hour_angle_at`]), and the apparent right ascension and
+    /// declination — the right ascension CIO-based (the Earth rotation angle plus the
+    /// site's east longitude, less the hour angle: the IAU 2006 intermediate right
     /// ascension, which differs from the equinox-based one by the equation of the
     /// origins), in [0, 2π); NaN on a track without a clock (given by hour angle).
-    pub fn pointed_ra_dec_at(&self, t_s: f64) -> (f64, f64) {
+    pub fn pointed_place_at(&self, t_s: f64) -> (f64, f64, f64) {
         let (h, d) = self.pointed_at(t_s);
         let era0 = match &self.path {
             Path::Apparent(p) => Some(p.era0_rad()),
@@ -665,7 +666,7 @@ impl Track {
             (era0 + EARTH_ROTATION_RATE_RAD_S * t + self.site.longitude_rad - h)
                 .rem_euclid(std::f64::consts::TAU)
         });
-        (ra, d)
+        (h, ra, d)
     }
 
     /// The UTC instant of track time `t_s`, Unix s; NaN for a track without a clock.

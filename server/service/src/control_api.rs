@@ -599,16 +599,7 @@ async fn prepare(
             // second starts when it will have ended.
             let first = now.plus_s(SETTLE_S + START_MARGIN_S);
             let source = source_of(req, mode, first.to_iso())?;
-            let window_of = (source.ra_deg, source.dec_deg, source.duration_s);
-            let lead_s = match prepare_track(state, config, Observation::Source(source)).await {
-                Ok((_, _, _, lead_s)) => lead_s,
-                Err(ApiError::Unprocessable(why)) => {
-                    return Err(ApiError::Unprocessable(
-                        with_next_window(state, why, window_of, first).await,
-                    ));
-                }
-                Err(e) => return Err(e),
-            };
+            let (_, _, _, lead_s) = prepare_source(state, config, source, first).await?;
             let start = UtcInstant::now()
                 .map_err(clock)?
                 .plus_s((lead_s + START_MARGIN_S).ceil());
@@ -636,17 +627,8 @@ async fn prepare(
                 )));
             }
             let source = source_of(req, mode, text.to_string())?;
-            let window_of = (source.ra_deg, source.dec_deg, source.duration_s);
             let (observation, track, prepared, lead_s) =
-                match prepare_track(state, config, Observation::Source(source)).await {
-                    Ok(prepared) => prepared,
-                    Err(ApiError::Unprocessable(why)) => {
-                        return Err(ApiError::Unprocessable(
-                            with_next_window(state, why, window_of, start).await,
-                        ));
-                    }
-                    Err(e) => return Err(e),
-                };
+                prepare_source(state, config, source, start).await?;
             if ahead_s < lead_s + START_MARGIN_S {
                 let earliest = now.plus_s((lead_s + START_MARGIN_S).ceil());
                 return Err(ApiError::Unprocessable(format!(
@@ -659,22 +641,27 @@ async fn prepare(
     }
 }
 
-/// `why` a source observation at `start` was refused, with when the source is next in
-/// the workspace for the observation's length (`(ra_deg, dec_deg, duration_s)`), so
-/// the observer knows when to try again.
-async fn with_next_window(
+/// [`prepare_track`] of a source observation starting at `start`; a refusal says when
+/// the source is next in the workspace for the observation's length, so the observer
+/// knows when to try again.
+async fn prepare_source(
     state: &AppState,
-    why: String,
-    (ra_deg, dec_deg, duration_s): (f64, f64, f64),
+    config: ControllerConfig,
+    source: SourceObservation,
     start: UtcInstant,
-) -> String {
+) -> Result<(Observation, Track, StartRequest, f64), ApiError> {
+    let (ra_deg, dec_deg, duration_s) = (source.ra_deg, source.dec_deg, source.duration_s);
+    let why = match prepare_track(state, config, Observation::Source(source)).await {
+        Err(ApiError::Unprocessable(why)) => why,
+        other => return other,
+    };
     let profile = state.profile.clone();
     let found = tokio::task::spawn_blocking(move || {
         let source = feedtrack_sky::IcrsSource::from_deg(ra_deg, dec_deg)?;
         super::sky_api::next_window(&profile, source, start, duration_s)
     })
     .await;
-    match found {
+    let why = match found {
         Ok(Ok(Some((from, to)))) => format!(
             "{why}; the source is next inside the workspace for {duration_s:.0} s from {} to {} (UTC)",
             from.to_iso(),
@@ -691,7 +678,8 @@ async fn with_next_window(
             tracing::warn!("the next window of a refused start: {e}");
             why
         }
-    }
+    };
+    Err(ApiError::Unprocessable(why))
 }
 
 /// A controlled stop of the running observation.

@@ -12,6 +12,13 @@ use serde_json::Value;
 
 #[tokio::test]
 async fn snapshots_come_at_the_configured_rate_with_every_telemetry_column() {
+    let unix_s = || {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs_f64()
+    };
+    let before_s = unix_s();
     let server = Server::start(&["--sim-park", "paper-start", "--stream-rate-hz", "10"]);
     let mut ws = server.connect_stream().await;
     let t0 = Instant::now();
@@ -44,15 +51,15 @@ async fn snapshots_come_at_the_configured_rate_with_every_telemetry_column() {
         .expect("a measured cabin");
     assert!(z > 15.0, "cabin at z = {z} m");
     assert!(telemetry["loop_late_us"].is_number());
-    // The tick's instant on the console's clock, as the CSV writes it.
+    // The tick's instant on the console's clock, as the CSV writes it: after this test
+    // began, before the snapshot was read.
     let utc = telemetry["utc"].as_str().expect("utc as text");
-    let instant = feedtrack_sky::UtcInstant::parse_iso(utc).unwrap();
-    let now_s = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
+    let at_s = feedtrack_sky::UtcInstant::parse_iso(utc)
         .unwrap()
-        .as_secs_f64();
+        .to_unix_s()
+        .unwrap();
     assert!(
-        utc.ends_with('Z') && (instant.to_unix_s().unwrap() - now_s).abs() < 60.0,
+        utc.ends_with('Z') && before_s <= at_s && at_s <= unix_s(),
         "{utc}"
     );
 }

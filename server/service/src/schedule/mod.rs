@@ -271,9 +271,7 @@ async fn add_entry(
     let pool = state.store.pool();
     let id = table::insert(pool, &new).await.map_err(database)?;
     changed(&state, id, "added");
-    let row = table::get(pool, id).await.map_err(database)?;
-    let row = row.ok_or_else(|| ApiError::Internal(anyhow::anyhow!("entry {id} vanished")))?;
-    Ok((StatusCode::CREATED, Json(view(row))))
+    Ok((StatusCode::CREATED, Json(stored(pool, id).await?)))
 }
 
 /// Replaces a queued entry, checked as a new one is.
@@ -301,10 +299,14 @@ async fn replace_entry(
         )));
     }
     changed(&state, id, "replaced");
+    Ok(Json(stored(pool, id).await?))
+}
+
+/// Entry `id` as just written, for the answer (held under the edit lock: it is there).
+async fn stored(pool: &sqlx::SqlitePool, id: i64) -> Result<ScheduleEntry, ApiError> {
     let row = table::get(pool, id).await.map_err(database)?;
-    Ok(Json(view(row.ok_or_else(|| {
-        ApiError::Internal(anyhow::anyhow!("entry {id} vanished"))
-    })?)))
+    row.map(view)
+        .ok_or_else(|| ApiError::Internal(anyhow::anyhow!("entry {id} vanished")))
 }
 
 /// Removes a queued entry (started and skipped ones stay, as the schedule's history).
