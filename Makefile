@@ -10,6 +10,7 @@ test:
 	tools/timed cargo clippy --workspace --all-targets --locked -- -D warnings
 	tools/timed tools/check-layers.py --self-test
 	tools/timed tools/check-md-refs.py --self-test
+	tools/ensure-debian-deps.sh openssl
 	tools/timed cargo test --workspace --locked
 	tools/timed $(MAKE) stress-test
 	tools/timed $(MAKE) doctest

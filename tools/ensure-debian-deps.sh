@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs from Debian's packages what a make target needs and the machine lacks:
 # `node` (Node.js and npm, to build the dashboard), `chromium` (for its browser tests) and
-# `stress-ng` (for `make stress-test`).
-# Usage: tools/ensure-debian-deps.sh node|chromium|stress-ng... Fails loudly when it cannot.
+# `stress-ng` (for `make stress-test`) and `openssl` (the bus certificates' independent
+# check in the bus crate's tests).
+# Usage: tools/ensure-debian-deps.sh node|chromium|stress-ng|openssl... Fails loudly when it
+# cannot.
 set -euo pipefail
 
 missing=()
@@ -14,6 +16,7 @@ for need in "$@"; do
         ;;
     chromium) [[ -x /usr/bin/chromium ]] || missing+=(chromium) ;;
     stress-ng) command -v stress-ng >/dev/null 2>&1 || missing+=(stress-ng) ;;
+    openssl) command -v openssl >/dev/null 2>&1 || missing+=(openssl) ;;
     *)
         echo "error: unknown requirement $need" >&2
         exit 2
@@ -39,7 +42,8 @@ export DEBIAN_FRONTEND=noninteractive
 for p in "${missing[@]}"; do
     if { [[ $p == chromium ]] && [[ ! -x /usr/bin/chromium ]]; } ||
         { [[ $p == nodejs ]] && ! command -v node >/dev/null; } ||
-        { [[ $p == stress-ng ]] && ! command -v stress-ng >/dev/null; }; then
+        { [[ $p == stress-ng ]] && ! command -v stress-ng >/dev/null; } ||
+        { [[ $p == openssl ]] && ! command -v openssl >/dev/null; }; then
         echo "error: $p did not install" >&2
         exit 1
     fi

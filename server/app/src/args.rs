@@ -43,6 +43,60 @@ pub enum Command {
     },
     /// Run a device computer: one role (or the whole plant) on the device bus.
     Node(NodeArgs),
+    /// Make the device bus's TLS identities: its authority, the console's, each node's.
+    Cert(CertArgs),
+}
+
+/// Options of `feedtrack cert`.
+#[derive(Args, Debug, Clone)]
+pub struct CertArgs {
+    /// The folder of the machine's identities (made if absent). An authority already
+    /// there (`ca.pem`, `ca.key`) signs the new ones; no existing file is overwritten.
+    #[arg(long)]
+    pub dir: PathBuf,
+    /// A name or address the nodes reach the console by (repeatable); makes
+    /// `console.pem` and `console.key`, valid for these.
+    #[arg(long = "console-host")]
+    pub console_hosts: Vec<String>,
+    /// A node's identity, NAME=ROLES (repeatable): `NAME.pem` and `NAME.key`, whose
+    /// certificate grants ROLES, comma-separated (`tracker`, `actuators,winches`) or
+    /// `plant` for all three.
+    #[arg(long = "node", value_parser = parse_node_identity)]
+    pub nodes: Vec<(String, Vec<feedtrack_rt::drivers::Role>)>,
+}
+
+fn parse_node_identity(s: &str) -> Result<(String, Vec<feedtrack_rt::drivers::Role>), String> {
+    use feedtrack_rt::drivers::Role;
+    let (name, roles) = s.split_once('=').ok_or_else(|| {
+        format!("{s:?}: expected NAME=ROLES, e.g. plant=plant or drives=actuators,winches")
+    })?;
+    let name_ok = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        && !["ca", "console"].contains(&name);
+    if !name_ok {
+        return Err(format!(
+            "{name:?}: a node's file name is letters, digits, '-' and '_' (not ca or console)"
+        ));
+    }
+    let mut granted = Vec::new();
+    for word in roles.split(',') {
+        match word {
+            "plant" => granted.extend(Role::ALL),
+            _ => granted.push(
+                Role::ALL
+                    .into_iter()
+                    .find(|r| r.name() == word)
+                    .ok_or_else(|| {
+                        format!("{word:?}: expected tracker, actuators, winches or plant")
+                    })?,
+            ),
+        }
+    }
+    granted.sort_by_key(|r| *r as usize);
+    granted.dedup();
+    Ok((name.to_string(), granted))
 }
 
 /// Options of `feedtrack node`.

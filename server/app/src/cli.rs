@@ -28,6 +28,7 @@ pub fn run() -> ExitCode {
         Command::Workspace(args) => workspace(&args),
         Command::Token { action } => token(action),
         Command::Node(args) => node(&args),
+        Command::Cert(args) => cert(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -100,6 +101,27 @@ fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             spawn_loop: feedtrack_bus::spawn_loop,
         },
     ))
+}
+
+fn cert(args: &CertArgs) -> anyhow::Result<()> {
+    if args.console_hosts.is_empty() && args.nodes.is_empty() {
+        anyhow::bail!("nothing to make: give --console-host HOST and/or --node NAME=ROLES");
+    }
+    let made = feedtrack_bus::tls::make(&args.dir, &args.console_hosts, &args.nodes)?;
+    for (path, kept) in &made.files {
+        println!(
+            "{} {}",
+            if *kept { "kept " } else { "wrote" },
+            path.display()
+        );
+    }
+    println!(
+        "Each computer's profile names its own pair, relative to the profile's folder:\n\
+         [network.tls]\nca_certificate = \"ca.pem\"\ncertificate = \"NAME.pem\"\n\
+         private_key = \"NAME.key\"\nand its console_endpoint is quic/HOST:PORT. Keep ca.key off the \
+         machine's computers: it makes identities."
+    );
+    Ok(())
 }
 
 fn node(args: &NodeArgs) -> anyhow::Result<()> {

@@ -2,10 +2,12 @@
 //! multicast scouting off and one explicit endpoint (`sim-50m-zenoh.toml`): an
 //! observation runs and is recorded as with the built-in simulator; a killed tracker
 //! node faults the run within the watchdog time, and once restarted is taken back by a
-//! fault reset.
+//! fault reset; on a TLS bus, forged, jumped and foreign messages are refused, counted,
+//! and change nothing.
 
 mod common;
 
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use common::nodes::{Node, TEST_WATCHDOG_MS, free_port, test_profile};
@@ -195,6 +197,10 @@ async fn an_observation_over_the_bus_is_recorded_as_with_the_built_in_simulator(
         );
     }
     let age = &bus["tracker_age_at_use"];
+    eprintln!(
+        "TCP bus: tracker transport {}, age at use {age}",
+        bus["tracker_transport"]
+    );
     assert!(age["count"].as_u64().unwrap() > 5000, "{bus}");
     // The simulated tracker delivers 2 ms after it measures. A node publishes what its
     // step has just computed, the plant one period on, where the built-in loop reads it
@@ -203,6 +209,237 @@ async fn an_observation_over_the_bus_is_recorded_as_with_the_built_in_simulator(
     let p50 = age["p50_us"].as_f64().unwrap();
     assert!((1000.0..5000.0).contains(&p50), "{bus}");
     assert_eq!(bus["outbox_dropped"], 0);
+}
+
+/// The test profile on a TLS bus at `endpoint`, as the computer whose identity is
+/// `name` (`NAME.pem` and `NAME.key` in `dir`, beside `ca.pem`); written into `dir`.
+fn tls_profile(dir: &Path, endpoint: &str, name: &str) -> PathBuf {
+    let text = std::fs::read_to_string(test_profile()).unwrap();
+    let mut text: String = text
+        .lines()
+        .map(|l| match l.starts_with("console_endpoint") {
+            true => format!("console_endpoint = \"{endpoint}\"\n"),
+            false => format!("{l}\n"),
+        })
+        .collect();
+    text += &format!(
+        "\n[network.tls]\nca_certificate = \"ca.pem\"\ncertificate = \"{name}.pem\"\n\
+         private_key = \"{name}.key\"\n"
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `feedtrack cert ARGS`, which must succeed.
+fn cert(args: &[&str]) {
+    let out = common::command_in(&[])
+        .arg("cert")
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "feedtrack cert {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A session on the bus as the computer of `profile`, which publishes leg readings
+/// as that computer should not.
+struct Forger {
+    session: zenoh::Session,
+    key: String,
+}
+
+impl Forger {
+    fn open(profile: &Path) -> Forger {
+        let config = feedtrack_profile::Profile::load(profile)
+            .unwrap()
+            .bus_config(None)
+            .unwrap();
+        let session = feedtrack_bus::bus::open(&config, feedtrack_bus::bus::Side::Node, None)
+            .expect("a session");
+        let key = feedtrack_bus::bus::Topic::Legs.key(&config.key_prefix);
+        Forger { session, key }
+    }
+
+    /// Leg readings with the stream's `incarnation`, each `seq` of `seqs`, every leg
+    /// at 0.75 m (0.1 m from where the legs are), 2 ms apart; how many were sent.
+    fn leg_readings(&self, incarnation: u64, seqs: impl Iterator<Item = u64>) -> u64 {
+        use feedtrack_bus::wire::{Body, Envelope, encode};
+        use zenoh::Wait;
+        let mut sent = 0;
+        for seq in seqs {
+            let body = Body::LegState {
+                lengths_m: [0.75; 6],
+                answers_tick: None,
+                step: seq,
+            };
+            let sent_ns = feedtrack_rt::wall_clock::unix_ns();
+            self.session
+                .put(
+                    &self.key,
+                    encode(&Envelope::new(incarnation, seq, sent_ns, body)),
+                )
+                .wait()
+                .unwrap();
+            sent += 1;
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        sent
+    }
+}
+
+/// On a bus with mutual TLS and access control (`feedtrack cert`'s identities): a
+/// node with the tracker's certificate publishing leg readings with the actuators'
+/// incarnation and sequence numbers is refused by the console's access control and
+/// counted; the actuators' own certificate sending them a million numbers ahead is
+/// refused by the freshness gate and counted; a node whose certificate another
+/// authority signed never joins; a node whose certificate does not grant its role is
+/// refused at its start. The run is unaffected: it completes as on a plain bus, and no
+/// forged message reached the loop. Without the access control the tracker's forgeries
+/// are taken (every leg 0.1 m off: a following-error fault); without the bound on the
+/// sequence jump, the genuine readings after the jumped one are all stale and the
+/// actuators' link is lost.
+#[tokio::test]
+async fn on_a_tls_bus_forged_jumped_and_foreign_messages_are_refused_counted_and_change_nothing() {
+    let _one = SERIAL.lock().await;
+    let ids = tempfile::tempdir().unwrap();
+    let dir = ids.path();
+    let d = dir.to_str().unwrap();
+    cert(&[
+        "--dir",
+        d,
+        "--console-host",
+        "127.0.0.1",
+        "--node",
+        "plant=plant",
+    ]);
+    // Added later, signed by the same authority.
+    cert(&[
+        "--dir",
+        d,
+        "--node",
+        "spy=tracker",
+        "--node",
+        "drives=actuators",
+    ]);
+    let strangers = tempfile::tempdir().unwrap();
+    let sd = strangers.path().to_str().unwrap();
+    cert(&["--dir", sd, "--node", "plant=plant"]);
+    // The stranger trusts this machine's authority: only its own certificate is foreign.
+    std::fs::copy(dir.join("ca.pem"), strangers.path().join("ca.pem")).unwrap();
+
+    let endpoint = format!("quic/127.0.0.1:{}", free_port());
+    let console_profile = tls_profile(dir, &endpoint, "console");
+    let spy = tls_profile(dir, &endpoint, "spy");
+    let drives = tls_profile(dir, &endpoint, "drives");
+    let out = common::command_in(&[])
+        .args(["node", "tracker", "--profile", drives.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && e.contains("does not grant tracker"),
+        "{e}"
+    );
+
+    let node = Node::start_on(
+        &[],
+        "plant",
+        &tls_profile(dir, &endpoint, "plant"),
+        &endpoint,
+        &[],
+    );
+    let stranger = Node::start_on(
+        &[],
+        "plant",
+        &tls_profile(strangers.path(), &endpoint, "plant"),
+        &endpoint,
+        &["--sim-seed", "9"],
+    );
+    let server = Server::start(&[
+        "--profile",
+        console_profile.to_str().unwrap(),
+        "--bus",
+        &endpoint,
+        "--sim-park",
+        "paper-start",
+    ]);
+    let c = server.client();
+    wait_for_devices(&c, &server).await;
+    // The forgers connect while the machine is idle, and forge once it tracks, past the
+    // start's transient (legs at their top speed: docs/PERFORMANCE.md, "Under stress").
+    // On a thread of their own: Zenoh cannot run inside the test's tokio runtime.
+    let (go, started) = std::sync::mpsc::channel::<(u64, u64)>();
+    let forgers = std::thread::spawn(move || {
+        let (spy, drives) = (Forger::open(&spy), Forger::open(&drives));
+        let (incarnation, seq) = started.recv().unwrap();
+        // The spy's numbers run ahead of the genuine ones (2.5 a millisecond against 1),
+        // so without the access control they would be taken.
+        let spied = spy.leg_readings(incarnation, (0..400).map(|i| seq + 100 + 5 * i));
+        let jumped = drives.leg_readings(incarnation, (0..100).map(|i| seq + 1_000_000 + i));
+        (spied, jumped)
+    });
+    let (code, body) = post_json(&c, &server, "observations", Some(&short_observation())).await;
+    assert_eq!(code, 201, "{body}");
+    let run_id = body["run_id"].as_u64().unwrap();
+    wait_for_mode(&c, &server, "tracking", Duration::from_secs(30)).await;
+    tokio::time::sleep(Duration::from_secs(2)).await;
+
+    let bus = get_value(&c, &server, "bus").await;
+    assert_eq!(bus["tls"], true, "{bus}");
+    assert_eq!(bus["acl_refused"], 0, "{bus}");
+    let legs = role(&bus, "actuators");
+    let incarnation = legs["incarnation"].as_u64().unwrap();
+    go.send((incarnation, legs["last_seq"].as_u64().unwrap()))
+        .unwrap();
+    while !forgers.is_finished() {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let (spy_sent, jumped_sent) = forgers.join().unwrap();
+
+    let run = loop {
+        let d = get_value(&c, &server, &format!("runs/{run_id}")).await;
+        if d["outcome"] != "running" {
+            break d;
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    };
+    // The access control's count is read once a second.
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let bus = get_value(&c, &server, "bus").await;
+    assert_eq!(
+        run["outcome"],
+        "completed",
+        "{run}\n{bus}\n{}",
+        node.log_text()
+    );
+    // Measured, not asserted: the cost of QUIC and the access control on the way.
+    eprintln!(
+        "QUIC bus: feed RMS {:.3} mm, max {:.3} mm; tracker transport {}, age at use {}",
+        metric(&run, "feed_meas_pos_err_mm", "rms"),
+        metric(&run, "feed_meas_pos_err_mm", "max"),
+        bus["tracker_transport"],
+        bus["tracker_age_at_use"]
+    );
+    let refused = bus["acl_refused"].as_u64().unwrap();
+    eprintln!("access control refused {refused} of {spy_sent} forged messages");
+    assert!(refused >= spy_sent, "{bus}");
+    let legs = role(&bus, "actuators");
+    assert_eq!(legs["jump_refused"], jumped_sent, "{bus}");
+    assert_eq!(legs["incarnation"], incarnation, "{bus}");
+    for name in ["tracker", "actuators", "winches"] {
+        let r = role(&bus, name);
+        // Nothing of the stranger's (another incarnation) reached a gate.
+        assert_eq!(r["restart_refused"], 0, "{bus}");
+        assert_eq!(r["restarts"], 0, "{bus}");
+        assert_eq!(r["refused"], 0, "{bus}");
+    }
+    assert!(metric(&run, "feed_meas_pos_err_mm", "max") < 4.0, "{run}");
+    let log = stranger.log_text();
+    assert!(log.contains("not connected to the console"), "{log}");
 }
 
 #[tokio::test]

@@ -13,9 +13,10 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use zenoh::Wait;
 
+use super::tls;
+pub use super::topic::Topic;
 use super::wire::{Body, Envelope, encode};
 use feedtrack_profile::BusConfig;
-use feedtrack_rt::drivers::Role;
 use feedtrack_rt::realtime_thread::{CpuChoice, RealtimePolicy, configure_thread_named};
 use feedtrack_rt::wall_clock::unix_ns;
 
@@ -43,16 +44,39 @@ pub fn open(
     side: Side,
     io_priority: Option<u8>,
 ) -> anyhow::Result<zenoh::Session> {
+    let endpoint = config.console_endpoint.clone();
     let config = config.clone();
-    std::thread::Builder::new()
+    let (done, opened) = std::sync::mpsc::channel();
+    let join = std::thread::Builder::new()
         .name("feedtrack-bus-open".into())
         .spawn(move || {
             configure_thread_named("device bus threads", &io_policy(io_priority));
-            open_here(&config, side)
-        })?
-        .join()
-        .map_err(|_| anyhow::anyhow!("opening the device bus panicked"))?
+            let _ = done.send(open_here(&config, side));
+        })?;
+    // A node's session opens once it reaches the console, which it keeps trying: say so
+    // now and then, or a refused identity would look like a hang.
+    let waited = Instant::now();
+    loop {
+        match opened.recv_timeout(STILL_CONNECTING) {
+            Ok(result) => {
+                let _ = join.join();
+                return result;
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => tracing::warn!(
+                "not connected to the console at {endpoint} after {:.0} s, still trying: is it \
+                 up and reachable, and (on a TLS bus) does it take this node's certificate? A \
+                 refused certificate is in the console's log (\"invalid peer certificate\")",
+                waited.elapsed().as_secs_f64()
+            ),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                anyhow::bail!("opening the device bus panicked")
+            }
+        }
+    }
 }
+
+/// How often a node that has not reached its console says so.
+const STILL_CONNECTING: Duration = Duration::from_secs(5);
 
 /// The bus's threads: SCHED_FIFO at `priority`, not pinned, no spin.
 fn io_policy(priority: Option<u8>) -> RealtimePolicy {
@@ -85,6 +109,12 @@ fn open_here(config: &BusConfig, side: Side) -> anyhow::Result<zenoh::Session> {
             ),
         ]),
     }
+    if let Some(tls) = &config.tls {
+        settings.extend(match side {
+            Side::Console => tls::console_settings(tls, &config.key_prefix),
+            Side::Node => tls::node_settings(tls),
+        });
+    }
     for (key, value) in settings {
         c.insert_json5(key, &value)
             .map_err(|e| anyhow::anyhow!("zenoh configuration {key} = {value}: {e}"))?;
@@ -102,52 +132,6 @@ fn open_here(config: &BusConfig, side: Side) -> anyhow::Result<zenoh::Session> {
                 }
             )
         })
-}
-
-/// A stream on the bus.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Topic {
-    /// Tracker → console: cabin poses.
-    Cabin,
-    /// Actuators → console: leg lengths read.
-    Legs,
-    /// Actuators → console: the drives' gains in force (every second and on change).
-    GainsInForce,
-    /// Winches → console: lengths held and tensions.
-    Winches,
-    /// Console → actuators: leg commands.
-    LegCommands,
-    /// Console → actuators: new drive gains.
-    SetGains,
-    /// Console → winches: cable commands.
-    CableCommands,
-    /// Console → nodes: pings.
-    Ping,
-    /// A node → console: the answer to a ping for one role.
-    Pong(Role),
-    /// A plant node → a tracker node: the simulated laser head's samples, when the
-    /// plant node does not serve the tracker itself (`feedtrack node tracker --laser
-    /// bus` bridges them).
-    Laser,
-}
-
-impl Topic {
-    /// The key below the prefix.
-    pub fn key(self, prefix: &str) -> String {
-        let tail = match self {
-            Topic::Cabin => "tracker/cabin".to_string(),
-            Topic::Legs => "actuators/legs".into(),
-            Topic::GainsInForce => "actuators/gains".into(),
-            Topic::Winches => "winches/state".into(),
-            Topic::LegCommands => "actuators/command".into(),
-            Topic::SetGains => "actuators/set-gains".into(),
-            Topic::CableCommands => "winches/command".into(),
-            Topic::Ping => "console/ping".into(),
-            Topic::Pong(role) => format!("{role}/pong"),
-            Topic::Laser => "sim/laser".into(),
-        };
-        format!("{prefix}/{tail}")
-    }
 }
 
 /// What the outbox publishes on top of what it is given.
@@ -364,29 +348,6 @@ pub fn incarnation() -> u64 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn every_stream_has_its_own_key_under_the_prefix() {
-        let topics = [
-            Topic::Cabin,
-            Topic::Legs,
-            Topic::GainsInForce,
-            Topic::Winches,
-            Topic::LegCommands,
-            Topic::SetGains,
-            Topic::CableCommands,
-            Topic::Ping,
-            Topic::Pong(Role::Tracker),
-            Topic::Pong(Role::Actuators),
-            Topic::Pong(Role::Winches),
-            Topic::Laser,
-        ];
-        let keys: std::collections::HashSet<String> =
-            topics.iter().map(|t| t.key("ft/a")).collect();
-        assert_eq!(keys.len(), topics.len());
-        assert!(keys.iter().all(|k| k.starts_with("ft/a/")));
-        assert_eq!(Topic::Pong(Role::Winches).key("p"), "p/winches/pong");
-    }
-
     fn free_port() -> u16 {
         std::net::TcpListener::bind("127.0.0.1:0")
             .and_then(|l| l.local_addr())
@@ -407,6 +368,8 @@ mod tests {
             clock: feedtrack_profile::ClockMode::Estimate,
             startup_timeout_s: 1.0,
             compensate_leg_lag: true,
+            command_playout_s: 1e-3,
+            tls: None,
         };
         let session = open(&config, Side::Console, None).expect("a session");
         let heard = Arc::new(AtomicU64::new(0));

@@ -21,6 +21,8 @@ pub mod clock;
 pub mod fresh;
 pub mod node;
 pub mod playout;
+pub mod tls;
+pub mod topic;
 pub mod wire;
 pub mod zenoh_drivers;
 
@@ -42,11 +44,7 @@ pub fn driver_plan(
     match kinds {
         ("sim", "sim", "sim") => feedtrack_rt::sim_drivers::plan(profile, options),
         ("zenoh", "zenoh", "zenoh") => {
-            let network = profile
-                .network
-                .as_ref()
-                .ok_or_else(|| anyhow::anyhow!("network: missing, and the drivers are zenoh"))?;
-            let setup = zenoh_drivers::ZenohSetup::open(&network.config(bus_endpoint))?;
+            let setup = zenoh_drivers::ZenohSetup::open(&profile.bus_config(bus_endpoint)?)?;
             let bus: Arc<dyn feedtrack_rt::bus_report::BusMonitor> = setup.stats.clone();
             Ok(DriverPlan {
                 factory: Box::new(move || setup.into_drivers()),

@@ -126,7 +126,9 @@ impl Commands {
     fn drain(&mut self, counters: &NodeCounters, mut take: impl FnMut(Envelope, u64, Admission)) {
         while let Ok((e, heard_ns)) = self.rx.pop() {
             // A restarted console is always taken: the node has no run to protect.
-            let admission = self.gate.admit(e.incarnation, e.seq, true);
+            let admission = self
+                .gate
+                .admit(e.incarnation, e.seq, heard_ns as f64 * 1e-9, true);
             if admission.is_fresh() {
                 counters.commands.fetch_add(1, Ordering::Relaxed);
                 take(e, heard_ns, admission);
@@ -230,15 +232,15 @@ pub fn run(
     if let Some(p) = profile.problems().first() {
         anyhow::bail!("profile: {p}");
     }
-    let network = profile.network.as_ref().ok_or_else(|| {
-        anyhow::anyhow!("network: missing: a node needs the profile's [network] section")
-    })?;
     let plant_config = profile
         .plant_config()
         .map_err(|e| anyhow::anyhow!("a node simulates its devices from [sim]: {e:#}"))?;
     let controller = profile.controller_config()?;
     let site = profile.site();
-    let config = network.config(options.bus_endpoint.as_deref());
+    let config = profile.bus_config(options.bus_endpoint.as_deref())?;
+    if let Some(tls) = &config.tls {
+        super::tls::check_node_identity(tls, &options.roles)?;
+    }
     // A node's bus runs at real-time priority when its plant thread does.
     let io_priority = options.policy.fifo_priority.map(|_| bus::IO_PRIORITY);
     let session = bus::open(&config, Side::Node, io_priority)?;
@@ -303,7 +305,7 @@ pub fn run(
         stream: commands(Topic::LegCommands, PENDING)?,
         playout: Playout::new(PlayoutConfig {
             period_s: controller.period_s,
-            margin_s: network.command_playout_ms * 1e-3,
+            margin_s: config.command_playout_s,
             max_extrapolate_ticks: (EXTRAPOLATE_S / controller.period_s).round() as u64,
             min_length_m: controller.limits.min_length(),
             max_length_m: controller.limits.max_length(),

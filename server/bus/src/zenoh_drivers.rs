@@ -11,7 +11,7 @@
 
 use std::cell::RefCell;
 use std::rc::Rc;
-use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -50,6 +50,11 @@ pub struct RoleStats {
     pub refused: AtomicU64,
     /// Messages of a restarted node refused during a track.
     pub restart_refused: AtomicU64,
+    /// Messages refused for a sequence number too far ahead.
+    pub jump_refused: AtomicU64,
+    /// The newest message taken on the role's first stream: its sender's incarnation
+    /// (0: none yet) and sequence number.
+    pub newest: [AtomicU64; 2],
     /// Sequence numbers never seen.
     pub lost: AtomicU64,
     /// Restarts of the node taken back.
@@ -73,6 +78,8 @@ impl Default for RoleStats {
             queue_full: AtomicU64::new(0),
             refused: AtomicU64::new(0),
             restart_refused: AtomicU64::new(0),
+            jump_refused: AtomicU64::new(0),
+            newest: Default::default(),
             lost: AtomicU64::new(0),
             restarts: AtomicU64::new(0),
             offset_ns: AtomicI64::new(i64::MIN),
@@ -122,6 +129,8 @@ pub struct BusStats {
     transport: Mutex<Histogram<u64>>,
     /// Between two tracker messages heard, ns, with when the last was heard.
     gaps: Mutex<(Histogram<u64>, u64)>,
+    /// Messages the access control refused, as last read ([`AclReader`]).
+    acl_refused: AtomicU64,
 }
 
 impl BusStats {
@@ -144,6 +153,9 @@ impl BusMonitor for BusStats {
                 queue_full: r(&s.queue_full),
                 refused: r(&s.refused),
                 restart_refused: r(&s.restart_refused),
+                jump_refused: r(&s.jump_refused),
+                incarnation: Some(r(&s.newest[0])).filter(|&i| i != 0),
+                last_seq: Some(r(&s.newest[1])).filter(|_| r(&s.newest[0]) != 0),
                 lost: r(&s.lost),
                 restarts: r(&s.restarts),
                 clock_offset_us: s.offset().map(|o| o as f64 * 1e-3),
@@ -164,6 +176,12 @@ impl BusMonitor for BusStats {
             .clone();
         BusReport {
             endpoint: self.config.console_endpoint.clone(),
+            tls: self.config.tls.is_some(),
+            acl_refused: self
+                .config
+                .tls
+                .as_ref()
+                .map(|_| self.acl_refused.load(Ordering::Relaxed)),
             key_prefix: self.config.key_prefix.clone(),
             clock: match self.config.clock {
                 ClockMode::Estimate => "estimate",
@@ -187,13 +205,13 @@ struct Stream {
 
 impl Stream {
     /// The newest fresh message of the queue; every message counts as hearing the role.
-    fn drain(&mut self, allow_restarts: bool, heard: &mut bool) -> Option<Envelope> {
+    fn drain(&mut self, now_s: f64, allow_restarts: bool, heard: &mut bool) -> Option<Envelope> {
         let mut newest = None;
         while let Ok(e) = self.rx.pop() {
             *heard = true;
             if self
                 .gate
-                .admit(e.incarnation, e.seq, allow_restarts)
+                .admit(e.incarnation, e.seq, now_s, allow_restarts)
                 .is_fresh()
             {
                 newest = Some(e);
@@ -225,6 +243,7 @@ struct ConsoleBus {
     ticks: u64,
     _subscriptions: Vec<Subscription>,
     _outbox_thread: OutboxThread,
+    _acl_reader: Option<AclReader>,
     _session: zenoh::Session,
 }
 
@@ -270,7 +289,7 @@ impl ConsoleBus {
         let mut heard = [false; 3];
         if let Some(e) = self
             .cabin
-            .drain(allow_restarts, &mut heard[Role::Tracker as usize])
+            .drain(now_s, allow_restarts, &mut heard[Role::Tracker as usize])
             && let Body::CabinPose { measured_ns, pose } = e.body
             // A sample whose time is not yet known on the loop's clock is not used.
             && let Some(t_s) = self.loop_time(Role::Tracker, measured_ns)
@@ -280,9 +299,9 @@ impl ConsoleBus {
                 pose: pose_of(&pose),
             });
         }
-        if let Some(e) = self
-            .legs
-            .drain(allow_restarts, &mut heard[Role::Actuators as usize])
+        if let Some(e) =
+            self.legs
+                .drain(now_s, allow_restarts, &mut heard[Role::Actuators as usize])
             && let Body::LegState {
                 lengths_m,
                 answers_tick,
@@ -298,16 +317,16 @@ impl ConsoleBus {
                 step: Some(step),
             });
         }
-        if let Some(e) = self
-            .gains
-            .drain(allow_restarts, &mut heard[Role::Actuators as usize])
+        if let Some(e) =
+            self.gains
+                .drain(now_s, allow_restarts, &mut heard[Role::Actuators as usize])
             && let Body::ServoGains(g) = e.body
         {
             self.gains_in_force = Some(gains_from_wire(&g));
         }
-        if let Some(e) = self
-            .winches
-            .drain(allow_restarts, &mut heard[Role::Winches as usize])
+        if let Some(e) =
+            self.winches
+                .drain(now_s, allow_restarts, &mut heard[Role::Winches as usize])
             && let Body::WinchState { held_m, tensions_n } = e.body
         {
             self.winch_held = Some(Legs::from(held_m));
@@ -344,6 +363,12 @@ impl ConsoleBus {
             s.refused.store(sum(|g| g.refused), Ordering::Relaxed);
             s.restart_refused
                 .store(sum(|g| g.restart_refused), Ordering::Relaxed);
+            s.jump_refused
+                .store(sum(|g| g.jump_refused), Ordering::Relaxed);
+            if let Some((incarnation, seq)) = gs[0].newest() {
+                s.newest[1].store(seq, Ordering::Relaxed);
+                s.newest[0].store(incarnation, Ordering::Relaxed);
+            }
             s.lost.store(sum(|g| g.lost), Ordering::Relaxed);
             s.restarts.store(sum(|g| g.restarts), Ordering::Relaxed);
         }
@@ -431,6 +456,46 @@ impl WinchDriver for Shared {
     }
 }
 
+/// Reads the access control's refusals from the console's Zenoh statistics once a
+/// second, on a thread of its own (a query of the admin space; never on the loop).
+struct AclReader {
+    stop: Arc<AtomicBool>,
+    join: Option<std::thread::JoinHandle<()>>,
+}
+
+impl AclReader {
+    const EVERY: Duration = Duration::from_secs(1);
+
+    fn start(session: zenoh::Session, stats: Arc<BusStats>) -> anyhow::Result<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let stop_in = stop.clone();
+        let join = std::thread::Builder::new()
+            .name("feedtrack-bus-acl".into())
+            .spawn(move || {
+                while !stop_in.load(Ordering::Relaxed) {
+                    if let Some(n) = crate::tls::refused_by_access_control(&session) {
+                        stats.acl_refused.fetch_max(n, Ordering::Relaxed);
+                    }
+                    std::thread::park_timeout(Self::EVERY);
+                }
+            })?;
+        Ok(AclReader {
+            stop,
+            join: Some(join),
+        })
+    }
+}
+
+impl Drop for AclReader {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(join) = self.join.take() {
+            join.thread().unpark();
+            let _ = join.join();
+        }
+    }
+}
+
 /// The console's end of the bus, opened off the loop's thread (so Zenoh's threads and
 /// the outbox's are not born real-time and pinned beside the loop); [`Self::into_drivers`]
 /// finishes on the loop's thread.
@@ -454,7 +519,12 @@ impl ZenohSetup {
             age_at_use: Mutex::new(age_reader),
             transport: Mutex::new(feedtrack_rt::lateness::new_histogram()),
             gaps: Mutex::new((feedtrack_rt::lateness::new_histogram(), 0)),
+            acl_refused: AtomicU64::new(0),
         });
+        let acl_reader = match config.tls {
+            Some(_) => Some(AclReader::start(session.clone(), stats.clone())?),
+            None => None,
+        };
         let prefix = config.key_prefix.clone();
         let (outbox, _door, outbox_thread) = bus::outbox(
             &session,
@@ -552,6 +622,7 @@ impl ZenohSetup {
             ticks: 0,
             _subscriptions: subscriptions,
             _outbox_thread: outbox_thread,
+            _acl_reader: acl_reader,
             _session: session,
         };
         Ok(ZenohSetup { bus, stats })

@@ -57,7 +57,9 @@ pub use keys::Rule;
 
 pub use faults::{FAULT_KINDS, FaultSpec, FaultSpecError, InterlocksSection};
 pub use guard::{GainGuardSection, GuardConfig};
-pub use network::{BusConfig, ClockMode, NetworkSection, check_endpoint};
+pub use network::{
+    BusConfig, BusTls, ClockMode, NetworkSection, NetworkTlsSection, check_endpoint, tls_mismatch,
+};
 pub use save::{GainKeys, SaveError, edit_gains, save_gains};
 pub use sim::*;
 
@@ -372,6 +374,30 @@ impl Profile {
         Ok(profile)
     }
 
+    /// The folder its relative paths start from: the file's, or the working directory
+    /// for a profile parsed from text.
+    pub fn folder(&self) -> std::path::PathBuf {
+        self.source
+            .as_deref()
+            .and_then(Path::parent)
+            .map_or_else(|| ".".into(), Path::to_path_buf)
+    }
+
+    /// The device bus as `[network]` describes it; `endpoint` replaces its endpoint
+    /// (the command line's `--bus`, refused if it does not go with `[network.tls]`).
+    pub fn bus_config(&self, endpoint: Option<&str>) -> anyhow::Result<BusConfig> {
+        let network = self
+            .network
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("network: missing: the device bus needs it"))?;
+        if let Some(e) = endpoint
+            && let Some(problem) = tls_mismatch(e, network.tls.is_some())
+        {
+            anyhow::bail!("--bus {problem}");
+        }
+        Ok(network.config(endpoint, &self.folder()))
+    }
+
     /// Every semantic problem: ranges, signs, non-finite values, unknown names, and
     /// what the control core refuses.
     pub fn problems(&self) -> Vec<Problem> {
@@ -492,7 +518,7 @@ impl Profile {
             );
         }
         match &self.network {
-            Some(n) => n.check(self.control.rate_hz, &mut p),
+            Some(n) => n.check(self.control.rate_hz, &self.folder(), &mut p),
             None => {
                 if kinds.iter().any(|k| *k == "zenoh") {
                     p.push(

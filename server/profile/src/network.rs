@@ -1,6 +1,8 @@
 //! `[network]`: the device bus (`net::bus`) for `zenoh` drivers and `feedtrack node`.
 //! Required when a driver is `zenoh`; a node reads it from its own profile.
 
+use std::path::{Path, PathBuf};
+
 use feedtrack_control::history::HISTORY_TICKS;
 
 use super::keys::{Checker, Keys, Rule, section};
@@ -23,6 +25,23 @@ section! {
         /// Absent: [`DEFAULT_COMMAND_PLAYOUT_MS`]; below `link_timeout_ms`.
         #[serde(default = "default_playout")]
         pub command_playout_ms: f64 => NonNegative,
+        /// Absent: the bus is plain TCP or UDP, neither authenticated nor encrypted.
+        #[serde(default)]
+        pub tls: Option<NetworkTlsSection> => Any,
+    }
+}
+
+section! {
+    /// `[network.tls]`: this computer's identity on the device bus (mutual TLS). Paths are
+    /// PEM files, relative to the profile's folder; `feedtrack cert` makes them. A node's
+    /// certificate names the roles it may serve (docs/SAFETY.md, "The device bus").
+    pub struct NetworkTlsSection {
+        /// The authority that signed every certificate of this machine's bus.
+        pub ca_certificate: String => Any,
+        /// This computer's certificate.
+        pub certificate: String => Any,
+        /// Its private key (keep it readable by the service's user only).
+        pub private_key: String => Any,
     }
 }
 
@@ -37,13 +56,15 @@ fn default_playout() -> f64 {
     DEFAULT_COMMAND_PLAYOUT_MS
 }
 
-/// Transports this build's Zenoh has.
-const TRANSPORTS: [&str; 2] = ["tcp/", "udp/"];
+/// Transports this build's Zenoh has. The authenticated bus is QUIC (TLS 1.3 inside);
+/// Zenoh 1.10's `tls/` link reads and writes one TLS stream from two threads at once
+/// (its issue 2557), which crashed the console under the bus's two-way traffic here.
+const TRANSPORTS: [&str; 3] = ["tcp/", "udp/", "quic/"];
 
 impl NetworkSection {
     /// In SI, for the bus; `endpoint` replaces the profile's (the command line's
-    /// `--bus`).
-    pub fn config(&self, endpoint: Option<&str>) -> BusConfig {
+    /// `--bus`); the TLS files' relative paths are taken from `folder` (the profile's).
+    pub fn config(&self, endpoint: Option<&str>, folder: &Path) -> BusConfig {
         BusConfig {
             key_prefix: self.key_prefix.clone(),
             console_endpoint: endpoint.unwrap_or(&self.console_endpoint).to_string(),
@@ -56,11 +77,18 @@ impl NetworkSection {
             },
             startup_timeout_s: self.startup_timeout_s,
             compensate_leg_lag: self.compensate_leg_lag,
+            command_playout_s: self.command_playout_ms * 1e-3,
+            tls: self.tls.as_ref().map(|t| BusTls {
+                ca_certificate: folder.join(&t.ca_certificate),
+                certificate: folder.join(&t.certificate),
+                private_key: folder.join(&t.private_key),
+            }),
         }
     }
 
-    /// `rate_hz`: the control rate, which turns the link timeout into ticks.
-    pub(super) fn check(&self, rate_hz: f64, p: &mut Checker) {
+    /// `rate_hz`: the control rate, which turns the link timeout into ticks; `folder`:
+    /// where the TLS files' relative paths start.
+    pub(super) fn check(&self, rate_hz: f64, folder: &Path, p: &mut Checker) {
         let prefix_ok = !self.key_prefix.is_empty()
             && !self.key_prefix.starts_with('/')
             && !self.key_prefix.ends_with('/')
@@ -78,6 +106,24 @@ impl NetworkSection {
         }
         if let Err(e) = check_endpoint(&self.console_endpoint) {
             p.push("network.console_endpoint", e);
+        }
+        if let Some(problem) = tls_mismatch(&self.console_endpoint, self.tls.is_some()) {
+            p.push("network.console_endpoint", problem);
+        }
+        if let Some(tls) = &self.tls {
+            for (key, file) in [
+                ("ca_certificate", &tls.ca_certificate),
+                ("certificate", &tls.certificate),
+                ("private_key", &tls.private_key),
+            ] {
+                let path = folder.join(file);
+                if let Err(e) = std::fs::metadata(&path) {
+                    p.push(
+                        &format!("network.tls.{key}"),
+                        format!("cannot read {}: {e}", path.display()),
+                    );
+                }
+            }
         }
         self.check_keys("network", Rule::Any, p);
         // The controller compares a late leg reading with the commands of its tick: it
@@ -115,12 +161,18 @@ impl NetworkSection {
     }
 }
 
-/// Whether `endpoint` is a Zenoh endpoint this build can use: `tcp/HOST:PORT` or
-/// `udp/HOST:PORT` with a port.
+/// Whether `endpoint` is a Zenoh endpoint this build can use: `tcp/HOST:PORT`,
+/// `udp/HOST:PORT` or `quic/HOST:PORT` with a port.
 pub fn check_endpoint(endpoint: &str) -> Result<(), String> {
+    if endpoint.starts_with("tls/") {
+        return Err(format!(
+            "{endpoint:?}: Zenoh's tls/ link is unsound under two-way traffic (zenoh issue \
+             2557); the authenticated bus is quic/HOST:PORT with [network.tls]"
+        ));
+    }
     let Some(address) = TRANSPORTS.iter().find_map(|t| endpoint.strip_prefix(t)) else {
         return Err(format!(
-            "{endpoint:?}: expected tcp/HOST:PORT or udp/HOST:PORT"
+            "{endpoint:?}: expected tcp/HOST:PORT, udp/HOST:PORT or quic/HOST:PORT"
         ));
     };
     match address.rsplit_once(':') {
@@ -130,6 +182,21 @@ pub fn check_endpoint(endpoint: &str) -> Result<(), String> {
         _ => Err(format!(
             "{endpoint:?}: expected HOST:PORT after the transport"
         )),
+    }
+}
+
+/// Why an endpoint does not go with the profile's TLS choice: a `quic/` endpoint needs
+/// `[network.tls]`, and with `[network.tls]` every endpoint is `quic/` (a bus that is
+/// authenticated on paper but plain on the wire is refused).
+pub fn tls_mismatch(endpoint: &str, tls: bool) -> Option<String> {
+    match (endpoint.starts_with("quic/"), tls) {
+        (true, false) => Some(format!(
+            "{endpoint:?} is a QUIC endpoint (TLS), but the profile has no [network.tls] section"
+        )),
+        (false, true) => Some(format!(
+            "{endpoint:?}: with [network.tls] the bus endpoint must be quic/HOST:PORT"
+        )),
+        _ => None,
     }
 }
 
@@ -160,6 +227,21 @@ pub struct BusConfig {
     /// Compare leg readings with the commands they answer (false: as of now, the
     /// paper's way, which the round trip destabilises: docs/PERFORMANCE.md).
     pub compensate_leg_lag: bool,
+    /// A node plays a leg command this long after the earliest such commands arrive, s.
+    pub command_playout_s: f64,
+    /// Mutual TLS, with this computer's identity (`None`: a plain bus).
+    pub tls: Option<BusTls>,
+}
+
+/// This computer's TLS files, as paths it can open.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BusTls {
+    /// The machine's certificate authority (PEM).
+    pub ca_certificate: PathBuf,
+    /// This computer's certificate (PEM), signed by it.
+    pub certificate: PathBuf,
+    /// Its private key (PEM).
+    pub private_key: PathBuf,
 }
 
 #[cfg(test)]
@@ -173,6 +255,7 @@ mod tests {
             "udp/10.0.0.2:9000",
             "tcp/[::1]:7447",
             "tcp/console.lan:1",
+            "quic/127.0.0.1:7447",
         ] {
             assert_eq!(check_endpoint(ok), Ok(()), "{ok}");
         }
@@ -181,7 +264,7 @@ mod tests {
             "tcp/127.0.0.1",
             "tcp/:7447",
             "tcp/h:0",
-            "quic/h:1",
+            "tls/h:1",
             "tcp/h:x",
         ] {
             assert!(check_endpoint(bad).is_err(), "{bad}");

@@ -512,6 +512,70 @@ fn the_bus_timings_are_checked_against_each_other_and_the_kept_commands() {
     assert_eq!(q.network.unwrap().command_playout_ms, 1.0);
 }
 
+/// A TLS bus needs a `tls/` endpoint and readable files, each problem by its key; the
+/// files are found beside the profile, and a plain endpoint with `[network.tls]` (or a
+/// TLS one without it, also from `--bus`) is refused.
+#[test]
+fn a_tls_bus_needs_its_files_beside_the_profile_and_a_tls_endpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../profiles/sim-50m-zenoh.toml"
+    ))
+    .unwrap();
+    let endpoint = p_endpoint(&text);
+    let tls_text = text.replace(&endpoint, "quic/127.0.0.1:7447")
+        + "\n[network.tls]\nca_certificate = \"ids/ca.pem\"\ncertificate = \"ids/plant.pem\"\n\
+           private_key = \"ids/plant.key\"\n";
+    let path = dir.path().join("profile.toml");
+    std::fs::write(&path, &tls_text).unwrap();
+    let paths = |p: &Profile| p.problems().into_iter().map(|x| x.path).collect::<Vec<_>>();
+    let p = Profile::load(&path).unwrap();
+    assert_eq!(
+        paths(&p),
+        [
+            "network.tls.ca_certificate",
+            "network.tls.certificate",
+            "network.tls.private_key"
+        ]
+    );
+    let e = p.problems()[1].to_string();
+    assert!(
+        e.contains(&dir.path().join("ids/plant.pem").display().to_string()),
+        "{e}"
+    );
+    std::fs::create_dir(dir.path().join("ids")).unwrap();
+    for f in ["ca.pem", "plant.pem", "plant.key"] {
+        std::fs::write(dir.path().join("ids").join(f), "").unwrap();
+    }
+    assert_eq!(paths(&p), Vec::<String>::new());
+    let bus = p.bus_config(None).unwrap();
+    assert_eq!(
+        bus.tls.unwrap().certificate,
+        dir.path().join("ids/plant.pem")
+    );
+    let e = p
+        .bus_config(Some("tcp/127.0.0.1:7447"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("must be quic/HOST:PORT"), "{e}");
+    let mut plain = p.clone();
+    plain.network.as_mut().unwrap().console_endpoint = "tcp/127.0.0.1:7447".into();
+    assert_eq!(paths(&plain), ["network.console_endpoint"]);
+    let q = Profile::parse(&text).unwrap();
+    assert!(q.bus_config(None).unwrap().tls.is_none());
+    let e = q
+        .bus_config(Some("quic/10.0.0.1:7447"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no [network.tls] section"), "{e}");
+}
+
+fn p_endpoint(text: &str) -> String {
+    let p = Profile::parse(text).unwrap();
+    p.network.unwrap().console_endpoint
+}
+
 #[test]
 fn the_imperfections_reach_the_plant_and_bad_values_are_refused_by_their_path() {
     let mut p = Profile::default_sim();

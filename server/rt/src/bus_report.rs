@@ -26,10 +26,18 @@ pub struct RoleReport {
     pub refused: u64,
     /// Messages of a restarted node refused while a track ran.
     pub restart_refused: u64,
+    /// Messages refused for a sequence number further ahead than the node could have
+    /// counted (forged or corrupt).
+    pub jump_refused: u64,
     /// Sequence numbers never seen.
     pub lost: u64,
     /// Restarts of the node taken back.
     pub restarts: u64,
+    /// The newest message taken from the node: when its sender started (its
+    /// incarnation, Unix ns; a restart changes it) …
+    pub incarnation: Option<u64>,
+    /// … and its sequence number.
+    pub last_seq: Option<u64>,
     /// The node's clock minus the console's, µs, as the pings estimate it.
     pub clock_offset_us: Option<f64>,
     /// Round trip of the ping the estimate comes from, µs.
@@ -75,6 +83,12 @@ pub struct BusReport {
     pub clock: &'static str,
     /// A role silent this long is a lost link, ms.
     pub link_timeout_ms: f64,
+    /// Whether the bus is mutual TLS with access control (`[network.tls]`).
+    pub tls: bool,
+    /// Messages from the nodes the access control refused: a node publishing what its
+    /// certificate does not grant, or subscribing to what it is not sent (`null`:
+    /// no access control, a plain bus).
+    pub acl_refused: Option<u64>,
     /// Per role.
     pub roles: Vec<RoleReport>,
     /// Commands dropped because the outbox was full.

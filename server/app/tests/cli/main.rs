@@ -10,6 +10,7 @@ mod alarms_gains;
 mod alarms_stream;
 mod api;
 mod auth;
+mod cert;
 mod control;
 mod deadlines;
 mod estop_locked;

@@ -74,6 +74,17 @@ impl Node {
     /// `feedtrack node KIND... --profile test_profile() --bus ENDPOINT --sim-park paper-start
     /// ARGS` (SCHED_FIFO where permitted), optionally behind `prefix` (e.g. `ip netns exec NS`).
     pub fn start_in(prefix: &[&str], kind: &str, endpoint: &str, args: &[&str]) -> Node {
+        Self::start_on(prefix, kind, &test_profile(), endpoint, args)
+    }
+
+    /// As [`Node::start_in`] on `profile`.
+    pub fn start_on(
+        prefix: &[&str],
+        kind: &str,
+        profile: &std::path::Path,
+        endpoint: &str,
+        args: &[&str],
+    ) -> Node {
         static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
         let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let log = std::env::temp_dir().join(format!(
@@ -85,7 +96,7 @@ impl Node {
             .arg("node")
             .args(kind.split_whitespace())
             .arg("--profile")
-            .arg(test_profile())
+            .arg(profile)
             .args(["--bus", endpoint])
             .args(["--sim-park", "paper-start"])
             .args(args)
