@@ -44,13 +44,21 @@ pub fn run() -> ExitCode {
 }
 
 /// Log lines on stderr, `info` and up unless `RUST_LOG` says otherwise.
+/// The log on stderr (`RUST_LOG`, default `info`), and beside it the count of the bus's
+/// failed handshakes, which no `RUST_LOG` turns off.
 fn init_logging() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+    use tracing_subscriber::prelude::*;
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_filter(filter),
         )
-        .with_writer(std::io::stderr)
+        .with(feedtrack_bus::tls::HandshakeFailures.with_filter(
+            tracing_subscriber::filter::filter_fn(feedtrack_bus::tls::is_handshake_failure),
+        ))
         .init();
 }
 

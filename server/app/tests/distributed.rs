@@ -440,6 +440,10 @@ async fn on_a_tls_bus_forged_jumped_and_foreign_messages_are_refused_counted_and
     assert!(metric(&run, "feed_meas_pos_err_mm", "max") < 4.0, "{run}");
     let log = stranger.log_text();
     assert!(log.contains("not connected to the console"), "{log}");
+    // The stranger retries at least every second.
+    let failed = bus["handshakes_failed"].as_u64().unwrap();
+    eprintln!("handshakes refused: {failed}");
+    assert!(failed >= 10, "{bus}");
 }
 
 #[tokio::test]

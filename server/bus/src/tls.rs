@@ -10,6 +10,7 @@
 //! certificate the authority did not sign is refused in the handshake.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::Context;
 use feedtrack_profile::BusTls;
@@ -273,6 +274,44 @@ pub fn refused_by_access_control(session: &zenoh::Session) -> Option<u64> {
     refused
 }
 
+/// Connections refused in the QUIC handshake since the process started (a foreign or
+/// missing certificate, a name that does not match), as Zenoh reports them: a warning
+/// of its QUIC acceptor, which [`HandshakeFailures`] counts.
+static HANDSHAKES_FAILED: AtomicU64 = AtomicU64::new(0);
+
+/// The count of [`HANDSHAKES_FAILED`].
+pub fn handshakes_failed() -> u64 {
+    HANDSHAKES_FAILED.load(Ordering::Relaxed)
+}
+
+/// A logging layer that counts the QUIC acceptor's failed handshakes: Zenoh 1.10 has no
+/// counter of its own for them, only this warning. Give it [`is_handshake_failure`] as
+/// its filter, so no other event reaches it, whatever the log's own filter lets through.
+pub struct HandshakeFailures;
+
+/// Whether an event is the QUIC acceptor's warning of a failed connection.
+pub fn is_handshake_failure(m: &tracing::Metadata<'_>) -> bool {
+    *m.level() == tracing::Level::WARN && m.target().starts_with("zenoh_link_commons::quic")
+}
+
+impl<S: tracing::Subscriber> tracing_subscriber::Layer<S> for HandshakeFailures {
+    fn on_event(&self, event: &tracing::Event<'_>, _: tracing_subscriber::layer::Context<'_, S>) {
+        struct Message(bool);
+        impl tracing::field::Visit for Message {
+            fn record_debug(&mut self, f: &tracing::field::Field, v: &dyn std::fmt::Debug) {
+                if f.name() == "message" {
+                    self.0 |= format!("{v:?}").contains("acceptor failed");
+                }
+            }
+        }
+        let mut m = Message(false);
+        event.record(&mut m);
+        if m.0 {
+            HANDSHAKES_FAILED.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
 /// The files `feedtrack cert` wrote.
 #[derive(Debug, Default)]
 pub struct Made {
@@ -485,6 +524,25 @@ zenoh_tx_network_message_dropped_payload_bytes_count{local_id=\"a\",priority=\"d
 ";
         assert_eq!(refused_in_metrics(text), 9);
         assert_eq!(refused_in_metrics(""), 0);
+    }
+
+    #[test]
+    fn the_quic_acceptors_failures_are_counted_and_nothing_else() {
+        use tracing_subscriber::prelude::*;
+        let subscriber = tracing_subscriber::registry().with(
+            HandshakeFailures
+                .with_filter(tracing_subscriber::filter::filter_fn(is_handshake_failure)),
+        );
+        let before = handshakes_failed();
+        tracing::subscriber::with_default(subscriber, || {
+            let reason = "invalid peer certificate: BadSignature";
+            tracing::warn!(target: "zenoh_link_commons::quic::unicast", "QUIC acceptor failed: {reason}");
+            tracing::warn!(target: "zenoh_link_commons::quic::unicast", "QUIC acceptor failed: {reason}");
+            tracing::info!(target: "zenoh_link_commons::quic::unicast", "QUIC acceptor failed: {reason}");
+            tracing::warn!(target: "zenoh_link_commons::quic::unicast", "something else");
+            tracing::warn!(target: "zenoh_link_tls::unicast", "QUIC acceptor failed: {reason}");
+        });
+        assert_eq!(handshakes_failed() - before, 2);
     }
 
     #[test]

@@ -182,6 +182,11 @@ impl BusMonitor for BusStats {
                 .tls
                 .as_ref()
                 .map(|_| self.acl_refused.load(Ordering::Relaxed)),
+            handshakes_failed: self
+                .config
+                .tls
+                .as_ref()
+                .map(|_| crate::tls::handshakes_failed()),
             key_prefix: self.config.key_prefix.clone(),
             clock: match self.config.clock {
                 ClockMode::Estimate => "estimate",

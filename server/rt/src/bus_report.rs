@@ -89,6 +89,9 @@ pub struct BusReport {
     /// certificate does not grant, or subscribing to what it is not sent (`null`:
     /// no access control, a plain bus).
     pub acl_refused: Option<u64>,
+    /// Connections refused in the handshake: a certificate the machine's authority did
+    /// not sign, none, or one for another name (`null`: a plain bus).
+    pub handshakes_failed: Option<u64>,
     /// Per role.
     pub roles: Vec<RoleReport>,
     /// Commands dropped because the outbox was full.
