@@ -62,7 +62,11 @@ async fn wait_for_devices(c: &reqwest::Client, s: &Server) {
 async fn run_to_end(c: &reqwest::Client, s: &Server, observation: &Value) -> Value {
     let (code, body) = post_json(c, s, "observations", Some(observation)).await;
     assert_eq!(code, 201, "{body}");
-    let run = body["run_id"].as_u64().unwrap();
+    wait_for_end(c, s, body["run_id"].as_u64().unwrap()).await
+}
+
+/// Waits for run `run` to end, at most 120 s; the run as `GET /runs/{id}` gives it.
+async fn wait_for_end(c: &reqwest::Client, s: &Server, run: u64) -> Value {
     let t0 = Instant::now();
     loop {
         let d = get_value(c, s, &format!("runs/{run}")).await;
@@ -400,13 +404,7 @@ async fn on_a_tls_bus_forged_jumped_and_foreign_messages_are_refused_counted_and
     }
     let (spy_sent, jumped_sent) = forgers.join().unwrap();
 
-    let run = loop {
-        let d = get_value(&c, &server, &format!("runs/{run_id}")).await;
-        if d["outcome"] != "running" {
-            break d;
-        }
-        tokio::time::sleep(Duration::from_millis(250)).await;
-    };
+    let run = wait_for_end(&c, &server, run_id).await;
     // The access control's count is read once a second.
     tokio::time::sleep(Duration::from_millis(1500)).await;
     let bus = get_value(&c, &server, "bus").await;

@@ -187,51 +187,56 @@ fn json_path(p: &Path) -> String {
     Value::String(p.display().to_string()).to_string()
 }
 
-/// The console's Zenoh settings: mutual TLS on its listening endpoint, and the access
-/// control.
-pub fn console_settings(tls: &BusTls, prefix: &str) -> Vec<(&'static str, String)> {
+/// Mutual TLS with this computer's `certificate` and `private_key` keys (the listening
+/// or the connecting end's) set to its own files.
+fn mutual_tls(
+    tls: &BusTls,
+    [certificate, private_key]: [&'static str; 2],
+) -> Vec<(&'static str, String)> {
     vec![
         (
             "transport/link/tls/root_ca_certificate",
             json_path(&tls.ca_certificate),
         ),
         ("transport/link/tls/enable_mtls", "true".into()),
-        (
+        (certificate, json_path(&tls.certificate)),
+        (private_key, json_path(&tls.private_key)),
+    ]
+}
+
+/// The console's Zenoh settings: mutual TLS on its listening endpoint, and the access
+/// control.
+pub fn console_settings(tls: &BusTls, prefix: &str) -> Vec<(&'static str, String)> {
+    let mut settings = mutual_tls(
+        tls,
+        [
             "transport/link/tls/listen_certificate",
-            json_path(&tls.certificate),
-        ),
-        (
             "transport/link/tls/listen_private_key",
-            json_path(&tls.private_key),
-        ),
+        ],
+    );
+    settings.extend([
         ("access_control", access_control(prefix).to_string()),
         // The access control's refusals are counted in Zenoh's statistics, which the
         // console reads from its own admin space; the access control lets no node
         // query it.
         ("adminspace/enabled", "true".into()),
         ("adminspace/permissions/read", "true".into()),
-    ]
+    ]);
+    settings
 }
 
 /// A node's Zenoh settings: mutual TLS to the console, whose certificate must name the
 /// host connected to.
 pub fn node_settings(tls: &BusTls) -> Vec<(&'static str, String)> {
-    vec![
-        (
-            "transport/link/tls/root_ca_certificate",
-            json_path(&tls.ca_certificate),
-        ),
-        ("transport/link/tls/enable_mtls", "true".into()),
-        (
+    let mut settings = mutual_tls(
+        tls,
+        [
             "transport/link/tls/connect_certificate",
-            json_path(&tls.certificate),
-        ),
-        (
             "transport/link/tls/connect_private_key",
-            json_path(&tls.private_key),
-        ),
-        ("transport/link/tls/verify_name_on_connect", "true".into()),
-    ]
+        ],
+    );
+    settings.push(("transport/link/tls/verify_name_on_connect", "true".into()));
+    settings
 }
 
 /// Messages the console's access control refused, from its Zenoh statistics (the
