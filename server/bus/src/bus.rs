@@ -369,6 +369,7 @@ mod tests {
             startup_timeout_s: 1.0,
             compensate_leg_lag: true,
             command_playout_s: 1e-3,
+            max_stream_rate_hz: 4000.0,
             tls: None,
         };
         let session = open(&config, Side::Console, None).expect("a session");

@@ -8,8 +8,8 @@
 //! older incarnation is a replay and is always refused.
 //!
 //! A sequence number further ahead than its sender could have counted since the last
-//! message taken ([`MAX_JUMP`] plus [`MAX_RATE_HZ`] per second between them, by the
-//! receiver's clock) is refused too: otherwise one forged or corrupt message with a huge
+//! message taken ([`MAX_JUMP`] plus the bus's bound on a stream's rate per second
+//! between them, by the receiver's clock) is refused too: otherwise one forged or corrupt message with a huge
 //! number would make every genuine one after it look stale and lock the sender out. The
 //! genuine stream goes on being taken.
 
@@ -32,10 +32,6 @@ pub enum Admission {
 /// lost in a burst).
 pub const MAX_JUMP: u64 = 64;
 
-/// No stream of the bus is sent faster (the fastest, the leg commands and readings, go
-/// at the control rate, 1 kHz; four times that leaves room for a faster profile).
-pub const MAX_RATE_HZ: f64 = 4000.0;
-
 impl Admission {
     /// Whether the message may be used.
     pub fn is_fresh(self) -> bool {
@@ -44,7 +40,7 @@ impl Admission {
 }
 
 /// The gate of one stream.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FreshGate {
     last: Option<(u64, u64)>,
     /// When the newest was taken, s on the receiver's clock.
@@ -59,9 +55,26 @@ pub struct FreshGate {
     pub restarts: u64,
     /// Messages refused for a sequence number further ahead than possible.
     pub jump_refused: u64,
+    /// No sender on the stream counts faster, messages a second.
+    max_rate_hz: f64,
 }
 
 impl FreshGate {
+    /// A gate that has taken nothing yet, for a stream whose sender counts at most
+    /// `max_rate_hz` messages a second (`BusConfig::max_stream_rate_hz`).
+    pub fn new(max_rate_hz: f64) -> Self {
+        FreshGate {
+            last: None,
+            last_s: 0.0,
+            refused: 0,
+            restart_refused: 0,
+            lost: 0,
+            restarts: 0,
+            jump_refused: 0,
+            max_rate_hz,
+        }
+    }
+
     /// Admits or refuses the message numbered `seq` from the sender started at
     /// `incarnation`, heard at `now_s` (the receiver's clock, s); a fresh one is then the
     /// newest. `allow_restart`: whether a larger incarnation may be taken.
@@ -121,7 +134,7 @@ impl FreshGate {
     fn max_skip(&self, now_s: f64) -> u64 {
         let elapsed_s = (now_s - self.last_s).max(0.0);
         // Saturating: a gate idle for ages lets its sender jump as far as it likes.
-        MAX_JUMP.saturating_add((elapsed_s * MAX_RATE_HZ).min(u64::MAX as f64 / 2.0) as u64)
+        MAX_JUMP.saturating_add((elapsed_s * self.max_rate_hz).min(u64::MAX as f64 / 2.0) as u64)
     }
 }
 
@@ -131,7 +144,7 @@ mod tests {
 
     #[test]
     fn duplicates_and_reordered_messages_are_refused_and_gaps_counted() {
-        let mut g = FreshGate::default();
+        let mut g = FreshGate::new(4000.0);
         let admitted: Vec<u64> = [5, 6, 6, 8, 7, 9, 3, 12]
             .into_iter()
             .filter(|&s| g.admit(1, s, 0.0, true).is_fresh())
@@ -143,7 +156,7 @@ mod tests {
 
     #[test]
     fn a_restarted_sender_is_taken_only_when_restarts_are_allowed() {
-        let mut g = FreshGate::default();
+        let mut g = FreshGate::new(4000.0);
         assert!(g.admit(100, 1000, 0.0, false).is_fresh());
         assert_eq!(g.admit(200, 0, 0.0, false), Admission::RestartRefused);
         assert_eq!(g.admit(200, 1, 0.0, false), Admission::RestartRefused);
@@ -155,7 +168,7 @@ mod tests {
 
     #[test]
     fn an_older_incarnation_is_a_replay_even_when_restarts_are_allowed() {
-        let mut g = FreshGate::default();
+        let mut g = FreshGate::new(4000.0);
         assert!(g.admit(200, 5, 0.0, true).is_fresh());
         assert_eq!(g.admit(100, 9_999, 0.0, true), Admission::Stale);
         assert_eq!(g.refused, 1);
@@ -167,7 +180,7 @@ mod tests {
     /// the bound the genuine messages after the forged one would all be stale.
     #[test]
     fn a_sequence_jump_beyond_what_the_sender_could_count_is_refused() {
-        let mut g = FreshGate::default();
+        let mut g = FreshGate::new(4000.0);
         assert!(g.admit(7, 100, 10.0, false).is_fresh());
         assert_eq!(g.admit(7, 1_000_000, 10.001, false), Admission::JumpRefused);
         assert_eq!(
@@ -182,9 +195,28 @@ mod tests {
         // A burst of MAX_JUMP lost at once is taken.
         assert!(g.admit(7, 110 + MAX_JUMP + 1, 10.002, false).is_fresh());
         assert_eq!(g.lost, MAX_JUMP);
-        // Two seconds of silence: up to 8000 more numbers may have gone by.
+        // Two seconds of silence at 4000 a second: up to 8000 more numbers may have gone
+        // by.
         let last = 110 + MAX_JUMP + 1;
         assert!(g.admit(7, last + 7_000, 12.002, false).is_fresh());
         assert_eq!(g.jump_refused, 2);
+    }
+
+    /// The bound follows the stream's rate: a 10 kHz stream that lost a second's
+    /// messages is taken by a gate for four times 10 kHz; a gate for 1 kHz's would lock
+    /// that genuine stream out for good.
+    #[test]
+    fn the_jump_bound_scales_with_the_streams_rate() {
+        for (max_rate_hz, taken) in [(40_000.0, true), (4000.0, false)] {
+            let mut g = FreshGate::new(max_rate_hz);
+            assert!(g.admit(1, 0, 0.0, false).is_fresh());
+            let after_lull: Vec<bool> = (0..100)
+                .map(|i| {
+                    g.admit(1, 10_000 + i, 1.0 + i as f64 * 1e-4, false)
+                        .is_fresh()
+                })
+                .collect();
+            assert!(after_lull.iter().all(|&t| t == taken), "{max_rate_hz}");
+        }
     }
 }

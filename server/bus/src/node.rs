@@ -298,7 +298,7 @@ pub fn run(
         )?);
         Ok(Commands {
             rx,
-            gate: FreshGate::default(),
+            gate: FreshGate::new(config.max_stream_rate_hz),
         })
     };
     let mut leg_commands = LegCommands {

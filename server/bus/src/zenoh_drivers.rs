@@ -582,7 +582,7 @@ impl ZenohSetup {
             )?);
             Ok(Stream {
                 rx,
-                gate: FreshGate::default(),
+                gate: FreshGate::new(config.max_stream_rate_hz),
             })
         };
         let cabin = stream(Topic::Cabin, Role::Tracker)?;

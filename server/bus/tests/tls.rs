@@ -31,6 +31,7 @@ fn config(endpoint: &str, dir: &Path, name: &str) -> BusConfig {
         startup_timeout_s: 1.0,
         compensate_leg_lag: true,
         command_playout_s: 1e-3,
+        max_stream_rate_hz: 4000.0,
         tls: Some(BusTls {
             ca_certificate: dir.join("ca.pem"),
             certificate: dir.join(format!("{name}.pem")),

@@ -395,7 +395,7 @@ impl Profile {
         {
             anyhow::bail!("--bus {problem}");
         }
-        Ok(network.config(endpoint, &self.folder()))
+        Ok(network.config(endpoint, &self.folder(), self.control.rate_hz))
     }
 
     /// Every semantic problem: ranges, signs, non-finite values, unknown names, and

@@ -63,8 +63,9 @@ const TRANSPORTS: [&str; 3] = ["tcp/", "udp/", "quic/"];
 
 impl NetworkSection {
     /// In SI, for the bus; `endpoint` replaces the profile's (the command line's
-    /// `--bus`); the TLS files' relative paths are taken from `folder` (the profile's).
-    pub fn config(&self, endpoint: Option<&str>, folder: &Path) -> BusConfig {
+    /// `--bus`); the TLS files' relative paths are taken from `folder` (the profile's);
+    /// `rate_hz`: the control rate.
+    pub fn config(&self, endpoint: Option<&str>, folder: &Path, rate_hz: f64) -> BusConfig {
         BusConfig {
             key_prefix: self.key_prefix.clone(),
             console_endpoint: endpoint.unwrap_or(&self.console_endpoint).to_string(),
@@ -78,6 +79,9 @@ impl NetworkSection {
             startup_timeout_s: self.startup_timeout_s,
             compensate_leg_lag: self.compensate_leg_lag,
             command_playout_s: self.command_playout_ms * 1e-3,
+            // The fastest streams, the leg commands and readings, go once a control
+            // tick; the tracker and the pings slower.
+            max_stream_rate_hz: 4.0 * rate_hz,
             tls: self.tls.as_ref().map(|t| BusTls {
                 ca_certificate: folder.join(&t.ca_certificate),
                 certificate: folder.join(&t.certificate),
@@ -229,6 +233,9 @@ pub struct BusConfig {
     pub compensate_leg_lag: bool,
     /// A node plays a leg command this long after the earliest such commands arrive, s.
     pub command_playout_s: f64,
+    /// No sender counts a stream's messages faster, a second (four times the control
+    /// rate): a sequence number further ahead than that allows is refused (`fresh`).
+    pub max_stream_rate_hz: f64,
     /// Mutual TLS, with this computer's identity (`None`: a plain bus).
     pub tls: Option<BusTls>,
 }
