@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use common::nodes::{Node, TEST_WATCHDOG_MS, free_port, test_profile};
-use common::{Server, get_value, post_json, wait_for_mode};
+use common::{Server, get_value, post_json, wait_for_mode, wait_for_run_end};
 use serde_json::{Value, json};
 
 /// The paper's track from its start for half a degree of hour angle at 5 mm/s: about
@@ -62,23 +62,13 @@ async fn wait_for_devices(c: &reqwest::Client, s: &Server) {
 async fn run_to_end(c: &reqwest::Client, s: &Server, observation: &Value) -> Value {
     let (code, body) = post_json(c, s, "observations", Some(observation)).await;
     assert_eq!(code, 201, "{body}");
-    wait_for_end(c, s, body["run_id"].as_u64().unwrap()).await
-}
-
-/// Waits for run `run` to end, at most 120 s; the run as `GET /runs/{id}` gives it.
-async fn wait_for_end(c: &reqwest::Client, s: &Server, run: u64) -> Value {
-    let t0 = Instant::now();
-    loop {
-        let d = get_value(c, s, &format!("runs/{run}")).await;
-        if d["outcome"] != "running" {
-            return d;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "still running: {d}"
-        );
-        tokio::time::sleep(Duration::from_millis(250)).await;
-    }
+    wait_for_run_end(
+        c,
+        s,
+        body["run_id"].as_u64().unwrap(),
+        Duration::from_secs(120),
+    )
+    .await
 }
 
 fn metric(run: &Value, name: &str, stat: &str) -> f64 {
@@ -404,7 +394,7 @@ async fn on_a_tls_bus_forged_jumped_and_foreign_messages_are_refused_counted_and
     }
     let (spy_sent, jumped_sent) = forgers.join().unwrap();
 
-    let run = wait_for_end(&c, &server, run_id).await;
+    let run = wait_for_run_end(&c, &server, run_id, Duration::from_secs(120)).await;
     // The access control's count is read once a second.
     tokio::time::sleep(Duration::from_millis(1500)).await;
     let bus = get_value(&c, &server, "bus").await;

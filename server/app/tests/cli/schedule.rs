@@ -8,7 +8,7 @@
 use std::time::Duration;
 
 use crate::common::{
-    Server, get_value, post_json, ra_at_zenith_now_deg, utc_iso_in, wait_for_mode,
+    Server, get_value, post_json, ra_at_zenith_now_deg, utc_iso_in, wait_for_mode, wait_for_run_end,
 };
 
 fn track(source: &serde_json::Value, duration_s: f64, label: &str) -> serde_json::Value {
@@ -161,7 +161,7 @@ async fn scheduled_observations_begin_at_their_times_in_order_and_bad_entries_ch
         (first_run, &first_start, "first"),
         (second_run, &second_start, "second"),
     ] {
-        let record = get_value(&c, &server, &format!("runs/{run}")).await;
+        let record = wait_for_run_end(&c, &server, run, Duration::from_secs(10)).await;
         assert_eq!(record["outcome"], "completed", "{record}");
         assert_eq!(record["label"], label, "{record}");
         let track_start = record["parameters"]["source"]["start_utc"]

@@ -370,6 +370,25 @@ pub async fn wait_for_mode(
     }
 }
 
+/// Waits until run `run`'s record is closed (its outcome no longer `running`: the record
+/// closes a moment after the machine goes idle), at most `within`; the record.
+pub async fn wait_for_run_end(
+    c: &reqwest::Client,
+    s: &Server,
+    run: u64,
+    within: std::time::Duration,
+) -> serde_json::Value {
+    let t0 = std::time::Instant::now();
+    loop {
+        let record = get_value(c, s, &format!("runs/{run}")).await;
+        if record["outcome"] != "running" {
+            return record;
+        }
+        assert!(t0.elapsed() < within, "run {run} still running: {record}");
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+}
+
 /// The paper's track at 5 mm/s, as `POST /observations` takes it.
 pub fn paper_observation() -> serde_json::Value {
     serde_json::json!({"declination_deg": 30.0, "hour_angle_start_deg": -8.0,
