@@ -451,19 +451,22 @@ mod tests {
     #[test]
     fn the_access_control_grants_each_role_its_own_streams_only() {
         let acl = access_control("ft");
-        let rule = |id: &str| -> Vec<String> {
-            acl["rules"]
+        // The strings of `field` in the entry of list `list` whose id is `id`.
+        let strings = |list: &str, id: &str, field: &str| -> Vec<String> {
+            acl[list]
                 .as_array()
                 .unwrap()
                 .iter()
                 .find(|r| r["id"] == id)
-                .unwrap_or_else(|| panic!("no rule {id}"))["key_exprs"]
+                .unwrap_or_else(|| panic!("no {list} {id}"))[field]
                 .as_array()
                 .unwrap()
                 .iter()
                 .map(|k| k.as_str().unwrap().to_string())
                 .collect()
         };
+        let rule = |id: &str| strings("rules", id, "key_exprs");
+        let subject = |id: &str| strings("subjects", id, "cert_common_names");
         assert_eq!(
             rule("tracker-put-ingress"),
             ["ft/tracker/cabin", "ft/tracker/pong"]
@@ -485,19 +488,6 @@ mod tests {
             ]
         );
         assert_eq!(rule("laser-source-put-ingress"), ["ft/sim/laser"]);
-        let subject = |id: &str| -> Vec<String> {
-            acl["subjects"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|s| s["id"] == id)
-                .unwrap()["cert_common_names"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|k| k.as_str().unwrap().to_string())
-                .collect()
-        };
         assert_eq!(
             subject("tracker"),
             [
