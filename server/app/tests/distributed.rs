@@ -395,9 +395,14 @@ async fn on_a_tls_bus_forged_jumped_and_foreign_messages_are_refused_counted_and
     let (spy_sent, jumped_sent) = forgers.join().unwrap();
 
     let run = wait_for_run_end(&c, &server, run_id, Duration::from_secs(120)).await;
-    // The access control's count is read once a second.
-    tokio::time::sleep(Duration::from_millis(1500)).await;
-    let bus = get_value(&c, &server, "bus").await;
+    // The access control's count is read once a second: wait for it to take in every
+    // forgery sent (at most 10 s), then check it.
+    let t0 = Instant::now();
+    let mut bus = get_value(&c, &server, "bus").await;
+    while bus["acl_refused"].as_u64() < Some(spy_sent) && t0.elapsed() < Duration::from_secs(10) {
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        bus = get_value(&c, &server, "bus").await;
+    }
     assert_eq!(
         run["outcome"],
         "completed",
@@ -427,11 +432,15 @@ async fn on_a_tls_bus_forged_jumped_and_foreign_messages_are_refused_counted_and
     }
     assert!(metric(&run, "feed_meas_pos_err_mm", "max") < 4.0, "{run}");
     let log = stranger.log_text();
-    assert!(log.contains("not connected to the console"), "{log}");
-    // The stranger retries at least every second.
-    let failed = bus["handshakes_failed"].as_u64().unwrap();
-    eprintln!("handshakes refused: {failed}");
-    assert!(failed >= 10, "{bus}");
+    let still_trying = log.matches("not connected to the console").count();
+    assert!(still_trying >= 1, "{log}");
+    // Each of the stranger's "still trying" (every 5 s) follows attempts the console
+    // refused (it retries at least every second), read after them: at least as many.
+    let failed = get_value(&c, &server, "bus").await["handshakes_failed"]
+        .as_u64()
+        .unwrap();
+    eprintln!("handshakes refused: {failed}, the stranger still trying {still_trying} times");
+    assert!(failed >= still_trying as u64, "{failed} < {still_trying}");
 }
 
 #[tokio::test]

@@ -62,6 +62,17 @@ fn wait_until(what: &str, done: impl Fn() -> bool) {
 
 #[test]
 fn a_node_puts_only_its_roles_streams_and_another_authoritys_node_cannot_join() {
+    // The console's refused handshakes counted as `feedtrack serve` counts them.
+    {
+        use tracing_subscriber::prelude::*;
+        tracing_subscriber::registry()
+            .with(
+                tls::HandshakeFailures.with_filter(tracing_subscriber::filter::filter_fn(
+                    tls::is_handshake_failure,
+                )),
+            )
+            .init();
+    }
     let dir = tempfile::tempdir().unwrap();
     tls::make(
         dir.path(),
@@ -135,8 +146,12 @@ fn a_node_puts_only_its_roles_streams_and_another_authoritys_node_cannot_join() 
         }
         let _ = opened_tx.send(session.is_ok());
     });
+    // Three of its attempts refused by the console, and still not open.
+    wait_until("three of the outsider's handshakes refused", || {
+        tls::handshakes_failed() >= 3
+    });
     assert!(
-        opened_rx.recv_timeout(Duration::from_secs(3)).is_err(),
+        opened_rx.try_recv().is_err(),
         "the outsider's session opened"
     );
     assert_eq!(

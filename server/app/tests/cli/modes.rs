@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use crate::common::{
     Server, get_value, post_json, ra_at_zenith_now_deg, telemetry_csv, temp_dir, utc_iso_in,
-    wait_for_mode,
+    wait_for_mode, wait_for_run_end,
 };
 
 fn feedtrack(args: &[&str]) -> Output {
@@ -441,15 +441,7 @@ fn simulate_refuses_a_source_mode_without_what_it_needs_and_leaves_nothing() {
 /// Waits for run `run` to end; its record.
 async fn finished(c: &reqwest::Client, s: &Server, run: u64) -> serde_json::Value {
     wait_for_mode(c, s, "idle", Duration::from_secs(90)).await;
-    let t0 = std::time::Instant::now();
-    loop {
-        let d = get_value(c, s, &format!("runs/{run}")).await;
-        if d["outcome"] != "running" {
-            return d;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(30), "{d}");
-        tokio::time::sleep(Duration::from_millis(200)).await;
-    }
+    wait_for_run_end(c, s, run, Duration::from_secs(30)).await
 }
 
 #[tokio::test]
