@@ -8,11 +8,11 @@ use anyhow::Context;
 use serde::Serialize;
 
 use crate::args::ExperimentArgs;
-use crate::simulate::{configs, hour_angle_observation, load_profile, run_observation};
+use crate::simulate::{Observed, configs, hour_angle_observation, load_profile, run_observation};
 use feedtrack_control::predictor::PredictorKind;
 use feedtrack_profile::Profile;
 use feedtrack_sim::metrics::Metrics;
-use feedtrack_sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITION_MM};
+use feedtrack_sim::report::{ErrorSeries, OutputDir, SPEC_POINTING_DEG, SPEC_POSITION_MM, Timing};
 use feedtrack_sim::svg::{PALETTE, Plot, Reference, Series};
 use feedtrack_sim::telemetry_file::{Format, TelemetryFile};
 use feedtrack_sim::{Observation, Outcome, PredictorKindName, RunSettings, RunSummary};
@@ -66,6 +66,7 @@ struct VariantResult {
     settings: RunSettings,
     summary: RunSummary,
     series: ErrorSeries,
+    timing: Timing,
 }
 
 #[derive(Serialize)]
@@ -75,6 +76,24 @@ struct ResultRow<'a> {
     settings: RunSettings,
     #[serde(flatten)]
     summary: &'a RunSummary,
+}
+
+/// `timing.json`: how long the experiment and each variant took on this machine, apart
+/// from `results.json` so that the results compare byte for byte.
+#[derive(Serialize)]
+struct ExperimentTiming<'a> {
+    /// Variants run at a time.
+    jobs: usize,
+    /// Wall-clock time from the start to the last variant's end, s.
+    wall_s: f64,
+    variants: Vec<VariantTiming<'a>>,
+}
+
+#[derive(Serialize)]
+struct VariantTiming<'a> {
+    variant: &'a str,
+    #[serde(flatten)]
+    timing: Timing,
 }
 
 /// The settings of `variant` under `profile`.
@@ -116,7 +135,11 @@ fn run_variant(
     } else {
         None
     };
-    let (summary, series) = run_observation(
+    let Observed {
+        summary,
+        series,
+        timing,
+    } = run_observation(
         profile,
         (&controller, &plant),
         &settings,
@@ -132,6 +155,7 @@ fn run_variant(
         settings,
         summary,
         series,
+        timing,
     })
 }
 
@@ -140,6 +164,7 @@ pub fn run_paper(args: &ExperimentArgs) -> anyhow::Result<()> {
     let profile = load_profile(&args.track)?;
     // Refuse a bad track before touching the output folder.
     hour_angle_observation(&args.track).track(profile.site())?;
+    let started = std::time::Instant::now();
     let out = std::sync::Mutex::new(OutputDir::create(&args.out)?);
     // As many variants at a time as there are cores (or `--jobs`), each thread taking
     // the next variant not yet started; the results keep the variants' order.
@@ -190,6 +215,21 @@ pub fn run_paper(args: &ExperimentArgs) -> anyhow::Result<()> {
     out.write(
         "results.json",
         serde_json::to_string_pretty(&rows)?.as_bytes(),
+    )?;
+    let timing = ExperimentTiming {
+        jobs: jobs.clamp(1, VARIANTS.len()),
+        wall_s: started.elapsed().as_secs_f64(),
+        variants: results
+            .iter()
+            .map(|r| VariantTiming {
+                variant: r.variant.key,
+                timing: r.timing,
+            })
+            .collect(),
+    };
+    out.write(
+        "timing.json",
+        serde_json::to_string_pretty(&timing)?.as_bytes(),
     )?;
     for (name, svg) in figures(&results) {
         out.write(name, svg.as_bytes())?;

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::{FeedSpeed, ModeArg, ScanAxisArg, SimulateArgs, Switch, TrackArgs};
 use feedtrack_profile::Profile;
-use feedtrack_sim::report::{ErrorSeries, OutputDir, Report, plots};
+use feedtrack_sim::report::{ErrorSeries, OutputDir, Report, Timing, plots};
 use feedtrack_sim::telemetry_file::{Format, TelemetryFile};
 use feedtrack_sim::{
     HourAngleObservation, Observation, OnOffObservation, OtfObservation, Outcome,
@@ -239,6 +239,16 @@ pub fn progress_bar(label: &str) -> ProgressBar {
     bar
 }
 
+/// One observation's results and how long it took.
+pub struct Observed {
+    /// The run's summary.
+    pub summary: RunSummary,
+    /// The plots' series.
+    pub series: ErrorSeries,
+    /// How long the run took on this machine.
+    pub timing: Timing,
+}
+
 /// Runs one observation with a progress bar, keeping the plots' series and, if given,
 /// writing every tick to `telemetry`.
 pub fn run_observation(
@@ -247,7 +257,8 @@ pub fn run_observation(
     settings: &RunSettings,
     label: &str,
     mut telemetry: Option<&mut TelemetryFile>,
-) -> anyhow::Result<(RunSummary, ErrorSeries)> {
+) -> anyhow::Result<Observed> {
+    let started = std::time::Instant::now();
     let track = settings.observation.track(profile.site())?;
     let ticks = (track.duration_s() / controller.period_s) as u64 + 1;
     let mut series = ErrorSeries::new(ticks, PLOT_POINTS);
@@ -268,7 +279,11 @@ pub fn run_observation(
     )?;
     bar.finish_and_clear();
     series.finish();
-    Ok((summary, series))
+    Ok(Observed {
+        timing: Timing::of(summary.duration_s, started.elapsed()),
+        summary,
+        series,
+    })
 }
 
 /// Runs the command.
@@ -296,7 +311,11 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let mut out = OutputDir::create(&args.out)?;
     let format = Format::from(args.format);
     let mut telemetry = TelemetryFile::create(format, &out.stage(format.file_name()))?;
-    let (summary, series) = run_observation(
+    let Observed {
+        summary,
+        series,
+        timing,
+    } = run_observation(
         &profile,
         (&controller, &plant),
         &settings,
@@ -311,11 +330,14 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         profile: &profile.name,
         parameters: &settings,
         summary: &summary,
-        speed_vs_real_time: summary.duration_s / summary.wall_s,
     };
     out.write(
         "report.json",
         serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    out.write(
+        "timing.json",
+        serde_json::to_string_pretty(&timing)?.as_bytes(),
     )?;
     out.commit()?;
     let m = &summary.metrics;
@@ -331,8 +353,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         "{:?}: {} ticks in {:.1} s ({:.0}x real time); feed RMS {:.3} mm, max {:.3} mm, pointing RMS {:.4} deg; cabin RMS {:.1} mm; results in {}",
         summary.outcome,
         summary.ticks,
-        summary.wall_s,
-        report.speed_vs_real_time,
+        timing.wall_s,
+        timing.speed_vs_real_time,
         m.feed_true_pos_err_mm.rms,
         m.feed_true_pos_err_mm.max,
         m.feed_true_point_err_deg.rms,

@@ -414,7 +414,9 @@ pub enum Outcome {
     },
 }
 
-/// What a run produced besides its telemetry.
+/// What a run produced besides its telemetry: a function of the profile, the settings
+/// and the seed alone, so two runs of one seed give the same summary to the bit. How
+/// long the run took is the machine's, not the run's; its callers time it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// How it ended.
@@ -427,8 +429,6 @@ pub struct RunSummary {
     pub ticks_with_alarms: u64,
     /// Track duration, s.
     pub duration_s: f64,
-    /// Wall-clock time of the run, s.
-    pub wall_s: f64,
     /// Error metrics.
     pub metrics: Metrics,
 }
@@ -498,10 +498,8 @@ pub fn run(
         late_ticks: 0,
         ticks_with_alarms: 0,
         duration_s: track.duration_s(),
-        wall_s: 0.0,
         metrics: Metrics::default(),
     };
-    let started = std::time::Instant::now();
     let report_every = (track_ticks / 200).max(1);
     for k in 0..settle_ticks + track_ticks {
         // Time from tick counts, not a running sum, so a long run does not drift.
@@ -559,7 +557,6 @@ pub fn run(
             progress(summary.ticks as f64 / track_ticks as f64);
         }
     }
-    summary.wall_s = started.elapsed().as_secs_f64();
     summary.metrics = metrics.metrics();
     progress(1.0);
     Ok(summary)

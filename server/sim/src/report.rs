@@ -1,5 +1,8 @@
 //! What `feedtrack simulate` leaves in its output folder: `report.json`,
-//! `telemetry.csv` and SVG plots of the errors over time. Files are written under
+//! `telemetry.csv`, SVG plots of the errors over time, and `timing.json`. The first
+//! three are the run's results, the same to the byte for the same profile, settings and
+//! seed; the wall-clock time and the speed, which are the machine's, are kept apart in
+//! `timing.json` so that a results file can be compared byte for byte. Files are written under
 //! temporary names and renamed only when the whole run has succeeded, so a failed run
 //! leaves nothing that looks like a result.
 
@@ -28,8 +31,26 @@ pub struct Report<'a> {
     /// The summary and metrics.
     #[serde(flatten)]
     pub summary: &'a RunSummary,
+}
+
+/// `timing.json`: how long a run took on this machine.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Timing {
+    /// Wall-clock time of the run, its set-up included, s.
+    pub wall_s: f64,
     /// Simulated track time over wall-clock time.
     pub speed_vs_real_time: f64,
+}
+
+impl Timing {
+    /// The timing of a run of `duration_s` of track that took `wall`.
+    pub fn of(duration_s: f64, wall: std::time::Duration) -> Self {
+        let wall_s = wall.as_secs_f64();
+        Timing {
+            wall_s,
+            speed_vs_real_time: duration_s / wall_s,
+        }
+    }
 }
 
 /// The error time series kept for plots: one point per bucket of `every` ticks, the

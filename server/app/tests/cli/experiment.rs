@@ -78,8 +78,9 @@ fn the_full_system_beats_prediction_off_and_supervisor_off_on_the_paper_track() 
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The variants' results on the middle degree of the track, with `--jobs`.
-fn middle_degree(jobs: &str) -> serde_json::Value {
+/// The variants' results on the middle degree of the track, with `--jobs`: the bytes of
+/// `results.json` and the parsed `timing.json`.
+fn middle_degree(jobs: &str) -> (Vec<u8>, serde_json::Value) {
     let dir = crate::common::temp_dir(&format!("experiment-jobs-{jobs}"));
     let o = Command::new(env!("CARGO_BIN_EXE_feedtrack"))
         .args(["experiment", "paper", "--hour-angle-start-deg", "-0.5"])
@@ -88,25 +89,30 @@ fn middle_degree(jobs: &str) -> serde_json::Value {
         .output()
         .expect("the binary runs");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap()
+    let results = std::fs::read(dir.join("results.json")).unwrap();
+    let timing =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("timing.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    (results, timing)
 }
 
+/// One variant at a time or all at once, `results.json` is the same to the byte (the
+/// wall-clock times, which are the machine's, are in `timing.json`).
 #[test]
 fn the_variants_come_out_the_same_one_at_a_time_and_all_at_once() {
-    let (serial, parallel) = (middle_degree("1"), middle_degree("5"));
-    let rows = |v: &serde_json::Value| {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                (
-                    r["variant"].clone(),
-                    r["outcome"].clone(),
-                    r["metrics"].clone(),
-                )
-            })
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(rows(&serial).len(), 5);
-    assert_eq!(rows(&serial), rows(&parallel));
+    let ((serial, serial_timing), (parallel, parallel_timing)) =
+        (middle_degree("1"), middle_degree("5"));
+    let rows: serde_json::Value = serde_json::from_slice(&serial).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 5);
+    assert!(serial == parallel, "results.json differs with --jobs");
+    for (timing, jobs) in [(serial_timing, 1), (parallel_timing, 5)] {
+        assert_eq!(timing["jobs"], jobs);
+        let variants = timing["variants"].as_array().unwrap();
+        assert_eq!(variants.len(), 5);
+        for (v, row) in variants.iter().zip(rows.as_array().unwrap()) {
+            assert_eq!(v["variant"], row["variant"]);
+            assert!(v["wall_s"].as_f64().unwrap() > 0.0, "{v}");
+            assert!(v["speed_vs_real_time"].as_f64().unwrap() > 0.0, "{v}");
+        }
+    }
 }

@@ -72,6 +72,7 @@ fn a_run_writes_its_report_telemetry_and_plots() {
     assert!(o.status.success(), "{}", stderr(&o));
     for name in [
         "report.json",
+        "timing.json",
         "telemetry.csv",
         "position_error.svg",
         "feed_error_xyz.svg",
@@ -158,16 +159,54 @@ fn the_report_metrics_are_those_of_the_csv() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The results of a run are a function of its profile, settings and seed: every file
+/// but `timing.json` (the machine's wall-clock time) is the same to the byte.
 #[test]
-fn the_same_seed_gives_byte_identical_telemetry() {
+fn the_same_seed_gives_byte_identical_results() {
     let (a, b, c) = (temp_dir("seed-a"), temp_dir("seed-b"), temp_dir("seed-c"));
     for (dir, seed) in [(&a, "9"), (&b, "9"), (&c, "10")] {
         let o = simulate(dir, &["--seed", seed]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    let read = |d: &Path| std::fs::read(d.join("telemetry.csv")).unwrap();
-    assert!(read(&a) == read(&b), "same seed, different telemetry");
-    assert!(read(&a) != read(&c), "different seeds, same telemetry");
+    let names = |d: &Path| {
+        let mut n: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(
+        names(&a),
+        [
+            "feed_error_xyz.svg",
+            "pointing_error.svg",
+            "position_error.svg",
+            "report.json",
+            "telemetry.csv",
+            "timing.json"
+        ]
+    );
+    for name in names(&a).iter().filter(|n| *n != "timing.json") {
+        let read = |d: &Path| std::fs::read(d.join(name)).unwrap();
+        assert!(read(&a) == read(&b), "same seed, different {name}");
+    }
+    let read = |d: &Path, name: &str| std::fs::read(d.join(name)).unwrap();
+    assert!(
+        read(&a, "telemetry.csv") != read(&c, "telemetry.csv"),
+        "different seeds, same telemetry"
+    );
+    assert!(
+        read(&a, "report.json") != read(&c, "report.json"),
+        "different seeds, same report"
+    );
+    let timing: serde_json::Value = serde_json::from_slice(&read(&a, "timing.json")).unwrap();
+    let (wall_s, speed) = (
+        timing["wall_s"].as_f64().unwrap(),
+        timing["speed_vs_real_time"].as_f64().unwrap(),
+    );
+    let duration_s = report(&a)["duration_s"].as_f64().unwrap();
+    assert!(wall_s > 0.0 && (speed * wall_s - duration_s).abs() < 1e-9 * duration_s);
     for d in [a, b, c] {
         std::fs::remove_dir_all(d).unwrap();
     }
@@ -187,13 +226,11 @@ fn parquet_telemetry_has_the_csv_rows_and_the_report_is_the_same() {
     let o = simulate(&b, &["--seed", "3", "--format", "parquet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!b.join("telemetry.csv").exists() && !a.join("telemetry.parquet").exists());
-    let (mut ra, mut rb) = (report(&a), report(&b));
-    for r in [&mut ra, &mut rb] {
-        let r = r.as_object_mut().unwrap();
-        r.remove("wall_s");
-        r.remove("speed_vs_real_time");
-    }
-    assert_eq!(ra, rb, "the report does not depend on the format");
+    let read = |d: &Path| std::fs::read(d.join("report.json")).unwrap();
+    assert!(
+        read(&a) == read(&b),
+        "the report does not depend on the format"
+    );
 
     let (header, cols) = csv_columns(&a.join("telemetry.csv"));
     let file = std::fs::File::open(b.join("telemetry.parquet")).unwrap();
