@@ -17,7 +17,6 @@
 //! ```
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, OnceLock};
@@ -420,7 +419,8 @@ struct Server {
 impl Server {
     fn start(bin: &Path, db: &Path, log: &Path) -> anyhow::Result<Server> {
         let spawned = Instant::now();
-        let mut child = Command::new(bin)
+        let mut command = Command::new(bin);
+        command
             .args([
                 "serve",
                 "--listen",
@@ -430,47 +430,21 @@ impl Server {
             ])
             .arg("--db")
             .arg(db)
-            .stdout(Stdio::piped())
-            .stderr(std::fs::File::create(log)?)
-            .spawn()
-            .with_context(|| format!("starting {}", bin.display()))?;
-        let mut stdout = BufReader::new(child.stdout.take().context("no stdout")?);
-        let mut line = String::new();
-        stdout.read_line(&mut line)?;
-        let Some(start) = line.find("http://") else {
-            let _ = child.kill();
-            bail!(
-                "the service printed no address ({line:?}); its log: {}",
+            .stderr(std::fs::File::create(log)?);
+        let with_log = |e: String| {
+            anyhow::anyhow!(
+                "{e}; its log: {}",
                 std::fs::read_to_string(log).unwrap_or_default()
-            );
+            )
         };
-        // The service prints its root (the dashboard); the API is under /api/v1/.
-        let root = line[start..].split_whitespace().next().unwrap_or_default();
-        let base = format!("{}/api/v1/", root.trim_end_matches('/'));
-        // A fresh database: the next line is the first admin's sign-in URL, whose one-time
-        // code is traded for the token.
-        line.clear();
-        stdout.read_line(&mut line)?;
-        let code = line
-            .split_once("#sign-in=")
-            .map(|(_, t)| t.split_whitespace().next().unwrap_or_default().to_string())
-            .with_context(|| format!("no sign-in URL printed: {line:?}"))?;
-        let (status, answer) = feedtrack_testkit::signin::trade_sign_in_code(&base, &code);
-        ensure!(
-            status == 201,
-            "the sign-in code was refused: {status} {answer}"
-        );
-        let token = serde_json::from_str::<Value>(&answer)?["token"]
-            .as_str()
-            .context("no token in the sign-in's answer")?
-            .to_string();
-        // Keep reading so the service never blocks on a full pipe.
-        std::thread::spawn(move || {
-            let mut rest = String::new();
-            while stdout.read_line(&mut rest).is_ok_and(|n| n > 0) {
-                rest.clear();
-            }
-        });
+        let started = feedtrack_testkit::console::start(command).map_err(with_log)?;
+        // A fresh database: the notice is the first admin's sign-in URL.
+        let token = started
+            .sign_in()
+            .map_err(with_log)?
+            .with_context(|| format!("no sign-in URL printed: {:?}", started.notice))?;
+        let base = started.api_base();
+        let child = started.child;
         Ok(Server {
             child,
             base,

@@ -8,9 +8,10 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use crate::common::{
-    Server, client_with, fresh_db, get_value, paper_observation, settings_of, sign_in_code,
-    token_add, trade_sign_in_code, wait_for_mode,
+    Server, client_with, fresh_db, get_value, paper_observation, settings_of, token_add,
+    trade_sign_in_code, wait_for_mode,
 };
+use feedtrack_testkit::signin::sign_in_code;
 use serde_json::{Value, json};
 
 /// `method path` with `token` and an optional JSON body: status, `WWW-Authenticate`, body.

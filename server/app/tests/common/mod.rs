@@ -4,7 +4,6 @@
 
 pub mod nodes;
 
-use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 
 /// A running service; killed when dropped.
@@ -85,8 +84,6 @@ fn raw_request(root: &str, method: &str, path: &str, token: &str) -> u16 {
     .0
 }
 
-pub use feedtrack_testkit::signin::sign_in_code;
-
 /// `POST /api/v1/session/first-admin` with `code`, as the dashboard sends it: the status
 /// and the answer's JSON body.
 pub fn trade_sign_in_code(root: &str, code: &str) -> (u16, serde_json::Value) {
@@ -151,30 +148,12 @@ impl Server {
                 db
             }
         };
-        let mut child = command
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the binary starts");
-        let mut reader = BufReader::new(child.stdout.take().unwrap());
-        let mut line = String::new();
-        reader.read_line(&mut line).unwrap();
-        let start = line
-            .find("http://")
-            .unwrap_or_else(|| panic!("no address in {line:?}"));
-        // The service prints its root (the dashboard); the API is under /api/v1/.
-        let root = line[start..].split_whitespace().next().unwrap().to_string();
-        let base = format!("{}/api/v1/", root.trim_end_matches('/'));
-        let mut notice = String::new();
-        reader.read_line(&mut notice).unwrap();
-        // The rest of stdout is drained so the service never blocks on a full pipe.
-        std::thread::spawn(move || std::io::copy(&mut reader, &mut std::io::sink()));
-        let token = if notice.contains("AUTH OFF") || sign_in == SignIn::No {
+        command.stderr(Stdio::null());
+        let started = feedtrack_testkit::console::start(command).unwrap_or_else(|e| panic!("{e}"));
+        let token = if started.notice.contains("AUTH OFF") || sign_in == SignIn::No {
             None
-        } else if let Some(code) = sign_in_code(&notice) {
-            let (status, answer) = trade_sign_in_code(&root, code);
-            assert_eq!(status, 201, "the sign-in code is traded: {answer}");
-            Some(answer["token"].as_str().expect("a token").to_string())
+        } else if let Some(token) = started.sign_in().unwrap_or_else(|e| panic!("{e}")) {
+            Some(token)
         } else {
             // A restart on a database this process made a token for keeps using it, so
             // clients made before the restart stay signed in (and hold the new lease).
@@ -194,14 +173,14 @@ impl Server {
             TOKENS_BY_DB.lock().unwrap().insert(db.clone(), t.clone());
         }
         if let (Some(t), SignIn::WithLease) = (&token, sign_in) {
-            assert_eq!(raw_request(&root, "POST", "/api/v1/lease", t), 200);
+            assert_eq!(raw_request(&started.root, "POST", "/api/v1/lease", t), 200);
         }
         Server {
-            child,
-            base,
+            base: started.api_base(),
+            child: started.child,
             token,
             db,
-            notice,
+            notice: started.notice,
         }
     }
 
