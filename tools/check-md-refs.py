@@ -32,7 +32,8 @@ KEPT = {
 # Markdown files the programs write (into an output directory), named where they are
 # written and described: outputs, not citations of documents.
 WRITTEN = {
-    "results.md",  # `feedtrack experiment --out DIR`
+    "results.md",  # `feedtrack experiment paper --out DIR`
+    "stability.md",  # `feedtrack experiment stability --out DIR`
 }
 
 SELF = "tools/check-md-refs.py"

@@ -309,6 +309,9 @@ pub enum SimParkArg {
 pub enum ExperimentKind {
     /// Full system, supervisor off, prediction off, finite-difference predictor.
     Paper(ExperimentArgs),
+    /// The cabin's modes along the track, loop open and closed: frequencies and damping
+    /// ratios identified from the twin's responses to small kicks.
+    Stability(StabilityArgs),
 }
 
 #[derive(Subcommand)]
@@ -573,6 +576,38 @@ impl From<FormatArg> for feedtrack_sim::telemetry_file::Format {
             FormatArg::Csv => Self::Csv,
             FormatArg::Parquet => Self::Parquet,
         }
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct StabilityArgs {
+    #[command(flatten)]
+    pub track: TrackArgs,
+    /// Output folder for stability.md, stability.json, stability.svg and timing.json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Points along the track, evenly spaced in hour angle from its start.
+    #[arg(long, default_value_t = 9)]
+    pub points: usize,
+    /// How long each response to a kick is followed [s].
+    #[arg(long, default_value_t = 4.0, value_parser = parse_window)]
+    pub window_s: f64,
+    /// Cabin predictor; default: the profile's `control.predictor`.
+    #[arg(long, value_enum)]
+    pub predictor: Option<PredictorArg>,
+    /// AIPID supervisor; default: the profile's `supervisor.enabled`.
+    #[arg(long, value_enum)]
+    pub supervisor: Option<Switch>,
+}
+
+/// A response window: 1 to 30 s (shorter cannot tell a 1 Hz mode's damping, longer
+/// only costs).
+fn parse_window(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if (1.0..=30.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("must be 1 to 30 s, got {v}"))
     }
 }
 

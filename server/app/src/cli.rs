@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Parser;
 
 use crate::args::*;
-use crate::{experiment, simulate};
+use crate::{experiment, simulate, stability};
 use feedtrack_profile::Profile;
 
 /// Parses the command line and runs the command; the process's exit code.
@@ -19,6 +19,9 @@ pub fn run() -> ExitCode {
         Command::Experiment {
             which: ExperimentKind::Paper(args),
         } => experiment::run_paper(&args),
+        Command::Experiment {
+            which: ExperimentKind::Stability(args),
+        } => stability::run(&args),
         Command::Profile {
             action: ProfileAction::Check { file },
         } => check_profile(&file),

@@ -1,5 +1,6 @@
-//! The `feedtrack` binary's library: the command line ([`cli`]), and the two batch
-//! commands that write a folder of results, [`simulate`] and [`experiment`]. Everything
+//! The `feedtrack` binary's library: the command line ([`cli`]), and the batch commands
+//! that write a folder of results, [`simulate`], [`experiment`] and [`stability`]
+//! (`experiment stability`). Everything
 //! else lives in the crate of its kind (ARCHITECTURE.md); `main.rs` only calls
 //! [`cli::run`].
 
@@ -7,3 +8,4 @@ pub mod args;
 pub mod cli;
 pub mod experiment;
 pub mod simulate;
+pub mod stability;

@@ -2,23 +2,28 @@
 //! allows, with the same tick the real-time loop runs.
 //!
 //! The invariant of this crate: a run is a pure function of its profile, settings and
-//! seed (the same `report.json` but for its wall-clock fields), and its files appear
+//! seed (the same `report.json` to the byte; the wall-clock time is apart, in
+//! `timing.json`), and its files appear
 //! only when it ends ([`report::OutputDir`]). It links no async runtime, database, HTTP
 //! or bus; the recorder writes its CSV rows with [`csv`] and its Parquet files with
 //! [`parquet`], the service its live metrics with [`metrics`].
 
 pub mod csv;
 pub mod metrics;
+pub mod modal;
 pub mod parquet;
 pub mod report;
 mod rows_thread;
+pub mod stability;
 pub mod svg;
 pub mod telemetry_file;
 
 use anyhow::{Context, bail};
 use feedtrack_control::cable_robot::Wrench;
 use feedtrack_control::conditions::Fault;
-use feedtrack_control::controller::{CabinSample, Controller, ControllerConfig, TickInput};
+use feedtrack_control::controller::{
+    CabinSample, Controller, ControllerConfig, TickInput, TickOutput,
+};
 use feedtrack_control::predictor::PredictorKind;
 use feedtrack_control::stewart::Stewart;
 use feedtrack_control::telemetry::TelemetrySample;
@@ -447,70 +452,137 @@ pub fn configure(
     (controller, plant)
 }
 
-/// Runs one observation. `sink` sees every tick on the track (settling excluded) with
-/// the true poses filled in; `progress` is told the fraction done now and then.
-pub fn run(
-    site: feedtrack_control::frames::Site,
-    controller_config: &ControllerConfig,
-    plant_config: &PlantConfig,
-    settings: &RunSettings,
-    mut sink: impl FnMut(&TelemetrySample) -> anyhow::Result<()>,
-    mut progress: impl FnMut(f64),
-) -> anyhow::Result<RunSummary> {
-    if !(settings.wind_m_s.is_finite() && settings.wind_m_s >= 0.0) {
-        bail!(
-            "wind speed must be a non-negative number of m/s, got {}",
-            settings.wind_m_s
-        );
+/// The controller and the simulated plant of one observation, ticking together as
+/// [`run`] ticks them: plant step, tracker sample, [`Controller::tick`], commands.
+/// `Clone`, so a copy taken at any tick runs on exactly as the original would: two
+/// copies, one of them disturbed, give the disturbance's response ([`stability`]).
+#[derive(Debug, Clone)]
+pub struct Batch {
+    plant: Plant,
+    controller: Controller,
+    dt_s: f64,
+    settle_ticks: u64,
+    track_ticks: u64,
+    /// The next tick's number, settling included.
+    k: u64,
+}
+
+/// What one [`Batch::tick`] did.
+#[derive(Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "one tick's output, moved once per tick as the loop moves it; a box would allocate every tick"
+)]
+pub enum BatchTick {
+    /// A tick of the settling before the track (its output is not a result).
+    Settling(TickOutput),
+    /// A tick on the track.
+    Tracking(TickOutput),
+    /// The controller faulted; the commands hold.
+    Faulted(Fault),
+    /// The track has been followed to its end.
+    Done,
+}
+
+impl Batch {
+    /// The controller and the plant at the start of `settings`' observation under the
+    /// profile's `controller_config` and `plant_config`: checked (wind, the plant's
+    /// configuration, preflight), the cables commanded with sag compensation for the
+    /// track's start, the plant at rest there.
+    pub fn new(
+        site: feedtrack_control::frames::Site,
+        controller_config: &ControllerConfig,
+        plant_config: &PlantConfig,
+        settings: &RunSettings,
+    ) -> anyhow::Result<Self> {
+        if !(settings.wind_m_s.is_finite() && settings.wind_m_s >= 0.0) {
+            bail!(
+                "wind speed must be a non-negative number of m/s, got {}",
+                settings.wind_m_s
+            );
+        }
+        let track = settings.observation.track(site)?;
+        let (config, mut plant_config) = configure(controller_config, plant_config, settings);
+        // The profile's faults are timed on the track's clock, which starts after settling.
+        plant_config.faults = plant_config.faults.shifted(settings.settle_s.max(0.0));
+        plant_config
+            .validate()
+            .map_err(|e| anyhow::anyhow!("plant configuration: {e}"))?;
+        preflight::check(&track, &config, plant_config.winches.max_speed_m_per_s())
+            .context("the track was refused")?;
+
+        let stewart = Stewart::new(&config.stewart);
+        let home_legs = stewart.geometry.inverse(&stewart.home);
+        let start: Pose = track.nominal_cabin_pose_at(0.0, &stewart.home);
+        let cables = config
+            .cables
+            .sag_compensated(&start, &Wrench::zeros(), None)
+            .map_err(|e| anyhow::anyhow!("cable statics at the start: {e}"))?
+            .unstretched_m;
+        let plant = Plant::new(&plant_config, settings.seed, &cables, &home_legs, &start)
+            .map_err(|e| anyhow::anyhow!("plant: {e}"))?;
+        let controller = Controller::new(config, track, &home_legs)
+            .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
+        let dt_s = config.period_s;
+        Ok(Batch {
+            plant,
+            controller,
+            dt_s,
+            settle_ticks: (settings.settle_s / dt_s).round() as u64,
+            track_ticks: (track.duration_s() / dt_s).floor() as u64 + 1,
+            k: 0,
+        })
     }
-    let track = settings.observation.track(site)?;
-    let (config, mut plant_config) = configure(controller_config, plant_config, settings);
-    // The profile's faults are timed on the track's clock, which starts after settling.
-    plant_config.faults = plant_config.faults.shifted(settings.settle_s.max(0.0));
-    plant_config
-        .validate()
-        .map_err(|e| anyhow::anyhow!("plant configuration: {e}"))?;
-    preflight::check(&track, &config, plant_config.winches.max_speed_m_per_s())
-        .context("the track was refused")?;
 
-    let stewart = Stewart::new(&config.stewart);
-    let home_legs = stewart.geometry.inverse(&stewart.home);
-    let start: Pose = track.nominal_cabin_pose_at(0.0, &stewart.home);
-    let cables = config
-        .cables
-        .sag_compensated(&start, &Wrench::zeros(), None)
-        .map_err(|e| anyhow::anyhow!("cable statics at the start: {e}"))?
-        .unstretched_m;
-    let mut plant = Plant::new(&plant_config, settings.seed, &cables, &home_legs, &start)
-        .map_err(|e| anyhow::anyhow!("plant: {e}"))?;
-    let mut controller = Controller::new(config, track, &home_legs)
-        .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
+    /// Ticks on the track, settling excluded.
+    pub fn track_ticks(&self) -> u64 {
+        self.track_ticks
+    }
 
-    let dt = config.period_s;
-    let settle_ticks = (settings.settle_s / dt).round() as u64;
-    let track_ticks = (track.duration_s() / dt).floor() as u64 + 1;
-    let offset = settle_ticks as f64 * dt;
-    let mut metrics = MetricsAccumulator::default();
-    let mut previous_prediction: Option<Pose> = None;
-    let mut summary = RunSummary {
-        outcome: Outcome::Completed,
-        ticks: 0,
-        late_ticks: 0,
-        ticks_with_alarms: 0,
-        duration_s: track.duration_s(),
-        metrics: Metrics::default(),
-    };
-    let report_every = (track_ticks / 200).max(1);
-    for k in 0..settle_ticks + track_ticks {
+    /// The next tick's time on the track's clock, s (negative while settling).
+    pub fn t_s(&self) -> f64 {
         // Time from tick counts, not a running sum, so a long run does not drift.
-        let t = k as f64 * dt - offset;
-        plant.step(dt);
+        self.k as f64 * self.dt_s - self.settle_ticks as f64 * self.dt_s
+    }
+
+    /// The control period, s.
+    pub fn period_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// The simulated plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The simulated plant, to disturb.
+    pub fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// One tick: the plant steps a period, the controller ticks on what it measures, and
+    /// the plant is given the commands.
+    pub fn tick(&mut self) -> BatchTick {
+        if self.k >= self.settle_ticks + self.track_ticks {
+            return BatchTick::Done;
+        }
+        let t = self.t_s();
+        let offset = self.settle_ticks as f64 * self.dt_s;
+        let settling = self.k < self.settle_ticks;
+        self.k += 1;
+        let plant = &mut self.plant;
+        plant.step(self.dt_s);
         let cabin = plant.take_tracker_sample().map(|s| CabinSample {
             t_s: s.t_s - offset,
             pose: s.pose,
         });
         let legs: Legs = plant.leg_feedback();
-        let out = controller.tick(&TickInput {
+        let out = self.controller.tick(&TickInput {
             t_s: t,
             cabin,
             legs,
@@ -523,21 +595,63 @@ pub fn run(
         if let Some(fault) = out.fault {
             // The tracker's first sample arrives after its latency: until then the
             // plant holds its start.
-            if k < settle_ticks && fault == Fault::NoCabinMeasurement {
-                continue;
+            if settling && fault == Fault::NoCabinMeasurement {
+                return BatchTick::Settling(out);
             }
-            summary.outcome = Outcome::Faulted {
-                reason: fault.to_string(),
-                t_s: t,
-            };
-            break;
+            return BatchTick::Faulted(fault);
         }
         plant.command_legs(&out.leg_cmd);
         plant.command_winches(&out.cable_cmd);
-        if k < settle_ticks {
-            previous_prediction = Some(out.telemetry.cabin_pred);
-            continue;
+        if settling {
+            BatchTick::Settling(out)
+        } else {
+            BatchTick::Tracking(out)
         }
+    }
+}
+
+/// Runs one observation. `sink` sees every tick on the track (settling excluded) with
+/// the true poses filled in; `progress` is told the fraction done now and then.
+pub fn run(
+    site: feedtrack_control::frames::Site,
+    controller_config: &ControllerConfig,
+    plant_config: &PlantConfig,
+    settings: &RunSettings,
+    mut sink: impl FnMut(&TelemetrySample) -> anyhow::Result<()>,
+    mut progress: impl FnMut(f64),
+) -> anyhow::Result<RunSummary> {
+    let mut batch = Batch::new(site, controller_config, plant_config, settings)?;
+    let track_ticks = batch.track_ticks();
+    let mut metrics = MetricsAccumulator::default();
+    let mut previous_prediction: Option<Pose> = None;
+    let mut summary = RunSummary {
+        outcome: Outcome::Completed,
+        ticks: 0,
+        late_ticks: 0,
+        ticks_with_alarms: 0,
+        duration_s: batch.controller().track().duration_s(),
+        metrics: Metrics::default(),
+    };
+    let report_every = (track_ticks / 200).max(1);
+    loop {
+        let t = batch.t_s();
+        let out = match batch.tick() {
+            BatchTick::Done => break,
+            BatchTick::Faulted(fault) => {
+                summary.outcome = Outcome::Faulted {
+                    reason: fault.to_string(),
+                    t_s: t,
+                };
+                break;
+            }
+            BatchTick::Settling(out) => {
+                if out.fault.is_none() {
+                    previous_prediction = Some(out.telemetry.cabin_pred);
+                }
+                continue;
+            }
+            BatchTick::Tracking(out) => out,
+        };
         let s = &out.telemetry;
         metrics.add(&TickPoses {
             feed_des: &s.feed_des,

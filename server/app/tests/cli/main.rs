@@ -28,5 +28,6 @@ mod schedule;
 mod series;
 mod simulate;
 mod sky;
+mod stability;
 mod stall;
 mod stream;
