@@ -8,7 +8,7 @@ use feedtrack_control::controller::ControllerConfig;
 use feedtrack_plant::PlantConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::args::{FeedSpeed, ModeArg, ScanAxisArg, SimulateArgs, Switch, TrackArgs};
+use crate::args::{FeedSpeed, ModeArg, PredictorArg, ScanAxisArg, SimulateArgs, Switch, TrackArgs};
 use feedtrack_profile::Profile;
 use feedtrack_sim::report::{ErrorSeries, OutputDir, Report, Timing, plots};
 use feedtrack_sim::telemetry_file::{Format, TelemetryFile};
@@ -286,26 +286,44 @@ pub fn run_observation(
     })
 }
 
-/// Runs the command.
-pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
-    let profile = load_profile(&args.track)?;
-    let (controller, plant) = configs(&profile)?;
-    let settings = RunSettings {
-        observation: observation(args)?,
-        wind_m_s: args.track.wind_m_s.unwrap_or(plant.wind.mean_speed_m_per_s),
-        seed: args.track.seed,
-        predictor: match args.predictor {
+/// A run's settings: `observation` with the track options' wind, seed and settling,
+/// and the predictor and supervisor the options choose, else the profile's.
+pub fn run_settings(
+    profile: &Profile,
+    plant: &PlantConfig,
+    track: &TrackArgs,
+    observation: Observation,
+    (predictor, supervisor): (Option<PredictorArg>, Option<Switch>),
+) -> anyhow::Result<RunSettings> {
+    Ok(RunSettings {
+        observation,
+        wind_m_s: track.wind_m_s.unwrap_or(plant.wind.mean_speed_m_per_s),
+        seed: track.seed,
+        predictor: match predictor {
             Some(p) => p.into(),
             None => PredictorKindName::from_name(&profile.control.predictor).ok_or_else(|| {
                 anyhow::anyhow!("unknown predictor {:?}", profile.control.predictor)
             })?,
         },
-        supervisor: match args.supervisor {
+        supervisor: match supervisor {
             Some(s) => s == Switch::On,
             None => profile.supervisor.enabled,
         },
-        settle_s: args.track.settle_s,
-    };
+        settle_s: track.settle_s,
+    })
+}
+
+/// Runs the command.
+pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    let profile = load_profile(&args.track)?;
+    let (controller, plant) = configs(&profile)?;
+    let settings = run_settings(
+        &profile,
+        &plant,
+        &args.track,
+        observation(args)?,
+        (args.predictor, args.supervisor),
+    )?;
     // Refuse a bad track before touching the output folder.
     settings.observation.track(profile.site())?;
     let mut out = OutputDir::create(&args.out)?;

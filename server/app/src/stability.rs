@@ -10,11 +10,11 @@ use feedtrack_sim::modal::Mode;
 use feedtrack_sim::report::{OutputDir, Timing};
 use feedtrack_sim::stability::{Probe, TrackPoint, along_track, least_damped};
 use feedtrack_sim::svg::{PALETTE, Plot, Reference, Series};
-use feedtrack_sim::{Batch, Observation, PredictorKindName, RunSettings};
+use feedtrack_sim::{Batch, Observation, RunSettings};
 use serde::Serialize;
 
-use crate::args::{StabilityArgs, Switch};
-use crate::simulate::{configs, hour_angle_observation, load_profile, progress_bar};
+use crate::args::StabilityArgs;
+use crate::simulate::{configs, hour_angle_observation, load_profile, progress_bar, run_settings};
 
 /// Modes below this share of the largest are left out of the table and the least
 /// damped: the realisation's fit of what is not a mode of the loop.
@@ -54,7 +54,14 @@ pub fn run(args: &StabilityArgs) -> anyhow::Result<()> {
         bail!("--points must be 1 to 200, got {}", args.points);
     }
     let profile = load_profile(&args.track)?;
-    let settings = settings(&profile, args)?;
+    let (controller, plant) = configs(&profile)?;
+    let settings = run_settings(
+        &profile,
+        &plant,
+        &args.track,
+        Observation::HourAngle(hour_angle_observation(&args.track)),
+        (args.predictor, args.supervisor),
+    )?;
     let track = settings.observation.track(profile.site())?;
     let (start_deg, end_deg) = (
         track.hour_angle_start_rad().to_degrees(),
@@ -87,7 +94,6 @@ pub fn run(args: &StabilityArgs) -> anyhow::Result<()> {
             n => start_deg + (last_deg - start_deg) * i as f64 / (n - 1) as f64,
         })
         .collect();
-    let (controller, plant) = configs(&profile)?;
     let batch = Batch::new(profile.site(), &controller, &plant, &settings)?;
     let mut out = OutputDir::create(&args.out)?;
     let started = std::time::Instant::now();
@@ -133,28 +139,6 @@ pub fn run(args: &StabilityArgs) -> anyhow::Result<()> {
     print!("{table}");
     println!("\nresults in {}", args.out.display());
     Ok(())
-}
-
-/// The run's settings: the track of the options, the profile's predictor and
-/// supervisor unless the options choose.
-fn settings(profile: &Profile, args: &StabilityArgs) -> anyhow::Result<RunSettings> {
-    let (_, plant) = configs(profile)?;
-    Ok(RunSettings {
-        observation: Observation::HourAngle(hour_angle_observation(&args.track)),
-        wind_m_s: args.track.wind_m_s.unwrap_or(plant.wind.mean_speed_m_per_s),
-        seed: args.track.seed,
-        predictor: match args.predictor {
-            Some(p) => p.into(),
-            None => PredictorKindName::from_name(&profile.control.predictor).ok_or_else(|| {
-                anyhow::anyhow!("unknown predictor {:?}", profile.control.predictor)
-            })?,
-        },
-        supervisor: match args.supervisor {
-            Some(s) => s == Switch::On,
-            None => profile.supervisor.enabled,
-        },
-        settle_s: args.track.settle_s,
-    })
 }
 
 /// `f Hz (ζ %)` of a mode.

@@ -11,7 +11,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
 
 /// One identified oscillatory mode.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Mode {
     /// Undamped natural frequency, Hz.
     pub frequency_hz: f64,
