@@ -437,7 +437,7 @@ impl Server {
                 std::fs::read_to_string(log).unwrap_or_default()
             )
         };
-        let started = feedtrack_testkit::console::start(command).map_err(with_log)?;
+        let mut started = feedtrack_testkit::console::start(command).map_err(with_log)?;
         // A fresh database: the notice is the first admin's sign-in URL.
         let token = started
             .sign_in()

@@ -586,7 +586,9 @@ pub struct StabilityArgs {
     /// Output folder for stability.md, stability.json, stability.svg and timing.json.
     #[arg(long)]
     pub out: PathBuf,
-    /// Points along the track, evenly spaced in hour angle from its start.
+    /// Points along the track, 1 to 200: evenly spaced in hour angle from its start to
+    /// the last one whose response still fits on the track (a window and 1 s before its
+    /// end).
     #[arg(long, default_value_t = 9)]
     pub points: usize,
     /// How long each response to a kick is followed [s].

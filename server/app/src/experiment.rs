@@ -84,7 +84,7 @@ struct ResultRow<'a> {
 struct ExperimentTiming<'a> {
     /// Variants run at a time.
     jobs: usize,
-    /// Wall-clock time from the start to the last variant's end, s.
+    /// Wall-clock time from the start to the results written (the figures follow), s.
     wall_s: f64,
     variants: Vec<VariantTiming<'a>>,
 }
@@ -168,17 +168,20 @@ pub fn run_paper(args: &ExperimentArgs) -> anyhow::Result<()> {
     let out = std::sync::Mutex::new(OutputDir::create(&args.out)?);
     // As many variants at a time as there are cores (or `--jobs`), each thread taking
     // the next variant not yet started; the results keep the variants' order.
-    let jobs = args.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, |n| n.get()),
-        |j| j as usize,
-    );
+    let jobs = args
+        .jobs
+        .map_or_else(
+            || std::thread::available_parallelism().map_or(1, |n| n.get()),
+            |j| j as usize,
+        )
+        .clamp(1, VARIANTS.len());
     let next = std::sync::atomic::AtomicUsize::new(0);
     let done: Vec<std::sync::Mutex<Option<anyhow::Result<VariantResult>>>> = VARIANTS
         .iter()
         .map(|_| std::sync::Mutex::new(None))
         .collect();
     std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, VARIANTS.len()) {
+        for _ in 0..jobs {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -217,7 +220,7 @@ pub fn run_paper(args: &ExperimentArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&rows)?.as_bytes(),
     )?;
     let timing = ExperimentTiming {
-        jobs: jobs.clamp(1, VARIANTS.len()),
+        jobs,
         wall_s: started.elapsed().as_secs_f64(),
         variants: results
             .iter()

@@ -7,7 +7,7 @@ use std::fmt::Write;
 use anyhow::{Context, bail};
 use feedtrack_profile::Profile;
 use feedtrack_sim::modal::Mode;
-use feedtrack_sim::report::{OutputDir, Timing};
+use feedtrack_sim::report::OutputDir;
 use feedtrack_sim::stability::{Probe, TrackPoint, along_track, least_damped};
 use feedtrack_sim::svg::{PALETTE, Plot, Reference, Series};
 use feedtrack_sim::{Batch, Observation, RunSettings};
@@ -25,19 +25,10 @@ pub const MIN_SHARE: f64 = 0.05;
 struct StabilityReport<'a> {
     profile: &'a str,
     parameters: &'a RunSettings,
-    probe: ProbeReport,
+    probe: Probe,
     /// Modes below this share are left out of `least_damped`.
     min_share: f64,
     points: Vec<PointReport<'a>>,
-}
-
-#[derive(Serialize)]
-struct ProbeReport {
-    translation_m: f64,
-    rotation_rad: f64,
-    window_s: f64,
-    sample_s: f64,
-    order: usize,
 }
 
 #[derive(Serialize)]
@@ -48,8 +39,16 @@ struct PointReport<'a> {
     least_damped_closed_loop: Option<Mode>,
 }
 
+/// `timing.json`: how long the survey took on this machine.
+#[derive(Serialize)]
+struct SurveyTiming {
+    /// Wall-clock time from the start to the last point's modes, s.
+    wall_s: f64,
+}
+
 /// Runs the command.
 pub fn run(args: &StabilityArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
     if !(1..=200).contains(&args.points) {
         bail!("--points must be 1 to 200, got {}", args.points);
     }
@@ -96,24 +95,19 @@ pub fn run(args: &StabilityArgs) -> anyhow::Result<()> {
         .collect();
     let batch = Batch::new(profile.site(), &controller, &plant, &settings)?;
     let mut out = OutputDir::create(&args.out)?;
-    let started = std::time::Instant::now();
     let bar = progress_bar("stability");
     let points = along_track(batch, &at_deg, &probe, |n| {
         bar.set_position((n * 1000 / at_deg.len()) as u64)
     })
     .context("the stability survey")?;
     bar.finish_and_clear();
-    let timing = Timing::of(track.duration_s(), started.elapsed());
+    let timing = SurveyTiming {
+        wall_s: started.elapsed().as_secs_f64(),
+    };
     let report = StabilityReport {
         profile: &profile.name,
         parameters: &settings,
-        probe: ProbeReport {
-            translation_m: probe.translation_m,
-            rotation_rad: probe.rotation_rad,
-            window_s: probe.window_s,
-            sample_s: probe.sample_s,
-            order: probe.order,
-        },
+        probe,
         min_share: MIN_SHARE,
         points: points
             .iter()
@@ -152,14 +146,19 @@ fn mode_text(m: &Mode) -> String {
 
 fn markdown(profile: &Profile, report: &StabilityReport) -> String {
     let mut t = String::new();
+    let probe = &report.probe;
     let _ = writeln!(
         t,
         "# The cabin's modes along the track, profile {}\n\n\
-         Identified from the cabin's responses to 1 mm and 1 mrad kicks, {} s each; modes \
-         with at least {:.0} % of the largest one's share. Damping in % of critical; \
-         negative: the mode grows.\n",
+         Identified from the cabin's responses to kicks of {} mm and {} mrad, {} s each \
+         sampled every {} ms, by a {}-state realisation; modes with at least {:.0} % of \
+         the largest one's share. Damping in % of critical; negative: the mode grows.\n",
         profile.name,
-        report.probe.window_s,
+        probe.translation_m * 1e3,
+        probe.rotation_rad * 1e3,
+        probe.window_s,
+        probe.sample_s * 1e3,
+        probe.order,
         MIN_SHARE * 100.0
     );
     let _ = writeln!(

@@ -3,10 +3,12 @@
 //!
 //! The invariant of this crate: a run is a pure function of its profile, settings and
 //! seed (the same `report.json` to the byte; the wall-clock time is apart, in
-//! `timing.json`), and its files appear
-//! only when it ends ([`report::OutputDir`]). It links no async runtime, database, HTTP
-//! or bus; the recorder writes its CSV rows with [`csv`] and its Parquet files with
-//! [`parquet`], the service its live metrics with [`metrics`].
+//! `timing.json`), and its files appear only when it ends ([`report::OutputDir`]). A
+//! [`Batch`] is the controller and the plant ticking together; [`run`] drives one to the
+//! track's end, [`stability`] copies one and measures the loop's modes ([`modal`]). It
+//! links no async runtime, database, HTTP or bus; the recorder writes its CSV rows with
+//! [`csv`] and its Parquet files with [`parquet`], the service its live metrics with
+//! [`metrics`].
 
 pub mod csv;
 pub mod metrics;
@@ -464,7 +466,7 @@ pub struct Batch {
     settle_ticks: u64,
     track_ticks: u64,
     /// The next tick's number, settling included.
-    k: u64,
+    next_tick: u64,
 }
 
 /// What one [`Batch::tick`] did.
@@ -474,7 +476,9 @@ pub struct Batch {
     reason = "one tick's output, moved once per tick as the loop moves it; a box would allocate every tick"
 )]
 pub enum BatchTick {
-    /// A tick of the settling before the track (its output is not a result).
+    /// A tick of the settling before the track (its output is not a result). Its
+    /// `fault` may be `NoCabinMeasurement`: before the tracker's first sample arrives
+    /// (its latency) the plant holds its start, and that is not the run's fault.
     Settling(TickOutput),
     /// A tick on the track.
     Tracking(TickOutput),
@@ -530,7 +534,7 @@ impl Batch {
             dt_s,
             settle_ticks: (settings.settle_s / dt_s).round() as u64,
             track_ticks: (track.duration_s() / dt_s).floor() as u64 + 1,
-            k: 0,
+            next_tick: 0,
         })
     }
 
@@ -542,7 +546,7 @@ impl Batch {
     /// The next tick's time on the track's clock, s (negative while settling).
     pub fn t_s(&self) -> f64 {
         // Time from tick counts, not a running sum, so a long run does not drift.
-        self.k as f64 * self.dt_s - self.settle_ticks as f64 * self.dt_s
+        self.next_tick as f64 * self.dt_s - self.settle_ticks as f64 * self.dt_s
     }
 
     /// The control period, s.
@@ -568,13 +572,13 @@ impl Batch {
     /// One tick: the plant steps a period, the controller ticks on what it measures, and
     /// the plant is given the commands.
     pub fn tick(&mut self) -> BatchTick {
-        if self.k >= self.settle_ticks + self.track_ticks {
+        if self.next_tick >= self.settle_ticks + self.track_ticks {
             return BatchTick::Done;
         }
         let t = self.t_s();
         let offset = self.settle_ticks as f64 * self.dt_s;
-        let settling = self.k < self.settle_ticks;
-        self.k += 1;
+        let settling = self.next_tick < self.settle_ticks;
+        self.next_tick += 1;
         let plant = &mut self.plant;
         plant.step(self.dt_s);
         let cabin = plant.take_tracker_sample().map(|s| CabinSample {

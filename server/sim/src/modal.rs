@@ -17,14 +17,15 @@ pub struct Mode {
     pub frequency_hz: f64,
     /// Fraction of critical damping; negative for a mode that grows.
     pub damping_ratio: f64,
-    /// The mode's amplitude in the responses (the norms of its output and disturbance
-    /// shapes, `‖C·φ‖·‖ψᴴ·B‖`) over the largest mode's: 1 for the largest, near 0 for a
-    /// mode the realisation needs only to fit noise.
+    /// The mode's amplitude in the responses, `‖C·φ‖·‖ψᴴ·B‖ / |ψᴴ·φ|` (its output and
+    /// disturbance shapes, right and left eigenvectors φ and ψ), over the largest mode's:
+    /// 1 for the largest, near 0 for a mode the realisation needs only to fit noise.
     pub share: f64,
 }
 
 /// Why responses could not be identified.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ModalError {
     /// No responses, or responses of different shapes.
     #[error("the responses must be at least one, all of the same outputs and samples")]
@@ -39,9 +40,13 @@ pub enum ModalError {
         /// Samples needed.
         needed: usize,
     },
-    /// A response holds a value that is not finite.
-    #[error("a response holds a value that is not a finite number")]
+    /// A response holds a value that is not finite, or the sampling period is not a
+    /// positive number.
+    #[error("a response value or the sampling period is not a finite (positive) number")]
     NotFinite,
+    /// The order asked is zero.
+    #[error("the realisation's order must be at least 1")]
+    ZeroOrder,
     /// The responses are zero (or too small to carry the order asked).
     #[error("the responses carry fewer than {order} independent directions")]
     Degenerate {
@@ -50,10 +55,12 @@ pub enum ModalError {
     },
 }
 
-/// The oscillatory modes of the free responses `responses` (one matrix per
-/// disturbance, outputs × samples, sampled every `sample_s`), from a realisation of
-/// `order` states; one mode per complex pair, sorted by frequency. Real eigenvalues
-/// (non-oscillating decays) are left out.
+/// The modes of the free responses `responses` (one matrix per disturbance, outputs ×
+/// samples, sampled every `sample_s`), from a realisation of `order` states, sorted by
+/// frequency: one per complex pair, and each real eigenvalue that grows by more than
+/// 10 % over the responses' length (a divergence that does not oscillate: damping ratio
+/// −1). Real eigenvalues that decay or hold are left out: a response holds no
+/// oscillation there to identify, and an integrator's eigenvalue sits at 1.
 pub fn identify(
     responses: &[DMatrix<f64>],
     sample_s: f64,
@@ -65,22 +72,28 @@ pub fn identify(
     if p == 0 || responses.iter().any(|r| r.shape() != (p, samples)) {
         return Err(ModalError::Shape);
     }
-    if responses.iter().any(|r| r.iter().any(|v| !v.is_finite())) {
+    if !(sample_s.is_finite() && sample_s > 0.0)
+        || responses.iter().any(|r| r.iter().any(|v| !v.is_finite()))
+    {
         return Err(ModalError::NotFinite);
     }
     // Block rows enough for three times the order (more fit noise no better on
     // simulated responses, and the cost grows with their square); columns the rest of
     // the samples.
-    let rows = (3 * order).div_ceil(p).max(1);
-    let needed = rows + order.div_ceil(m) + 1;
-    if order == 0 || samples < needed {
+    if order == 0 {
+        return Err(ModalError::ZeroOrder);
+    }
+    let rows = (3 * order).div_ceil(p);
+    let needed = rows + order.div_ceil(m);
+    if samples < needed {
         return Err(ModalError::TooShort {
             samples,
             order,
             needed,
         });
     }
-    let cols = samples - rows - 1;
+    // The shifted matrix reads sample rows + cols − 1 at most: the last one.
+    let cols = samples - rows;
     let markov = |k: usize, i: usize, j: usize| responses[j][(i, k)];
     let h0 = DMatrix::from_fn(rows * p, cols * m, |r, c| {
         markov(r / p + c / m, r % p, c % m)
@@ -90,7 +103,7 @@ pub fn identify(
     });
     let svd = h0.svd(true, true);
     let (u, v_t) = (svd.u.expect("asked for U"), svd.v_t.expect("asked for Vᵀ"));
-    // Singular values in decreasing order, as nalgebra leaves them unsorted.
+    // The singular values largest first, whatever order the decomposition gives them in.
     let mut by_size: Vec<usize> = (0..svd.singular_values.len()).collect();
     by_size.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
     let largest = svd.singular_values[by_size[0]];
@@ -121,9 +134,10 @@ pub fn identify(
         c.map(|x| Complex::new(x, 0.0)),
         b.map(|x| Complex::new(x, 0.0)),
     );
+    let growth_limit = 1.1f64.powf(1.0 / samples as f64);
     let mut modes: Vec<(Mode, f64)> = eigenvalues
         .iter()
-        .filter(|z| z.im > 0.0)
+        .filter(|z| z.im > 0.0 || (z.im == 0.0 && z.norm() > growth_limit))
         .map(|z| {
             let s = z.ln() / sample_s;
             let omega = s.norm();
@@ -149,7 +163,7 @@ pub fn identify(
     Ok(modes)
 }
 
-/// The right and left eigenvectors of `a` for its eigenvalue `z`, by two steps of
+/// The right and left eigenvectors of `a` for its eigenvalue `z`, by three steps of
 /// inverse iteration each (the shift is the eigenvalue itself, nudged off it so the
 /// solve stays regular).
 fn eigenvectors(
@@ -180,8 +194,10 @@ mod tests {
 
     /// Free responses of a system with the given modes (frequency, damping ratio) to two
     /// disturbances, seen on three outputs: each mode a complex pair whose response on
-    /// output `i` to disturbance `j` is `2·Re(c_i·b_j·λ^k)`, its output and disturbance
-    /// shapes `c` and `b` different for every mode, plus uniform noise of `noise`.
+    /// output `i` to disturbance `j` is `2·Re(a·c_i·b_j·λ^k)`, its output and disturbance
+    /// shapes `c` and `b` of different phases for every mode and of the same sizes, and
+    /// its amplitude `a` halving from mode to mode (so its share is 1, ½, ¼, …), plus
+    /// uniform noise of `noise`.
     fn responses(modes: &[(f64, f64)], samples: usize, dt: f64, noise: f64) -> Vec<DMatrix<f64>> {
         let mut seed = 7u64;
         let mut uniform = move || {
@@ -207,7 +223,10 @@ mod tests {
                     lambda
                         .iter()
                         .enumerate()
-                        .map(|(n, l)| 2.0 * (shape(n, i) * shape(n + 5, j) * l.powu(k as u32)).re)
+                        .map(|(n, l)| {
+                            let amplitude = 0.5f64.powi(n as i32);
+                            2.0 * amplitude * (shape(n, i) * shape(n + 5, j) * l.powu(k as u32)).re
+                        })
                         .sum::<f64>()
                 })
                 .map(|v: f64| v + noise * uniform())
@@ -220,16 +239,45 @@ mod tests {
         let truth = [(1.2, 0.03), (2.9, 0.008), (4.4, -0.01)];
         let modes = identify(&responses(&truth, 300, 0.01, 0.0), 0.01, 6).unwrap();
         assert_eq!(modes.len(), 3, "{modes:?}");
-        for (mode, (f, zeta)) in modes.iter().zip(truth) {
+        for (n, (mode, (f, zeta))) in modes.iter().zip(truth).enumerate() {
             assert!((mode.frequency_hz - f).abs() < 1e-9 * f, "{mode:?} vs {f}");
             assert!(
                 (mode.damping_ratio - zeta).abs() < 1e-9,
                 "{mode:?} vs {zeta}"
             );
-            assert!(mode.share > 0.1, "{mode:?}");
+            // Each mode's amplitude is half the one before's: so are the shares.
+            let share = 0.5f64.powi(n as i32);
+            assert!(
+                (mode.share - share).abs() < 1e-6,
+                "{mode:?} vs share {share}"
+            );
         }
         // The growing mode is told apart from the decaying ones by its sign.
         assert!(modes[2].damping_ratio < 0.0);
+    }
+
+    #[test]
+    fn a_divergence_that_does_not_oscillate_is_a_mode_of_damping_minus_one() {
+        // A mode of 1.5 Hz, 2 %, and on every output and disturbance a growth e^(σt),
+        // σ = 0.4 /s: 1.49 times over the 1 s of responses.
+        let (dt, sigma) = (0.01, 0.4);
+        let mut responses = responses(&[(1.5, 0.02)], 100, dt, 0.0);
+        for (j, r) in responses.iter_mut().enumerate() {
+            for ((i, k), v) in r.iter_mut().enumerate().map(|(x, v)| ((x % 3, x / 3), v)) {
+                *v +=
+                    (1.0 + 0.2 * i as f64) * (1.0 + 0.3 * j as f64) * (sigma * k as f64 * dt).exp();
+            }
+        }
+        let modes = identify(&responses, dt, 3).unwrap();
+        assert_eq!(modes.len(), 2, "{modes:?}");
+        let divergence = modes[0];
+        assert!(
+            (divergence.damping_ratio + 1.0).abs() < 1e-9,
+            "{divergence:?}"
+        );
+        let rate = divergence.frequency_hz * std::f64::consts::TAU;
+        assert!((rate - sigma).abs() < 1e-9, "{divergence:?}");
+        assert!((modes[1].frequency_hz - 1.5).abs() < 1e-9, "{modes:?}");
     }
 
     #[test]
@@ -257,6 +305,7 @@ mod tests {
         let mut nan = good.clone();
         nan[0][(1, 5)] = f64::NAN;
         assert_eq!(identify(&nan, 0.01, 2), Err(ModalError::NotFinite));
+        assert_eq!(identify(&good, 0.0, 2), Err(ModalError::NotFinite));
         assert!(matches!(
             identify(
                 &good[..1]
@@ -268,6 +317,7 @@ mod tests {
             ),
             Err(ModalError::TooShort { .. })
         ));
+        assert_eq!(identify(&good, 0.01, 0), Err(ModalError::ZeroOrder));
         let zeros = vec![DMatrix::zeros(3, 100); 2];
         assert_eq!(
             identify(&zeros, 0.01, 2),

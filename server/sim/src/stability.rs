@@ -9,6 +9,7 @@
 //! grows: the loop is unstable there.
 
 use feedtrack_control::Pose;
+use feedtrack_control::conditions::Fault;
 use nalgebra::{DMatrix, Vector3};
 use serde::Serialize;
 
@@ -16,27 +17,27 @@ use crate::modal::{self, ModalError, Mode};
 use crate::{Batch, BatchTick};
 
 /// How the modes are measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Probe {
     /// The cabin's displacement along each axis, m: small against the platform's stroke
     /// and the cabin's own errors (centimetres), large against the solvers' tolerances.
     pub translation_m: f64,
     /// Its turn about each axis, rad.
     pub rotation_rad: f64,
-    /// How long each response is followed after the kick, s.
+    /// How long each response is sampled, s (after `skip_s`).
     pub window_s: f64,
     /// The responses' sampling period, s (rounded to whole control periods).
     pub sample_s: f64,
     /// Left out at the response's start, s: the legs' and winches' servo transients,
-    /// far faster than the cabin's modes.
+    /// far faster than the cabin's modes. The first sample is one control period after
+    /// it.
     pub skip_s: f64,
     /// The realisation's order (twice the oscillatory modes it can hold).
     pub order: usize,
 }
 
 /// Which loop is measured.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Loop {
     /// The controller runs: the loop as it observes.
     Closed,
@@ -59,6 +60,7 @@ impl Default for Probe {
 
 /// Why the modes could not be measured.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum StabilityError {
     /// A copy faulted while its response was followed: the disturbance was not small
     /// for this loop, or the loop diverged.
@@ -67,7 +69,7 @@ pub enum StabilityError {
         /// 0 the undisturbed copy, 1–6 the disturbed ones.
         copy: usize,
         /// The controller's fault.
-        fault: String,
+        fault: Fault,
         /// When, s after the kick.
         after_s: f64,
     },
@@ -82,8 +84,11 @@ pub enum StabilityError {
         /// The hour angle that was being run to, deg.
         hour_angle_deg: f64,
         /// The controller's fault.
-        fault: String,
+        fault: Fault,
     },
+    /// The points asked for do not rise along the track.
+    #[error("the points' hour angles must rise, as the track's does: {0:?}")]
+    NotRising(Vec<f64>),
     /// The responses could not be identified.
     #[error("identification: {0}")]
     Modal(#[from] ModalError),
@@ -111,7 +116,8 @@ pub fn least_damped(modes: &[Mode], min_share: f64) -> Option<Mode> {
         .copied()
 }
 
-/// The modes of `batch` as it stands, by `probe`, with the loop `closed` or open.
+/// The modes of `batch` as it stands, by `probe`, with the loop closed or open
+/// (`which`).
 pub fn modes_at(batch: &Batch, probe: &Probe, which: Loop) -> Result<Vec<Mode>, StabilityError> {
     let dt = batch.period_s();
     let every = ((probe.sample_s / dt).round() as usize).max(1);
@@ -169,6 +175,9 @@ pub fn along_track(
     probe: &Probe,
     mut done: impl FnMut(usize),
 ) -> Result<Vec<TrackPoint>, StabilityError> {
+    if at_deg.iter().any(|h| !h.is_finite()) || at_deg.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(StabilityError::NotRising(at_deg.to_vec()));
+    }
     let mut points = Vec::with_capacity(at_deg.len());
     for &h in at_deg {
         loop {
@@ -206,7 +215,7 @@ pub fn along_track(
 }
 
 enum Step {
-    Faulted(String),
+    Faulted(Fault),
     Ended,
 }
 
@@ -220,7 +229,7 @@ fn step(batch: &mut Batch, which: Loop) -> Result<(), Step> {
     }
     match batch.tick() {
         BatchTick::Settling(_) | BatchTick::Tracking(_) => Ok(()),
-        BatchTick::Faulted(fault) => Err(Step::Faulted(fault.to_string())),
+        BatchTick::Faulted(fault) => Err(Step::Faulted(fault)),
         BatchTick::Done => Err(Step::Ended),
     }
 }

@@ -3,8 +3,8 @@
 //! identified frequencies are its peaks), and the full run itself (a mode measured to
 //! grow makes the run fault; a loop measured stable completes). Then the loop as it is:
 //! stable on quasi-static catenaries, unstable on flexible cables at the same damping
-//! and behind a few milliseconds more of measurement delay — the margin issue 16 starts
-//! from, measured.
+//! and behind a few milliseconds more of measurement delay: the margin a damping design
+//! starts from, measured.
 
 use feedtrack_control::controller::ControllerConfig;
 use feedtrack_control::frames::Site;
@@ -62,8 +62,10 @@ fn faults_within(plant: &PlantConfig, seconds: f64) -> Option<f64> {
     let mut b = at_start(plant, 1.2);
     while b.t_s() < seconds {
         let t = b.t_s();
-        if let BatchTick::Faulted(_) = b.tick() {
-            return Some(t);
+        match b.tick() {
+            BatchTick::Faulted(_) => return Some(t),
+            BatchTick::Done => panic!("the track ends before {seconds} s"),
+            BatchTick::Settling(_) | BatchTick::Tracking(_) => {}
         }
     }
     None
@@ -84,9 +86,10 @@ fn the_identified_modes_are_the_peaks_of_the_free_responses_spectrum() {
         &Vector3::new(1e-3, 2e-3, 0.5e-3),
     );
     let mut response = Vec::new();
-    for _ in 0..30_000 {
-        base.plant_mut().step(0.001);
-        kicked.plant_mut().step(0.001);
+    let dt = b.period_s();
+    for _ in 0..(30.0 / dt) as usize {
+        base.plant_mut().step(dt);
+        kicked.plant_mut().step(dt);
         let (p, q) = (kicked.plant().cabin_true(), base.plant().cabin_true());
         let t = p.translation.vector - q.translation.vector;
         let r = (p.rotation * q.rotation.inverse()).scaled_axis();
@@ -97,7 +100,7 @@ fn the_identified_modes_are_the_peaks_of_the_free_responses_spectrum() {
             .map(|c| {
                 let (mut re, mut im) = (0.0, 0.0);
                 for (k, y) in response.iter().enumerate().skip(100) {
-                    let w = std::f64::consts::TAU * f * k as f64 * 1e-3;
+                    let w = std::f64::consts::TAU * f * k as f64 * dt;
                     re += y[c] * w.cos();
                     im += y[c] * w.sin();
                 }
@@ -200,7 +203,8 @@ fn the_loop_as_it_is_holds_on_catenaries_and_rings_up_on_flexible_cables_at_the_
         })
         .collect();
     assert!(least[0].1 > 0.02, "catenaries: {:?}", least[0]);
-    // Halving the cables' damping halves the margin on catenaries; it stays stable.
+    // Halving the cables' damping takes about half the margin on catenaries (to under
+    // three quarters); it stays stable.
     assert!(
         least[1].1 > 0.0 && least[1].1 < 0.75 * least[0].1,
         "{:?}",

@@ -64,20 +64,24 @@ impl Started {
 
     /// The first admin's token: the notice's one-time sign-in code traded for it, as the
     /// dashboard does. `Ok(None)` when the notice offers no sign-in URL (a database that
-    /// has tokens, or authentication off); an error when the code is refused.
-    pub fn sign_in(&self) -> Result<Option<String>, String> {
+    /// has tokens, or authentication off). When the code is refused, the console is
+    /// stopped (nobody could command it) and the error says why.
+    pub fn sign_in(&mut self) -> Result<Option<String>, String> {
         let Some(code) = crate::signin::sign_in_code(&self.notice) else {
             return Ok(None);
         };
         let (status, answer) = crate::signin::trade_sign_in_code(&self.root, code);
-        if status != 201 {
-            return Err(format!("the sign-in code was refused: {status} {answer}"));
-        }
         let token = serde_json::from_str::<serde_json::Value>(&answer)
             .ok()
-            .and_then(|v| v["token"].as_str().map(str::to_string))
-            .ok_or_else(|| format!("no token in the sign-in's answer: {answer}"))?;
-        Ok(Some(token))
+            .and_then(|v| v["token"].as_str().map(str::to_string));
+        match (status, token) {
+            (201, Some(token)) => Ok(Some(token)),
+            _ => {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+                Err(format!("the sign-in code was refused: {status} {answer}"))
+            }
+        }
     }
 }
 
@@ -102,6 +106,7 @@ mod tests {
         assert_eq!(started.root, "http://127.0.0.1:9");
         assert_eq!(started.api_base(), "http://127.0.0.1:9/api/v1/");
         assert_eq!(started.notice.trim_end(), "AUTH OFF: anyone can command");
+        let mut started = started;
         assert_eq!(started.sign_in(), Ok(None));
         let mut child = started.child;
         assert_eq!(child.wait().unwrap().code(), Some(3));
@@ -109,7 +114,7 @@ mod tests {
 
     #[test]
     fn a_process_that_prints_no_address_is_an_error_naming_what_it_printed() {
-        let error = start(shell("echo 'the run database is in use'; sleep 30"))
+        let error = start(shell("echo 'the run database is in use'; exec sleep 30"))
             .err()
             .expect("no address, no console");
         assert!(error.contains("the run database is in use"), "{error}");

@@ -1,5 +1,6 @@
-//! `feedtrack experiment stability` as the real binary: the survey's files, its figures
-//! the same as the library's measurement, and one-line refusals that write nothing.
+//! `feedtrack experiment stability` as the real binary: the survey's files, the points
+//! where they were asked, a stable loop on the default profile, and one-line refusals
+//! that write nothing (`server/sim/tests/stability.rs` checks the measurement itself).
 
 use std::process::{Command, Output};
 

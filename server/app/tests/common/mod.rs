@@ -149,7 +149,8 @@ impl Server {
             }
         };
         command.stderr(Stdio::null());
-        let started = feedtrack_testkit::console::start(command).unwrap_or_else(|e| panic!("{e}"));
+        let mut started =
+            feedtrack_testkit::console::start(command).unwrap_or_else(|e| panic!("{e}"));
         let token = if started.notice.contains("AUTH OFF") || sign_in == SignIn::No {
             None
         } else if let Some(token) = started.sign_in().unwrap_or_else(|e| panic!("{e}")) {
