@@ -740,8 +740,8 @@ impl Plant {
     }
 
     /// Natural frequencies of the cabin's small oscillations about its present pose, Hz,
-    /// lowest first: the cables' stiffness (with the weight's) over the composite's
-    /// inertia, undamped, legs locked.
+    /// lowest first: the cables' stiffness (with the weight's, the towers' leads and
+    /// tops in series) over the composite's inertia, undamped, legs locked.
     pub fn linear_modes_hz(&self) -> [f64; 6] {
         let pose = self.body.pose;
         let origin = Point3::from(pose.translation.vector);
@@ -754,6 +754,20 @@ impl Plant {
                 .evaluate(&pose, &self.free_unstretched_m),
             None => self.cable_state,
         };
+        // The leads down the towers in series with the free spans (`free = paid −
+        // lead/(1 + T/EA)` at every step).
+        if self.tower_lead_m > 0.0 {
+            for k in 0..CABLES {
+                if let Some(j) = self.cables.jacobian_with_lead(
+                    k,
+                    &quasi_static.points_m[k],
+                    self.free_unstretched_m[k],
+                    self.tower_lead_m,
+                ) {
+                    quasi_static.jacobians[k] = j;
+                }
+            }
+        }
         // Compliant towers as massless springs in series with their cables: the
         // cabin's modes where the towers' own are far above them.
         if let Some(towers) = &self.towers {

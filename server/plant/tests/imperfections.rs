@@ -70,43 +70,6 @@ fn a_tower_top_stands_off_by_its_horizontal_pull_over_its_stiffness() {
     assert_tops_balance_their_pulls(&plant, 1e5, 1e-6);
 }
 
-/// The frequency, Hz, of the strongest line of `x` (sampled every `dt_s`) between `lo`
-/// and `hi`, under a Hann window: a scan, then a golden-section search.
-fn strongest_line_hz(x: &[f64], dt_s: f64, lo: f64, hi: f64) -> f64 {
-    let n = x.len();
-    let mean = x.iter().sum::<f64>() / n as f64;
-    let power = |f: f64| {
-        let (mut re, mut im) = (0.0, 0.0);
-        for (i, v) in x.iter().enumerate() {
-            let w = 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n - 1) as f64).cos();
-            let phase = std::f64::consts::TAU * f * i as f64 * dt_s;
-            re += w * (v - mean) * phase.cos();
-            im -= w * (v - mean) * phase.sin();
-        }
-        re * re + im * im
-    };
-    let step = 0.02;
-    let mut best = lo;
-    let mut f = lo;
-    while f <= hi {
-        if power(f) > power(best) {
-            best = f;
-        }
-        f += step;
-    }
-    let (mut a, mut b) = (best - step, best + step);
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..40 {
-        let (c, d) = (b - g * (b - a), a + g * (b - a));
-        if power(c) > power(d) {
-            b = d;
-        } else {
-            a = c;
-        }
-    }
-    0.5 * (a + b)
-}
-
 /// The cabin's heave after a 1 mm drop, undamped, 30 s, from its ring-down, Hz.
 fn heave_ring_down_hz(config: &PlantConfig) -> f64 {
     let mut plant = common::plant(config, 1);
@@ -118,7 +81,7 @@ fn heave_ring_down_hz(config: &PlantConfig) -> f64 {
             plant.cabin_true().translation.z - z0
         })
         .collect();
-    strongest_line_hz(&z, 1e-3, 0.5, 8.0)
+    common::strongest_line_hz(&z, 1e-3, 0.5, 8.0)
 }
 
 /// The linear mode of `config`'s plant nearest `hz`, Hz.

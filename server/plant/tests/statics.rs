@@ -138,3 +138,85 @@ fn the_cabin_modes_are_the_documented_ones() {
     assert!(f[0] > 1.0 && f[0] < 2.5, "lowest sway {f:?}");
     assert!(f[5] > 4.0 && f[5] < 12.0, "highest {f:?}");
 }
+
+/// `linear_modes_hz` solves the cabin's modes from the cables' stiffness matrix and the
+/// composite's inertia; here the same frequencies come from the plant's own motion: the
+/// change of the cabin's velocities over one step after a 10 µm (10 µrad) displacement
+/// along each axis is a column of −M⁻¹K, and its eigenvalues are ω². Without tower
+/// leads: a lead answers a step late (its tension is the last step's), so one step
+/// cannot see it; the next test does.
+#[test]
+fn the_quasi_static_modes_are_those_of_the_plants_own_accelerations() {
+    let mut config = still();
+    config.calibration = feedtrack_plant::config::Calibration::perfect();
+    let base = common::plant(&config, 1);
+    let expected = base.linear_modes_hz();
+    let (h, d) = (0.001, 1e-5);
+    let mut after = base.clone();
+    after.step(h);
+    let (v0, w0) = (
+        after.cabin_velocity_m_per_s(),
+        after.cabin_angular_velocity_rad_per_s(),
+    );
+    let mut accelerations = nalgebra::Matrix6::zeros();
+    for axis in 0..6 {
+        let mut p = base.clone();
+        let (mut t, mut r) = (Vector3::zeros(), Vector3::zeros());
+        if axis < 3 {
+            t[axis] = d;
+        } else {
+            r[axis - 3] = d;
+        }
+        p.displace_cabin(&t, &r);
+        p.step(h);
+        let dv = (p.cabin_velocity_m_per_s() - v0) / (h * d);
+        let dw = (p.cabin_angular_velocity_rad_per_s() - w0) / (h * d);
+        for k in 0..3 {
+            accelerations[(k, axis)] = dv[k];
+            accelerations[(k + 3, axis)] = dw[k];
+        }
+    }
+    let mut measured: Vec<f64> = (-accelerations)
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.re.max(0.0).sqrt() / std::f64::consts::TAU)
+        .collect();
+    measured.sort_by(f64::total_cmp);
+    println!("quasi-static {expected:.4?} Hz, from one step's accelerations {measured:.4?} Hz");
+    for (m, e) in measured.iter().zip(expected) {
+        // One step of velocity Verlet with the cables' damping on the step's velocity
+        // moves a frequency by some 10⁻⁴.
+        assert!((m - e).abs() < 2e-3 * e, "{m} Hz against {e} Hz");
+    }
+}
+
+/// With the calibrated 21 m leads down the towers, the cabin's heave (its vertical
+/// ring-down after a 1 mm drop, the strongest line of 30 s of it) is at one of
+/// `linear_modes_hz`'s modes: the leads' stretch under the anchor tension is a
+/// compliance in series with every free span, which lowers the modes by 7–12 %.
+#[test]
+fn the_quasi_static_modes_count_the_tower_leads_in_series() {
+    let config = still();
+    assert!(config.calibration.tower_lead_m > 0.0);
+    let mut plant = common::plant(&config, 1);
+    let modes = plant.linear_modes_hz();
+    let z0 = plant.cabin_true().translation.z;
+    plant.displace_cabin(&Vector3::new(0.0, 0.0, -1e-3), &Vector3::zeros());
+    let z: Vec<f64> = (0..30_000)
+        .map(|_| {
+            plant.step(0.001);
+            plant.cabin_true().translation.z - z0
+        })
+        .collect();
+    let heave = common::strongest_line_hz(&z, 1e-3, 0.5, 8.0);
+    let nearest = modes
+        .iter()
+        .copied()
+        .min_by(|a, b| (a - heave).abs().total_cmp(&(b - heave).abs()))
+        .unwrap();
+    println!("heave rings at {heave:.4} Hz; quasi-static modes {modes:.4?} Hz");
+    assert!(
+        (nearest - heave).abs() < 0.01 * heave,
+        "heave {heave} Hz, nearest quasi-static mode {nearest} Hz"
+    );
+}
