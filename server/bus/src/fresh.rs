@@ -9,9 +9,9 @@
 //!
 //! A sequence number further ahead than its sender could have counted since the last
 //! message taken ([`MAX_JUMP`] plus the bus's bound on a stream's rate per second
-//! between them, by the receiver's clock) is refused too: otherwise one forged or corrupt message with a huge
-//! number would make every genuine one after it look stale and lock the sender out. The
-//! genuine stream goes on being taken.
+//! between them, by the receiver's clock) is refused too: otherwise one forged or
+//! corrupt message with a huge number would make every genuine one after it look stale
+//! and lock the sender out. The genuine stream goes on being taken.
 
 /// What the gate made of one message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

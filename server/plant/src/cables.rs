@@ -214,21 +214,25 @@ pub(crate) fn catenary_energy_j(cable: &ElasticCable, c: &Catenary, z_lower_m: f
 }
 
 impl Cables {
-    /// `∂force/∂(attachment position)` of cable `k` at `point` with a lead of `lead_m`
-    /// down its tower between the drum and the anchor pulley: the lead stretches with
+    /// `∂force/∂(attachment position)` of cable `k` of `state` (solved at its attachment
+    /// point with free length `l0`) with a lead of `lead_m` down its tower between the drum and the anchor pulley: the lead stretches with
     /// the anchor tension `T` and so hands cable to the free span, `l0 = paid −
     /// lead/(1 + T/EA)` — a compliance in series with the span. With
     /// `c = ∂l0/∂T = lead/(EA·(1 + T/EA)²)`, a move `δp` changes the free length by
     /// `δl0 = c·(∂T/∂p·δp + ∂T/∂l0·δl0)`, and the force by `J·δp + ∂F/∂l0·δl0`. The
-    /// partial derivatives by central differences of the catenary; `None` when a cable
-    /// near `point` cannot be solved taut.
+    /// partial derivatives by central differences of the catenary; `None` when the cable
+    /// is slack or cannot be solved taut near its attachment.
     pub(crate) fn jacobian_with_lead(
         &self,
+        state: &CableState,
         k: usize,
-        point: &Point3<f64>,
         l0: f64,
         lead_m: f64,
     ) -> Option<Matrix3<f64>> {
+        if state.slack[k] {
+            return None;
+        }
+        let point = &state.points_m[k];
         let anchor = self.anchors_m[k];
         let solve = |p: &Point3<f64>, l0: f64| {
             self.cable
@@ -237,9 +241,8 @@ impl Cables {
         };
         let tension =
             |f: &feedtrack_control::catenary::CableForce| f.catenary.upper_end().magnitude_n();
-        let here = solve(point, l0)?;
         let ea = self.cable.axial_stiffness_n;
-        let c = lead_m / (ea * (1.0 + tension(&here) / ea).powi(2));
+        let c = lead_m / (ea * (1.0 + state.anchor_tension_n[k] / ea).powi(2));
         let dl = 1e-6 * l0;
         let (longer, shorter) = (solve(point, l0 + dl)?, solve(point, l0 - dl)?);
         let df_dl0 = (longer.force_n - shorter.force_n) / (2.0 * dl);
@@ -253,7 +256,7 @@ impl Cables {
             dt_dp[axis] = (tension(&ahead) - tension(&behind)) / (2.0 * dp);
         }
         let dl0_dp = dt_dp * (c / (1.0 - c * dt_dl0));
-        Some(here.jacobian_n_per_m + df_dl0 * dl0_dp.transpose())
+        Some(state.jacobians[k] + df_dl0 * dl0_dp.transpose())
     }
 }
 

@@ -759,8 +759,8 @@ impl Plant {
         if self.tower_lead_m > 0.0 {
             for k in 0..CABLES {
                 if let Some(j) = self.cables.jacobian_with_lead(
+                    &quasi_static,
                     k,
-                    &quasi_static.points_m[k],
                     self.free_unstretched_m[k],
                     self.tower_lead_m,
                 ) {

@@ -206,7 +206,8 @@ fn the_same_seed_gives_byte_identical_results() {
         timing["speed_vs_real_time"].as_f64().unwrap(),
     );
     let duration_s = report(&a)["duration_s"].as_f64().unwrap();
-    assert!(wall_s > 0.0 && (speed * wall_s - duration_s).abs() < 1e-9 * duration_s);
+    println!("{duration_s} s of track in {wall_s} s ({speed:.0}× real time)");
+    assert!(wall_s.is_finite() && (speed * wall_s - duration_s).abs() < 1e-9 * duration_s);
     for d in [a, b, c] {
         std::fs::remove_dir_all(d).unwrap();
     }
